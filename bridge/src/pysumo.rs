@@ -1,0 +1,516 @@
+//! libsumo and TraCI backends. Both expose the same Python API shape (`vehicle.getSpeed`,
+//! `simulation.step`, ...) so one [`PyApi`] of cached bound methods serves both; what
+//! differs is how SUMO is started and how per-step state is read.
+
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+use crate::python::ensure_interpreter;
+use crate::{
+    Backend, Collision, LaneChangeMode, Leader, SimError, SpeedMode, StepEvents, TrafficSim,
+    VehicleState,
+};
+
+/// Set while a [`LibsumoSim`] exists: libsumo holds one simulation per process, and a
+/// second `start()` silently replaces the first.
+static LIBSUMO_CLAIMED: AtomicBool = AtomicBool::new(false);
+/// Gives each TraCI connection its own label.
+static TRACI_LABELS: AtomicUsize = AtomicUsize::new(0);
+
+// TraCI variable ids (traci.constants) used for subscriptions.
+const VAR_SPEED: i32 = 0x40;
+const VAR_POSITION: i32 = 0x42;
+const VAR_ANGLE: i32 = 0x43;
+const VAR_LANE_ID: i32 = 0x51;
+const VAR_LANE_INDEX: i32 = 0x52;
+const VAR_LEADER: i32 = 0x68;
+
+fn sumo_error(py: Python<'_>, err: PyErr) -> SimError {
+    let message = err.value(py).to_string();
+    let message = if message.is_empty() {
+        err.get_type(py).to_string()
+    } else {
+        message
+    };
+    SimError::Sumo(message.trim().to_string())
+}
+
+fn import<'py>(py: Python<'py>, module: &str) -> Result<Bound<'py, PyModule>, SimError> {
+    py.import(module).map_err(|err| {
+        SimError::Environment(format!(
+            "cannot import the Python module '{module}' ({}); run scripts/setup.sh",
+            err.value(py)
+        ))
+    })
+}
+
+/// Bound methods of a libsumo module or a TraCI connection, looked up once.
+struct PyApi {
+    simulation_step: Py<PyAny>,
+    simulation_time: Py<PyAny>,
+    departed: Py<PyAny>,
+    arrived: Py<PyAny>,
+    collisions: Py<PyAny>,
+    net_boundary: Py<PyAny>,
+    position: Py<PyAny>,
+    speed: Py<PyAny>,
+    angle: Py<PyAny>,
+    lane_index: Py<PyAny>,
+    lane_id: Py<PyAny>,
+    leader: Py<PyAny>,
+    type_id: Py<PyAny>,
+    set_speed: Py<PyAny>,
+    set_speed_mode: Py<PyAny>,
+    set_lane_change_mode: Py<PyAny>,
+    change_lane: Py<PyAny>,
+    remove: Py<PyAny>,
+    subscribe: Py<PyAny>,
+    subscription_results: Py<PyAny>,
+    lane_edge: Py<PyAny>,
+    edge_lane_count: Py<PyAny>,
+}
+
+impl PyApi {
+    fn new(root: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let simulation = root.getattr("simulation")?;
+        let vehicle = root.getattr("vehicle")?;
+        let lane = root.getattr("lane")?;
+        let edge = root.getattr("edge")?;
+        let get = |obj: &Bound<'_, PyAny>, name: &str| obj.getattr(name).map(Bound::unbind);
+        Ok(Self {
+            simulation_step: get(root, "simulationStep")?,
+            simulation_time: get(&simulation, "getTime")?,
+            departed: get(&simulation, "getDepartedIDList")?,
+            arrived: get(&simulation, "getArrivedIDList")?,
+            collisions: get(&simulation, "getCollisions")?,
+            net_boundary: get(&simulation, "getNetBoundary")?,
+            position: get(&vehicle, "getPosition")?,
+            speed: get(&vehicle, "getSpeed")?,
+            angle: get(&vehicle, "getAngle")?,
+            lane_index: get(&vehicle, "getLaneIndex")?,
+            lane_id: get(&vehicle, "getLaneID")?,
+            leader: get(&vehicle, "getLeader")?,
+            type_id: get(&vehicle, "getTypeID")?,
+            set_speed: get(&vehicle, "setSpeed")?,
+            set_speed_mode: get(&vehicle, "setSpeedMode")?,
+            set_lane_change_mode: get(&vehicle, "setLaneChangeMode")?,
+            change_lane: get(&vehicle, "changeLane")?,
+            remove: get(&vehicle, "remove")?,
+            subscribe: get(&vehicle, "subscribe")?,
+            subscription_results: get(&vehicle, "getAllSubscriptionResults")?,
+            lane_edge: get(&lane, "getEdgeID")?,
+            edge_lane_count: get(&edge, "getLaneNumber")?,
+        })
+    }
+}
+
+fn parse_leader(value: &Bound<'_, PyAny>) -> PyResult<Option<Leader>> {
+    // libsumo answers ("", -1) when there is no leader, TraCI answers None.
+    if value.is_none() {
+        return Ok(None);
+    }
+    let (id, gap_m): (String, f64) = value.extract()?;
+    Ok((!id.is_empty()).then_some(Leader { id, gap_m }))
+}
+
+fn extend_strings(list: &Bound<'_, PyAny>, out: &mut Vec<String>) -> PyResult<()> {
+    for item in list.try_iter()? {
+        out.push(item?.extract()?);
+    }
+    Ok(())
+}
+
+/// How per-step state is read; chosen by backend from measurements.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum ReadStrategy {
+    /// One getter call per variable: fastest in-process (libsumo).
+    Getters,
+    /// Subscriptions fetched in one round trip: 5-10x faster over TCP.
+    Subscriptions,
+}
+
+/// State common to both backends.
+struct Session {
+    api: Option<PyApi>,
+    strategy: ReadStrategy,
+    lane_counts: HashMap<String, i32>,
+}
+
+impl Session {
+    fn new(strategy: ReadStrategy) -> Self {
+        Self {
+            api: None,
+            strategy,
+            lane_counts: HashMap::new(),
+        }
+    }
+
+    fn api(&self) -> Result<&PyApi, SimError> {
+        self.api.as_ref().ok_or(SimError::NotStarted)
+    }
+
+    fn call<T>(
+        &self,
+        f: impl for<'py> FnOnce(Python<'py>, &PyApi) -> PyResult<T>,
+    ) -> Result<T, SimError> {
+        let api = self.api()?;
+        Python::attach(|py| f(py, api).map_err(|err| sumo_error(py, err)))
+    }
+
+    fn step(&self, events: &mut StepEvents) -> Result<(), SimError> {
+        self.call(|py, api| {
+            api.simulation_step.call0(py)?;
+            extend_strings(api.departed.call0(py)?.bind(py), &mut events.departed)?;
+            extend_strings(api.arrived.call0(py)?.bind(py), &mut events.arrived)?;
+            let collisions = api.collisions.call0(py)?;
+            for item in collisions.bind(py).try_iter()? {
+                let item = item?;
+                events.collisions.push(Collision {
+                    collider: item.getattr("collider")?.extract()?,
+                    victim: item.getattr("victim")?.extract()?,
+                    kind: item.getattr("type")?.extract()?,
+                    lane: item.getattr("lane")?.extract()?,
+                    position_m: item.getattr("pos")?.extract()?,
+                });
+            }
+            Ok(())
+        })
+    }
+
+    fn track(&self, id: &str, leader_lookahead_m: f64) -> Result<(), SimError> {
+        if self.strategy == ReadStrategy::Getters {
+            return Ok(());
+        }
+        self.call(|py, api| {
+            let vars = PyTuple::new(
+                py,
+                [
+                    VAR_POSITION,
+                    VAR_SPEED,
+                    VAR_ANGLE,
+                    VAR_LANE_INDEX,
+                    VAR_LANE_ID,
+                    VAR_LEADER,
+                ],
+            )?;
+            let parameters = PyDict::new(py);
+            parameters.set_item(VAR_LEADER, ("d", leader_lookahead_m))?;
+            let kwargs = PyDict::new(py);
+            kwargs.set_item("parameters", parameters)?;
+            api.subscribe.call(py, (id, vars), Some(&kwargs))?;
+            Ok(())
+        })
+    }
+
+    fn read_states(
+        &self,
+        ids: &[String],
+        leader_lookahead_m: f64,
+        out: &mut Vec<VehicleState>,
+    ) -> Result<(), SimError> {
+        out.clear();
+        match self.strategy {
+            ReadStrategy::Getters => self.call(|py, api| {
+                for id in ids {
+                    let (x, y): (f64, f64) = api.position.call1(py, (id,))?.extract(py)?;
+                    let leader = api.leader.call1(py, (id, leader_lookahead_m))?;
+                    out.push(VehicleState {
+                        id: id.clone(),
+                        x,
+                        y,
+                        speed: api.speed.call1(py, (id,))?.extract(py)?,
+                        angle_deg: api.angle.call1(py, (id,))?.extract(py)?,
+                        lane_index: api.lane_index.call1(py, (id,))?.extract(py)?,
+                        lane_id: api.lane_id.call1(py, (id,))?.extract(py)?,
+                        leader: parse_leader(leader.bind(py))?,
+                    });
+                }
+                Ok(())
+            }),
+            ReadStrategy::Subscriptions => self.call(|py, api| {
+                let all = api.subscription_results.call0(py)?;
+                let all = all.bind(py);
+                for id in ids {
+                    let values = all.get_item(id)?;
+                    let (x, y): (f64, f64) = values.get_item(VAR_POSITION)?.extract()?;
+                    out.push(VehicleState {
+                        id: id.clone(),
+                        x,
+                        y,
+                        speed: values.get_item(VAR_SPEED)?.extract()?,
+                        angle_deg: values.get_item(VAR_ANGLE)?.extract()?,
+                        lane_index: values.get_item(VAR_LANE_INDEX)?.extract()?,
+                        lane_id: values.get_item(VAR_LANE_ID)?.extract()?,
+                        leader: parse_leader(&values.get_item(VAR_LEADER)?)?,
+                    });
+                }
+                Ok(())
+            }),
+        }
+    }
+
+    fn lane_count(&mut self, lane_id: &str) -> Result<i32, SimError> {
+        if let Some(&count) = self.lane_counts.get(lane_id) {
+            return Ok(count);
+        }
+        let count = self.call(|py, api| {
+            let edge = api.lane_edge.call1(py, (lane_id,))?;
+            api.edge_lane_count.call1(py, (edge,))?.extract(py)
+        })?;
+        self.lane_counts.insert(lane_id.to_string(), count);
+        Ok(count)
+    }
+}
+
+macro_rules! delegate_common {
+    () => {
+        fn step(&mut self, events: &mut StepEvents) -> Result<(), SimError> {
+            self.session.step(events)
+        }
+        fn time(&self) -> Result<f64, SimError> {
+            self.session
+                .call(|py, api| api.simulation_time.call0(py)?.extract(py))
+        }
+        fn track(&mut self, id: &str, leader_lookahead_m: f64) -> Result<(), SimError> {
+            self.session.track(id, leader_lookahead_m)
+        }
+        fn read_states(
+            &mut self,
+            ids: &[String],
+            leader_lookahead_m: f64,
+            out: &mut Vec<VehicleState>,
+        ) -> Result<(), SimError> {
+            self.session.read_states(ids, leader_lookahead_m, out)
+        }
+        fn vehicle_type(&self, id: &str) -> Result<String, SimError> {
+            self.session
+                .call(|py, api| api.type_id.call1(py, (id,))?.extract(py))
+        }
+        fn lane_count(&mut self, lane_id: &str) -> Result<i32, SimError> {
+            self.session.lane_count(lane_id)
+        }
+        fn set_speed(&mut self, id: &str, speed: f64) -> Result<(), SimError> {
+            self.session
+                .call(|py, api| api.set_speed.call1(py, (id, speed)).map(drop))
+        }
+        fn set_speed_mode(&mut self, id: &str, mode: SpeedMode) -> Result<(), SimError> {
+            self.session.call(|py, api| {
+                api.set_speed_mode
+                    .call1(py, (id, mode.bits() as i32))
+                    .map(drop)
+            })
+        }
+        fn set_lane_change_mode(&mut self, id: &str, mode: LaneChangeMode) -> Result<(), SimError> {
+            self.session.call(|py, api| {
+                api.set_lane_change_mode
+                    .call1(py, (id, mode.bits()))
+                    .map(drop)
+            })
+        }
+        fn change_lane(
+            &mut self,
+            id: &str,
+            lane_index: i32,
+            duration_s: f64,
+        ) -> Result<(), SimError> {
+            self.session.call(|py, api| {
+                api.change_lane
+                    .call1(py, (id, lane_index, duration_s))
+                    .map(drop)
+            })
+        }
+        fn remove(&mut self, id: &str) -> Result<(), SimError> {
+            self.session
+                .call(|py, api| api.remove.call1(py, (id,)).map(drop))
+        }
+        fn net_boundary(&self) -> Result<[f64; 4], SimError> {
+            self.session.call(|py, api| {
+                let ((x0, y0), (x1, y1)): ((f64, f64), (f64, f64)) =
+                    api.net_boundary.call0(py)?.extract(py)?;
+                Ok([x0, y0, x1, y1])
+            })
+        }
+    };
+}
+
+/// In-process SUMO through the `libsumo` Python module. At most one exists per process.
+pub struct LibsumoSim {
+    session: Session,
+    module: Py<PyModule>,
+    running: bool,
+}
+
+impl LibsumoSim {
+    /// Claims this process's libsumo; fails with [`SimError::AlreadyOpen`] if taken.
+    pub fn new() -> Result<Self, SimError> {
+        ensure_interpreter()?;
+        if LIBSUMO_CLAIMED
+            .compare_exchange(false, true, Ordering::AcqRel, Ordering::Acquire)
+            .is_err()
+        {
+            return Err(SimError::AlreadyOpen);
+        }
+        let module = Python::attach(|py| import(py, "libsumo").map(Bound::unbind));
+        match module {
+            Ok(module) => Ok(Self {
+                session: Session::new(ReadStrategy::Getters),
+                module,
+                running: false,
+            }),
+            Err(err) => {
+                LIBSUMO_CLAIMED.store(false, Ordering::Release);
+                Err(err)
+            }
+        }
+    }
+}
+
+impl TrafficSim for LibsumoSim {
+    fn backend(&self) -> Backend {
+        Backend::Libsumo
+    }
+
+    fn start(&mut self, args: &[String]) -> Result<(), SimError> {
+        // load() restarts SUMO in place; it is as fast as close()+start() and keeps
+        // the cached method objects valid.
+        let running = self.running;
+        let api = Python::attach(|py| -> PyResult<Option<PyApi>> {
+            let module = self.module.bind(py);
+            if running {
+                module.call_method1("load", (args.to_vec(),))?;
+                Ok(None)
+            } else {
+                let mut cmd = vec!["sumo".to_string()];
+                cmd.extend_from_slice(args);
+                module.call_method1("start", (cmd,))?;
+                Ok(Some(PyApi::new(module.as_any())?))
+            }
+        })
+        .map_err(|err| Python::attach(|py| sumo_error(py, err)));
+        match api {
+            Ok(Some(api)) => {
+                self.session.api = Some(api);
+                self.running = true;
+            }
+            Ok(None) => {}
+            Err(err) => {
+                // A failed load leaves libsumo closed.
+                self.close();
+                return Err(err);
+            }
+        }
+        self.session.lane_counts.clear();
+        Ok(())
+    }
+
+    delegate_common!();
+
+    fn close(&mut self) {
+        if self.running {
+            Python::attach(|py| {
+                let _ = self.module.bind(py).call_method0("close");
+            });
+        }
+        self.running = false;
+        self.session.api = None;
+    }
+}
+
+impl Drop for LibsumoSim {
+    fn drop(&mut self) {
+        self.close();
+        LIBSUMO_CLAIMED.store(false, Ordering::Release);
+    }
+}
+
+/// SUMO in a separate `sumo` or `sumo-gui` process, over TCP with the `traci` package.
+pub struct TraciSim {
+    session: Session,
+    gui: bool,
+    label: String,
+    connection: Option<Py<PyAny>>,
+}
+
+impl TraciSim {
+    /// Prepares a TraCI client; with `gui`, SUMO runs in `sumo-gui` (needs a display).
+    pub fn new(gui: bool) -> Result<Self, SimError> {
+        if gui
+            && std::env::var_os("DISPLAY").is_none()
+            && std::env::var_os("WAYLAND_DISPLAY").is_none()
+        {
+            return Err(SimError::NoDisplay);
+        }
+        ensure_interpreter()?;
+        Python::attach(|py| import(py, "traci").map(drop))?;
+        let label = format!("skylane-{}", TRACI_LABELS.fetch_add(1, Ordering::Relaxed));
+        Ok(Self {
+            session: Session::new(ReadStrategy::Subscriptions),
+            gui,
+            label,
+            connection: None,
+        })
+    }
+}
+
+impl TrafficSim for TraciSim {
+    fn backend(&self) -> Backend {
+        Backend::Traci { gui: self.gui }
+    }
+
+    fn start(&mut self, args: &[String]) -> Result<(), SimError> {
+        let result = Python::attach(|py| -> PyResult<()> {
+            if let Some(connection) = &self.connection {
+                connection.bind(py).call_method1("load", (args.to_vec(),))?;
+                return Ok(());
+            }
+            let binary_name = if self.gui { "sumo-gui" } else { "sumo" };
+            let binary: String = import_py(py, "sumolib")?
+                .call_method1("checkBinary", (binary_name,))?
+                .extract()?;
+            let mut cmd = vec![binary];
+            cmd.extend_from_slice(args);
+            if self.gui {
+                // Run without waiting for the play button and close with the run.
+                cmd.extend(["--start".into(), "--quit-on-end".into()]);
+            }
+            let traci = import_py(py, "traci")?;
+            let kwargs = PyDict::new(py);
+            kwargs.set_item("label", &self.label)?;
+            traci.call_method("start", (cmd,), Some(&kwargs))?;
+            let connection = traci.call_method1("getConnection", (&self.label,))?;
+            self.session.api = Some(PyApi::new(&connection)?);
+            self.connection = Some(connection.unbind());
+            Ok(())
+        });
+        self.session.lane_counts.clear();
+        result.map_err(|err| {
+            let err = Python::attach(|py| sumo_error(py, err));
+            self.close();
+            err
+        })
+    }
+
+    delegate_common!();
+
+    fn close(&mut self) {
+        if let Some(connection) = self.connection.take() {
+            Python::attach(|py| {
+                let _ = connection.bind(py).call_method0("close");
+            });
+        }
+        self.session.api = None;
+    }
+}
+
+fn import_py<'py>(py: Python<'py>, module: &str) -> PyResult<Bound<'py, PyModule>> {
+    py.import(module)
+}
+
+impl Drop for TraciSim {
+    fn drop(&mut self) {
+        self.close();
+    }
+}

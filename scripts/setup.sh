@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Creates the project's Python environment (.venv) with SUMO and libsumo from the package
+# index, pinned in scripts/requirements.txt. Idempotent: a second run only checks a stamp.
+#
+# Caches live outside the clone, under SKYLANE_CACHE (default ~/.cache/skylane), so a fresh
+# clone or a CI run reuses downloaded wheels and the cargo target directory.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cache="${SKYLANE_CACHE:-$HOME/.cache/skylane}"
+venv="$root/.venv"
+requirements="$root/scripts/requirements.txt"
+python="${SKYLANE_PYTHON:-python3}"
+mkdir -p "$cache/pip"
+
+stamp="$venv/.skylane-stamp"
+want="$(sha256sum "$requirements" | cut -d' ' -f1) $("$python" -c 'import sys; print(sys.version.split()[0])')"
+if [[ -f "$stamp" && "$(cat "$stamp")" == "$want" && -x "$venv/bin/python" ]]; then
+    echo "setup: .venv is up to date"
+else
+    # The embedded interpreter needs a shared libpython; fail early and clearly if absent.
+    if ! "$python" -c 'import sysconfig, sys; sys.exit(0 if sysconfig.get_config_var("Py_ENABLE_SHARED") else 1)'; then
+        echo "setup: $python was built without a shared libpython; pyo3 embedding needs one" >&2
+        exit 1
+    fi
+    echo "setup: creating .venv with SUMO (pinned in scripts/requirements.txt)"
+    "$python" -m venv "$venv"
+    "$venv/bin/pip" install --quiet --disable-pip-version-check --cache-dir "$cache/pip" -r "$requirements"
+    echo "$want" > "$stamp"
+fi
+
+# Sanity: libsumo imports and the real sumo binary exists.
+"$venv/bin/python" - <<'PY'
+import libsumo, sumolib
+sumolib.checkBinary("sumo")
+PY
