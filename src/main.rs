@@ -1,1 +1,417 @@
-fn main() {}
+//! `skylane`: co-simulation of UAV swarms on a 3D aerial highway, with SUMO for traffic
+//! and a 3GPP radio model for terrestrial base stations and a HAPS.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use bridge::{LibsumoSim, TraciSim, TrafficSim};
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use skylane::scenario::{Scenario, count_uav_demand};
+use skylane::sim::EpisodeRunner;
+use skylane::trace::{EpisodeRow, Traces, prepare_out_dir};
+
+/// Co-simulator for joint motion and radio control of UAV swarms on a 3D aerial highway.
+///
+/// SUMO moves the UAVs along a multi-lane aerial corridor (each lane is an altitude);
+/// a policy picks each UAV's motion and base-station policy every decision step; a 3GPP
+/// TR 36.777 radio model associates every UAV with a terrestrial base station or the HAPS.
+#[derive(Parser, Debug)]
+#[command(name = "skylane", version, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run episodes of a scenario with one policy and write CSV traces.
+    ///
+    /// Example: skylane run --scenario sumo-scenarios/aerial-highway --policy rule --episodes 3
+    Run(RunArgs),
+    /// Link-budget probe: every given UAV position against every station.
+    ///
+    /// Reads a CSV with columns uav,x,y,z and prints, per UAV x station, distance,
+    /// elevation, antenna gain, LoS probability, path loss, received power, SINR and rate.
+    /// HAPS rows use the whole HAPS bandwidth (b = 1) and full power (p = 1).
+    ///
+    /// Example: skylane channel --positions uavs.csv --no-fading --format csv
+    Channel(ChannelArgs),
+    /// Heat map of the best-station SINR over the corridor at one altitude (PNG + CSV).
+    ///
+    /// Example: skylane coverage --altitude 100 --out runs/coverage
+    Coverage(CoverageArgs),
+}
+
+/// Output format of the probe.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum ProbeFormat {
+    /// `{"stations": [...], "links": [...]}`.
+    Json,
+    /// The links as CSV.
+    Csv,
+}
+
+#[derive(clap::Args, Debug)]
+struct ChannelArgs {
+    /// Scenario directory or file (its [channel] section and network are used).
+    #[arg(long, default_value = "sumo-scenarios/aerial-highway")]
+    scenario: PathBuf,
+    /// CSV with columns uav,x,y,z (metres, network coordinates).
+    #[arg(long)]
+    positions: PathBuf,
+    /// Use the mean HAPS fading |h|^2 = 1 instead of a Rician draw.
+    #[arg(long)]
+    no_fading: bool,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = ProbeFormat::Json)]
+    format: ProbeFormat,
+    /// Seed of the station layout and fading; overrides the scenario's episode.seed.
+    #[arg(long)]
+    seed: Option<u64>,
+}
+
+#[derive(clap::Args, Debug)]
+struct CoverageArgs {
+    /// Scenario directory or file.
+    #[arg(long, default_value = "sumo-scenarios/aerial-highway")]
+    scenario: PathBuf,
+    /// Altitude of the map (m).
+    #[arg(long, default_value_t = 100.0)]
+    altitude: f64,
+    /// Grid cell size (m).
+    #[arg(long, default_value_t = 20.0)]
+    cell: f64,
+    /// How far the map reaches to each side of the corridor (m).
+    #[arg(long, default_value_t = 400.0)]
+    half_width: f64,
+    /// Seed of the station layout; overrides the scenario's episode.seed.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Output directory for coverage.png and coverage.csv.
+    #[arg(long, default_value = "runs/coverage")]
+    out: PathBuf,
+}
+
+#[derive(clap::Args, Debug)]
+struct RunArgs {
+    /// Scenario directory (holding scenario.toml) or scenario file.
+    #[arg(long, default_value = "sumo-scenarios/aerial-highway")]
+    scenario: PathBuf,
+    /// Demand file (.rou.xml) replacing the scenario's; its UAVs must use the scenario's
+    /// uav vType id (`uav` by default).
+    #[arg(long)]
+    demand: Option<PathBuf>,
+    /// Policy: sumo (SUMO's own models, no commands), random or rule.
+    #[arg(long, default_value = "rule")]
+    policy: String,
+    /// Number of episodes; episode e uses seed + e.
+    #[arg(long, default_value_t = 1)]
+    episodes: u64,
+    /// Base seed; overrides the scenario's episode.seed.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Output directory for steps.csv, haps.csv, episodes.csv and run.json.
+    #[arg(long, default_value = "runs/latest")]
+    out: PathBuf,
+    /// Watch the run in sumo-gui (TraCI over TCP instead of in-process libsumo).
+    #[arg(long)]
+    gui: bool,
+}
+
+fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run(args) => run(args),
+        Command::Channel(args) => probe(args),
+        Command::Coverage(args) => coverage(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {}", one_line(&err));
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The whole error chain on one line.
+fn one_line(err: &anyhow::Error) -> String {
+    format!("{err:#}").replace('\n', " ")
+}
+
+fn make_policy(name: &str, scenario: &Scenario) -> anyhow::Result<Box<dyn agents::Policy>> {
+    agents::builtin(name, &scenario.agents.rule).with_context(|| {
+        format!(
+            "unknown policy '{name}' (available: {})",
+            agents::BUILTIN_POLICIES.join(", ")
+        )
+    })
+}
+
+fn run(args: RunArgs) -> anyhow::Result<()> {
+    let mut scenario = Scenario::load(&args.scenario)?;
+    if let Some(demand) = args.demand {
+        if !demand.is_file() {
+            bail!("--demand '{}' does not exist", demand.display());
+        }
+        scenario.set_demand(demand);
+    }
+    if let Some(seed) = args.seed {
+        scenario.episode.seed = seed;
+    }
+    let demand = scenario.demand_files()?;
+    let uav_demand = count_uav_demand(&demand, &scenario.sumo.uav_type)?;
+    if uav_demand == 0 {
+        let names: Vec<String> = demand.iter().map(|p| p.display().to_string()).collect();
+        bail!(
+            "demand '{}' has no vehicles of type '{}' for skylane to control",
+            names.join(","),
+            scenario.sumo.uav_type
+        );
+    }
+    let mut policy = make_policy(&args.policy, &scenario)?;
+    if args.episodes == 0 {
+        bail!("--episodes must be at least 1");
+    }
+    prepare_out_dir(&args.out)?;
+
+    let mut sim: Box<dyn TrafficSim> = if args.gui {
+        Box::new(TraciSim::new(true)?)
+    } else {
+        Box::new(LibsumoSim::new()?)
+    };
+    let mut radio = radio_engine(&scenario, scenario.episode.seed)?;
+
+    write_run_json(&args.out, &scenario, policy.name(), &*sim)?;
+    let mut traces = Traces::create(&args.out)?;
+    let bar = ProgressBar::new(args.episodes).with_style(
+        ProgressStyle::with_template("{spinner} episode {pos}/{len} [{elapsed_precise}] {msg}")
+            .expect("static template"),
+    );
+    let started = Instant::now();
+    let mut rows = Vec::new();
+    for episode in 0..args.episodes {
+        let seed = scenario.episode.seed + episode;
+        let mut runner = EpisodeRunner::new(&scenario, &mut *sim, &mut radio, &mut traces);
+        let row = runner.run(&mut *policy, episode, seed)?;
+        bar.set_message(format!("reward {:.2}", row.total_reward));
+        bar.inc(1);
+        rows.push(row);
+    }
+    bar.finish_and_clear();
+    sim.close();
+    print_summary(policy.name(), &rows, started.elapsed().as_secs_f64());
+    println!("traces: {}", args.out.display());
+    Ok(())
+}
+
+fn write_run_json(
+    out: &std::path::Path,
+    scenario: &Scenario,
+    policy: &str,
+    sim: &dyn TrafficSim,
+) -> anyhow::Result<()> {
+    let run = serde_json::json!({
+        "skylane_version": env!("CARGO_PKG_VERSION"),
+        "git_commit": env!("SKYLANE_GIT_COMMIT"),
+        "backend": format!("{:?}", sim.backend()),
+        "policy": policy,
+        "seed": scenario.episode.seed,
+        "scenario_file": scenario.path.display().to_string(),
+        "scenario": scenario,
+    });
+    let path = out.join("run.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&run)?)
+        .with_context(|| format!("cannot write '{}'", path.display()))
+}
+
+fn print_summary(policy: &str, rows: &[EpisodeRow], wall_s: f64) {
+    let n = rows.len().max(1) as f64;
+    let mean = |f: fn(&EpisodeRow) -> f64| rows.iter().map(f).sum::<f64>() / n;
+    println!(
+        "policy {policy}: {} episode(s) in {wall_s:.2} s",
+        rows.len()
+    );
+    println!(
+        "{:<18} {:>10}\n{:<18} {:>10.3}\n{:<18} {:>10.3}\n{:<18} {:>10.2}\n{:<18} {:>10.2}\n{:<18} {:>10.3}\n{:<18} {:>10.2}\n{:<18} {:>10.2}\n{:<18} {:>10.3}\n{:<18} {:>10.3}",
+        "metric",
+        "mean/ep",
+        "total reward",
+        mean(|r| r.total_reward),
+        "mean speed (m/s)",
+        mean(|r| r.mean_speed),
+        "collisions",
+        mean(|r| r.collisions as f64),
+        "lane changes",
+        mean(|r| f64::from(r.lane_changes)),
+        "collision rate",
+        mean(|r| r.collision_rate),
+        "steps",
+        mean(|r| f64::from(r.steps)),
+        "handovers",
+        mean(|r| f64::from(r.horizontal_handovers + r.vertical_handovers)),
+        "reset (s)",
+        mean(|r| r.reset_s),
+        "wall time (s)",
+        mean(|r| r.wall_s),
+    );
+}
+
+/// The scenario's stations and a radio engine over them.
+fn radio_engine(scenario: &Scenario, seed: u64) -> anyhow::Result<channel::RadioEngine> {
+    let corridor = scenario.corridor()?;
+    let in_file =
+        |err: channel::ChannelError| anyhow::anyhow!("{}: {err}", scenario.path.display());
+    let stations = channel::layout_stations(&scenario.channel, &corridor, seed).map_err(in_file)?;
+    channel::RadioEngine::new(scenario.channel.clone(), stations, seed).map_err(in_file)
+}
+
+#[derive(serde::Deserialize)]
+struct PositionRow {
+    uav: String,
+    x: f64,
+    y: f64,
+    z: f64,
+}
+
+fn read_positions(path: &std::path::Path) -> anyhow::Result<Vec<(String, nalgebra::Point3<f64>)>> {
+    let mut reader = csv::Reader::from_path(path)
+        .with_context(|| format!("cannot read positions '{}'", path.display()))?;
+    let mut positions = Vec::new();
+    for (index, row) in reader.deserialize::<PositionRow>().enumerate() {
+        let line = index + 2;
+        let row = row.map_err(|err| {
+            anyhow::anyhow!(
+                "{}:{line}: {err} (expected columns uav,x,y,z)",
+                path.display()
+            )
+        })?;
+        if ![row.x, row.y, row.z].iter().all(|v| v.is_finite()) {
+            bail!(
+                "{}:{line}: position of '{}' is not finite",
+                path.display(),
+                row.uav
+            );
+        }
+        positions.push((row.uav, nalgebra::Point3::new(row.x, row.y, row.z)));
+    }
+    if positions.is_empty() {
+        bail!("{}: no positions", path.display());
+    }
+    Ok(positions)
+}
+
+fn probe(args: ChannelArgs) -> anyhow::Result<()> {
+    let scenario = Scenario::load(&args.scenario)?;
+    let positions = read_positions(&args.positions)?;
+    let seed = args.seed.unwrap_or(scenario.episode.seed);
+    let mut engine = radio_engine(&scenario, seed)?;
+    engine.set_fading(!args.no_fading);
+    let links = engine.probe(&positions);
+    let stdout = std::io::stdout();
+    match args.format {
+        ProbeFormat::Json => {
+            let stations: Vec<serde_json::Value> = engine
+                .stations()
+                .iter()
+                .map(|s| {
+                    serde_json::json!({
+                        "id": s.id,
+                        "kind": s.kind.to_string(),
+                        "x": s.position.x,
+                        "y": s.position.y,
+                        "z": s.position.z,
+                        "sector0_azimuth_deg": s.sector0_azimuth_deg,
+                        "downtilt_deg": s.downtilt_deg,
+                        "n_elements": s.n_elements,
+                        "tx_power_dbm": s.tx_power_dbm,
+                    })
+                })
+                .collect();
+            serde_json::to_writer_pretty(
+                stdout.lock(),
+                &serde_json::json!({ "stations": stations, "links": links }),
+            )?;
+            println!();
+        }
+        ProbeFormat::Csv => {
+            let mut writer = csv::Writer::from_writer(stdout.lock());
+            for link in &links {
+                writer.serialize(link)?;
+            }
+            writer.flush()?;
+        }
+    }
+    Ok(())
+}
+
+fn coverage(args: CoverageArgs) -> anyhow::Result<()> {
+    if !(args.altitude.is_finite() && args.altitude >= 0.0) {
+        bail!("--altitude must be a non-negative number of metres");
+    }
+    if !(args.cell.is_finite() && args.cell > 0.0)
+        || !(args.half_width.is_finite() && args.half_width > 0.0)
+    {
+        bail!("--cell and --half-width must be positive");
+    }
+    let scenario = Scenario::load(&args.scenario)?;
+    prepare_out_dir(&args.out)?;
+    let seed = args.seed.unwrap_or(scenario.episode.seed);
+    let engine = radio_engine(&scenario, seed)?;
+    let corridor = scenario.corridor()?;
+    let axis = |from: f64, to: f64| -> Vec<f64> {
+        let n = ((to - from) / args.cell).floor() as usize + 1;
+        (0..n).map(|i| from + args.cell * i as f64).collect()
+    };
+    let y_mid = corridor.start[1];
+    let xs = axis(corridor.start[0], corridor.end[0]);
+    let ys = axis(y_mid - args.half_width, y_mid + args.half_width);
+    let values: Vec<Vec<f64>> = ys
+        .iter()
+        .map(|&y| {
+            xs.iter()
+                .map(|&x| engine.best_sinr_db(nalgebra::Point3::new(x, y, args.altitude)))
+                .collect()
+        })
+        .collect();
+    let csv_path = args.out.join("coverage.csv");
+    let mut writer = csv::Writer::from_path(&csv_path)
+        .with_context(|| format!("cannot create '{}'", csv_path.display()))?;
+    writer.write_record(["x", "y", "z", "best_sinr_db"])?;
+    for (iy, &y) in ys.iter().enumerate() {
+        for (ix, &x) in xs.iter().enumerate() {
+            writer.write_record([x, y, args.altitude, values[iy][ix]].map(|v| v.to_string()))?;
+        }
+    }
+    writer.flush()?;
+    let marks: Vec<(f64, f64)> = engine
+        .stations()
+        .iter()
+        .filter(|s| s.kind == channel::StationKind::Tbs)
+        .map(|s| (s.position.x, s.position.y))
+        .collect();
+    let png = args.out.join("coverage.png");
+    skylane::plot::heat_map(
+        &png,
+        &format!(
+            "Best-station SINR at {} m altitude (red: terrestrial stations)",
+            args.altitude
+        ),
+        "SINR (dB)",
+        &skylane::plot::Grid { xs, ys, values },
+        &marks,
+    )?;
+    println!("wrote {} and {}", png.display(), csv_path.display());
+    Ok(())
+}

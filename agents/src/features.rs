@@ -1,0 +1,111 @@
+//! The normalised state vector of one UAV: the seed paper's state rows
+//! (x, y, z, v, ψ, n_R, n_H) for the ego UAV and its M1 nearest neighbours, plus the ego's
+//! radio and target speed. RL networks take it as input and the LLM experience memory
+//! measures similarity on it, so both see the same state.
+
+use crate::Observation;
+
+/// Neighbours M1 in the state by default.
+pub const DEFAULT_NEIGHBOURS: usize = 4;
+/// Features per state row (x, y, z, v, ψ, n_R, n_H).
+pub const ROW_FEATURES: usize = 7;
+/// Ego-only features after the rows: WR / C, target speed / v_max, leader gap / look-ahead.
+pub const EGO_EXTRAS: usize = 3;
+
+/// Normalisation scales, in the spirit of the paper's bounds [100, 100, 20, 20].
+const DISTANCE_SCALE_M: f64 = 100.0;
+const ALTITUDE_SCALE_M: f64 = 100.0;
+const STATION_COUNT_SCALE: f64 = 10.0;
+const LEADER_GAP_SCALE_M: f64 = 200.0;
+/// A missing neighbour is encoded as a UAV this far ahead (in distance scales).
+const ABSENT_DX: f32 = 2.0;
+
+/// Length of [`state_vector`] for `neighbours` neighbours.
+pub fn state_len(neighbours: usize) -> usize {
+    (1 + neighbours) * ROW_FEATURES + EGO_EXTRAS
+}
+
+/// The state of UAV `ego` (index into `observation.uavs`) as a flat `f32` vector.
+///
+/// The ego row is absolute where it matters (lane as a fraction of the lane count,
+/// altitude, speed); neighbour rows are relative to the ego, nearest first.
+pub fn state_vector(observation: &Observation, ego: usize, neighbours: usize) -> Vec<f32> {
+    let me = &observation.uavs[ego];
+    let v_max = observation.speed_range.1.max(1.0);
+    let lanes = f64::from((me.lane_count - 1).max(1));
+    let heading = |deg: f64| ((deg - 90.0) / 180.0) as f32;
+    let mut out = Vec::with_capacity(state_len(neighbours));
+    out.extend_from_slice(&[
+        0.0,
+        (f64::from(me.lane_index) / lanes) as f32,
+        (me.z / ALTITUDE_SCALE_M) as f32,
+        (me.speed / v_max) as f32,
+        heading(me.heading_deg),
+        (f64::from(me.radio.n_r) / STATION_COUNT_SCALE) as f32,
+        me.radio.n_h as f32,
+    ]);
+    let nearest = observation.nearest(ego, neighbours);
+    for slot in 0..neighbours {
+        match nearest.get(slot).map(|&i| &observation.uavs[i]) {
+            Some(other) => out.extend_from_slice(&[
+                ((other.x - me.x) / DISTANCE_SCALE_M) as f32,
+                (f64::from(other.lane_index - me.lane_index) / lanes) as f32,
+                ((other.z - me.z) / ALTITUDE_SCALE_M) as f32,
+                ((other.speed - me.speed) / v_max) as f32,
+                heading(other.heading_deg),
+                (f64::from(other.radio.n_r) / STATION_COUNT_SCALE) as f32,
+                other.radio.n_h as f32,
+            ]),
+            None => out.extend_from_slice(&[ABSENT_DX, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        }
+    }
+    let capacity = observation.haps.capacity_mbps.max(1e-9);
+    out.extend_from_slice(&[
+        (me.radio.wr_mbps / capacity) as f32,
+        (me.target_speed / v_max) as f32,
+        (me.leader_gap_m.unwrap_or(LEADER_GAP_SCALE_M) / LEADER_GAP_SCALE_M).min(1.0) as f32,
+    ]);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::UavObservation;
+
+    fn uav(key: u32, x: f64, lane: i32) -> UavObservation {
+        UavObservation {
+            key,
+            id: format!("uav{key}"),
+            x,
+            y: 0.0,
+            z: 50.0 + 25.0 * f64::from(lane),
+            speed: 10.0,
+            heading_deg: 90.0,
+            lane_index: lane,
+            lane_count: 5,
+            leader_gap_m: None,
+            leader_speed: None,
+            target_speed: 10.0,
+            radio: Default::default(),
+        }
+    }
+
+    #[test]
+    fn vector_has_fixed_length_and_pads_missing_neighbours() {
+        let obs = Observation {
+            speed_range: (5.0, 20.0),
+            uavs: vec![uav(0, 0.0, 2), uav(1, 50.0, 3)],
+            ..Default::default()
+        };
+        let v = state_vector(&obs, 0, DEFAULT_NEIGHBOURS);
+        assert_eq!(v.len(), state_len(DEFAULT_NEIGHBOURS));
+        // Ego: lane 2 of 0..=4 is 0.5; altitude 100 m is 1.0; speed 10/20.
+        assert_eq!(&v[1..4], &[0.5, 1.0, 0.5]);
+        // First neighbour 50 m ahead, one lane up.
+        assert_eq!(v[ROW_FEATURES], 0.5);
+        assert_eq!(v[ROW_FEATURES + 1], 0.25);
+        // The remaining three neighbour rows are absent.
+        assert_eq!(v[2 * ROW_FEATURES], ABSENT_DX);
+    }
+}

@@ -1,0 +1,108 @@
+//! What a policy sees each decision step.
+
+use channel::StationKind;
+
+/// Radio state of one UAV from the previous step's association.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RadioObservation {
+    /// Serving station id, if the UAV is connected.
+    pub serving: Option<usize>,
+    /// Kind of the serving station.
+    pub serving_kind: Option<StationKind>,
+    /// Current weighted rate WR (Mbps), seed paper eq. 12.
+    pub wr_mbps: f64,
+    /// Current rate (Mbps).
+    pub rate_mbps: f64,
+    /// Candidate terrestrial stations meeting the target rate (n_R).
+    pub n_r: u32,
+    /// 1 while the HAPS is available and meets the target rate (n_H).
+    pub n_h: u32,
+    /// Whether the meta-controller has offloaded this UAV from the HAPS.
+    pub offloaded: bool,
+    /// Empirical handover probability so far (xi).
+    pub xi: f64,
+}
+
+/// One controlled UAV.
+#[derive(Clone, Debug, PartialEq)]
+pub struct UavObservation {
+    /// Stable index of the UAV within the episode.
+    pub key: u32,
+    /// SUMO vehicle id.
+    pub id: String,
+    /// Longitudinal position (m).
+    pub x: f64,
+    /// Lateral position (m).
+    pub y: f64,
+    /// Altitude (m), from the lane's altitude.
+    pub z: f64,
+    /// Speed (m/s).
+    pub speed: f64,
+    /// Heading (degrees clockwise from north, SUMO's convention).
+    pub heading_deg: f64,
+    /// Lane index; 0 is the rightmost (lowest) lane.
+    pub lane_index: i32,
+    /// Lanes on the UAV's edge.
+    pub lane_count: i32,
+    /// Gap to the vehicle ahead in the same lane (m), if one is within look-ahead.
+    pub leader_gap_m: Option<f64>,
+    /// Speed of that vehicle (m/s), when it is a controlled UAV.
+    pub leader_speed: Option<f64>,
+    /// Current target speed (m/s) that FASTER/SLOWER move between levels.
+    pub target_speed: f64,
+    /// Radio state.
+    pub radio: RadioObservation,
+}
+
+/// HAPS state visible to the meta-controller.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct HapsObservation {
+    /// Sum of the rates of attached UAVs B_t (Mbps).
+    pub load_mbps: f64,
+    /// Capacity C (Mbps).
+    pub capacity_mbps: f64,
+    /// B_t > C.
+    pub saturated: bool,
+    /// Keys of UAVs attached to the HAPS.
+    pub attached: Vec<u32>,
+}
+
+/// Everything a policy sees at one decision step.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Observation {
+    /// Episode index.
+    pub episode: u64,
+    /// Decision step within the episode.
+    pub step: u32,
+    /// SUMO time (s).
+    pub sim_time: f64,
+    /// Length of a decision step (s).
+    pub decision_interval_s: f64,
+    /// Target speed levels (m/s), ascending.
+    pub speed_levels: Vec<f64>,
+    /// Allowed speed range (m/s).
+    pub speed_range: (f64, f64),
+    /// Every controlled UAV, ordered by key.
+    pub uavs: Vec<UavObservation>,
+    /// HAPS state.
+    pub haps: HapsObservation,
+}
+
+impl Observation {
+    /// Indices of the `m` UAVs nearest to UAV `ego` in 3D, nearest first.
+    pub fn nearest(&self, ego: usize, m: usize) -> Vec<usize> {
+        let me = &self.uavs[ego];
+        let mut others: Vec<(f64, usize)> = self
+            .uavs
+            .iter()
+            .enumerate()
+            .filter(|&(i, _)| i != ego)
+            .map(|(i, u)| {
+                let d2 = (u.x - me.x).powi(2) + (u.y - me.y).powi(2) + (u.z - me.z).powi(2);
+                (d2, i)
+            })
+            .collect();
+        others.sort_by(|a, b| a.0.total_cmp(&b.0));
+        others.into_iter().take(m).map(|(_, i)| i).collect()
+    }
+}

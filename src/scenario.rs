@@ -1,0 +1,408 @@
+//! Scenario files: `scenario.toml` with SUMO inputs, episode settings, motion geometry
+//! and the channel and agent sections. Relative paths resolve against the scenario
+//! file's directory, so a copied scenario directory just works.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use serde::{Deserialize, Serialize};
+
+/// Name of the scenario file looked up when `--scenario` names a directory.
+pub const SCENARIO_FILE: &str = "scenario.toml";
+
+/// What SUMO does when two vehicles collide (`--collision.action`). Only the actions that
+/// keep every collision visible exactly once are offered.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CollisionAction {
+    /// SUMO removes both vehicles on the step of the collision.
+    Remove,
+    /// SUMO only warns (and keeps reporting the same event); skylane removes the pair.
+    Warn,
+}
+
+impl CollisionAction {
+    /// The value SUMO expects.
+    pub fn as_sumo(self) -> &'static str {
+        match self {
+            CollisionAction::Remove => "remove",
+            CollisionAction::Warn => "warn",
+        }
+    }
+}
+
+/// When a collision ends the episode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EndOnCollision {
+    /// The first collision ends the episode.
+    Any,
+    /// The episode ends once every UAV has collided.
+    All,
+    /// Collisions never end the episode.
+    Never,
+}
+
+/// `[sumo]`: inputs and SUMO options.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SumoSection {
+    /// The `.sumocfg` (network and default demand).
+    pub config: PathBuf,
+    /// Demand `.rou.xml`; replaces the config's route files when set.
+    pub demand: Option<PathBuf>,
+    /// SUMO's step length (s).
+    pub step_length_s: f64,
+    /// Time between two decisions (s); SUMO runs `decision_interval_s / step_length_s`
+    /// sub-steps per decision.
+    pub decision_interval_s: f64,
+    /// vType id of the vehicles skylane controls.
+    pub uav_type: String,
+    /// SUMO's `--collision.action`, always passed explicitly.
+    pub collision_action: CollisionAction,
+    /// SUMO's `--collision.mingap-factor`; 0 counts only physical overlap as a collision.
+    pub collision_mingap_factor: f64,
+    /// How far ahead the leader gap is looked for (m).
+    pub leader_lookahead_m: f64,
+    /// Further SUMO command-line options, appended as given.
+    pub extra_args: Vec<String>,
+}
+
+impl Default for SumoSection {
+    fn default() -> Self {
+        Self {
+            config: PathBuf::from("aerial-highway.sumocfg"),
+            demand: None,
+            step_length_s: 0.1,
+            decision_interval_s: 1.0,
+            uav_type: "uav".into(),
+            collision_action: CollisionAction::Remove,
+            collision_mingap_factor: 0.0,
+            leader_lookahead_m: 200.0,
+            extra_args: Vec::new(),
+        }
+    }
+}
+
+/// `[episode]`: length, seed and termination.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EpisodeSection {
+    /// Decision steps per episode (30 in the seed paper).
+    pub steps: u32,
+    /// Base seed; episode `e` runs SUMO and the policy with `seed + e`.
+    pub seed: u64,
+    /// When a collision ends the episode.
+    pub end_on_collision: EndOnCollision,
+}
+
+impl Default for EpisodeSection {
+    fn default() -> Self {
+        Self {
+            steps: 30,
+            seed: 42,
+            end_on_collision: EndOnCollision::Any,
+        }
+    }
+}
+
+/// `[motion]`: speeds and the 3D geometry of the lanes.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MotionSection {
+    /// Speed range [v_min, v_max] (m/s) that normalises the transport reward.
+    pub speed_range_mps: [f64; 2],
+    /// Target speeds that FASTER/SLOWER step between (m/s), ascending.
+    pub target_speeds_mps: Vec<f64>,
+    /// Altitude of each lane index (m); index 0 is SUMO's rightmost lane.
+    pub lane_altitudes_m: Vec<f64>,
+}
+
+impl Default for MotionSection {
+    fn default() -> Self {
+        Self {
+            speed_range_mps: [5.0, 20.0],
+            target_speeds_mps: vec![5.0, 10.0, 15.0, 20.0],
+            lane_altitudes_m: vec![50.0, 75.0, 100.0, 125.0, 150.0],
+        }
+    }
+}
+
+/// `[agents]`: parameters of the policies.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AgentsSection {
+    /// The HAPS meta-controller decides every this many decision steps (its slower
+    /// timescale); its command applies before the UAVs decide.
+    pub meta_every_steps: u32,
+    /// The time-gap rule.
+    pub rule: agents::RuleConfig,
+}
+
+impl Default for AgentsSection {
+    fn default() -> Self {
+        Self {
+            meta_every_steps: 5,
+            rule: agents::RuleConfig::default(),
+        }
+    }
+}
+
+/// A whole scenario file.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Scenario {
+    /// SUMO inputs.
+    pub sumo: SumoSection,
+    /// Episode settings.
+    pub episode: EpisodeSection,
+    /// Motion settings.
+    pub motion: MotionSection,
+    /// Radio model (seed paper §System Model).
+    pub channel: channel::ChannelConfig,
+    /// Policy parameters.
+    pub agents: AgentsSection,
+    /// Where the file was read from (not part of the file).
+    #[serde(skip)]
+    pub path: PathBuf,
+}
+
+impl Scenario {
+    /// Loads `path` (a `scenario.toml` or a directory holding one), resolves relative
+    /// paths and validates every section.
+    pub fn load(path: &Path) -> anyhow::Result<Scenario> {
+        let file = if path.is_dir() {
+            path.join(SCENARIO_FILE)
+        } else {
+            path.to_path_buf()
+        };
+        let text = std::fs::read_to_string(&file)
+            .with_context(|| format!("cannot read scenario file '{}'", file.display()))?;
+        let mut scenario: Scenario = toml::from_str(&text)
+            .map_err(|err| anyhow::anyhow!("{}", toml_error_line(&file, &text, &err)))?;
+        let base = file.parent().unwrap_or(Path::new(".")).to_path_buf();
+        scenario.sumo.config = base.join(&scenario.sumo.config);
+        scenario.sumo.demand = scenario.sumo.demand.map(|demand| base.join(demand));
+        scenario.path = file;
+        scenario.validate()?;
+        Ok(scenario)
+    }
+
+    /// Replaces the demand with a user's `.rou.xml` (`--demand`).
+    pub fn set_demand(&mut self, demand: PathBuf) {
+        self.sumo.demand = Some(demand);
+    }
+
+    /// Checks values that would otherwise fail mid-run.
+    pub fn validate(&self) -> anyhow::Result<()> {
+        let where_ = self.path.display();
+        let sumo = &self.sumo;
+        if !sumo.config.is_file() {
+            bail!(
+                "{where_}: sumo.config '{}' does not exist",
+                sumo.config.display()
+            );
+        }
+        if let Some(demand) = &sumo.demand
+            && !demand.is_file()
+        {
+            bail!(
+                "{where_}: demand file '{}' does not exist",
+                demand.display()
+            );
+        }
+        if !(sumo.step_length_s > 0.0 && sumo.step_length_s.is_finite()) {
+            bail!(
+                "{where_}: sumo.step_length_s must be positive, got {}",
+                sumo.step_length_s
+            );
+        }
+        let ratio = sumo.decision_interval_s / sumo.step_length_s;
+        if !(ratio >= 1.0 && (ratio - ratio.round()).abs() < 1e-6) {
+            bail!(
+                "{where_}: sumo.decision_interval_s ({}) must be a positive whole multiple of sumo.step_length_s ({})",
+                sumo.decision_interval_s,
+                sumo.step_length_s
+            );
+        }
+        if !(sumo.leader_lookahead_m > 0.0) {
+            bail!("{where_}: sumo.leader_lookahead_m must be positive");
+        }
+        if self.agents.meta_every_steps == 0 {
+            bail!("{where_}: agents.meta_every_steps must be at least 1");
+        }
+        if self.episode.steps == 0 {
+            bail!("{where_}: episode.steps must be at least 1");
+        }
+        let motion = &self.motion;
+        let [v_min, v_max] = motion.speed_range_mps;
+        if !(v_min >= 0.0 && v_max > v_min) {
+            bail!(
+                "{where_}: motion.speed_range_mps must be [v_min, v_max] with 0 <= v_min < v_max, got [{v_min}, {v_max}]"
+            );
+        }
+        let levels = &motion.target_speeds_mps;
+        if levels.is_empty()
+            || levels.windows(2).any(|pair| pair[0] >= pair[1])
+            || levels.iter().any(|&level| level < v_min || level > v_max)
+        {
+            bail!(
+                "{where_}: motion.target_speeds_mps must be ascending, non-empty and inside speed_range_mps, got {levels:?}"
+            );
+        }
+        if motion.lane_altitudes_m.is_empty()
+            || motion
+                .lane_altitudes_m
+                .iter()
+                .any(|z| !z.is_finite() || *z < 0.0)
+        {
+            bail!("{where_}: motion.lane_altitudes_m must list a non-negative altitude per lane");
+        }
+        self.channel
+            .validate()
+            .map_err(|err| anyhow::anyhow!("{where_}: {err}"))?;
+        Ok(())
+    }
+
+    /// Number of SUMO sub-steps per decision.
+    pub fn substeps(&self) -> u32 {
+        (self.sumo.decision_interval_s / self.sumo.step_length_s).round() as u32
+    }
+
+    /// Altitude of a lane; lanes beyond the table keep the last altitude.
+    pub fn altitude(&self, lane_index: i32) -> f64 {
+        let table = &self.motion.lane_altitudes_m;
+        table[(lane_index.max(0) as usize).min(table.len() - 1)]
+    }
+
+    /// The demand file the run uses: `--demand`, else the scenario's, else the route
+    /// files named in the SUMO config.
+    pub fn demand_files(&self) -> anyhow::Result<Vec<PathBuf>> {
+        if let Some(demand) = &self.sumo.demand {
+            return Ok(vec![demand.clone()]);
+        }
+        let config = &self.sumo.config;
+        let text = std::fs::read_to_string(config)
+            .with_context(|| format!("cannot read SUMO config '{}'", config.display()))?;
+        let doc = roxmltree::Document::parse(&text).map_err(|err| {
+            anyhow::anyhow!("SUMO config '{}' is not valid XML: {err}", config.display())
+        })?;
+        let base = config.parent().unwrap_or(Path::new("."));
+        Ok(doc
+            .descendants()
+            .filter(|node| node.has_tag_name("route-files"))
+            .filter_map(|node| node.attribute("value"))
+            .flat_map(|value| value.split(',').map(|part| base.join(part.trim())))
+            .collect())
+    }
+
+    /// The network file named by the SUMO config.
+    pub fn net_file(&self) -> anyhow::Result<PathBuf> {
+        let config = &self.sumo.config;
+        let doc_text = std::fs::read_to_string(config)
+            .with_context(|| format!("cannot read SUMO config '{}'", config.display()))?;
+        let doc = roxmltree::Document::parse(&doc_text).map_err(|err| {
+            anyhow::anyhow!("SUMO config '{}' is not valid XML: {err}", config.display())
+        })?;
+        let value = doc
+            .descendants()
+            .find(|node| node.has_tag_name("net-file"))
+            .and_then(|node| node.attribute("value"))
+            .with_context(|| format!("SUMO config '{}' names no net-file", config.display()))?;
+        Ok(config.parent().unwrap_or(Path::new(".")).join(value))
+    }
+
+    /// The corridor the stations are laid along: the x extent of the network's lanes at
+    /// the middle of their y extent, read from the `.net.xml`, so no SUMO is needed.
+    pub fn corridor(&self) -> anyhow::Result<channel::Corridor> {
+        let net = self.net_file()?;
+        let text = std::fs::read_to_string(&net)
+            .with_context(|| format!("cannot read network '{}'", net.display()))?;
+        let doc = roxmltree::Document::parse(&text).map_err(|err| {
+            anyhow::anyhow!("network '{}' is not valid XML: {err}", net.display())
+        })?;
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for shape in doc
+            .descendants()
+            .filter(|node| node.has_tag_name("lane"))
+            .filter_map(|node| node.attribute("shape"))
+        {
+            for point in shape.split_whitespace() {
+                let mut xy = point.split(',').map(|v| v.parse::<f64>());
+                if let (Some(Ok(x)), Some(Ok(y))) = (xy.next(), xy.next()) {
+                    lo = [lo[0].min(x), lo[1].min(y)];
+                    hi = [hi[0].max(x), hi[1].max(y)];
+                }
+            }
+        }
+        if !(lo[0].is_finite() && hi[0] > lo[0]) {
+            bail!(
+                "network '{}' has no lanes with a usable shape",
+                net.display()
+            );
+        }
+        let y_mid = 0.5 * (lo[1] + hi[1]);
+        Ok(channel::Corridor {
+            start: [lo[0], y_mid],
+            end: [hi[0], y_mid],
+        })
+    }
+
+    /// SUMO arguments for an episode with this seed.
+    pub fn sumo_args(&self, seed: u64) -> Vec<String> {
+        let sumo = &self.sumo;
+        let mut args = vec![
+            "-c".to_string(),
+            sumo.config.display().to_string(),
+            "--step-length".into(),
+            sumo.step_length_s.to_string(),
+            "--seed".into(),
+            seed.to_string(),
+            "--collision.action".into(),
+            sumo.collision_action.as_sumo().into(),
+            "--collision.mingap-factor".into(),
+            sumo.collision_mingap_factor.to_string(),
+            "--no-step-log".into(),
+            "true".into(),
+        ];
+        if let Some(demand) = &sumo.demand {
+            args.push("--route-files".into());
+            args.push(demand.display().to_string());
+        }
+        args.extend(sumo.extra_args.iter().cloned());
+        args
+    }
+}
+
+/// One line naming file, line and column for a TOML parse or type error.
+fn toml_error_line(file: &Path, text: &str, err: &toml::de::Error) -> String {
+    let message = err.message().trim().replace('\n', " ");
+    match err.span() {
+        Some(span) => {
+            let before = &text[..span.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+            format!("{}:{line}:{column}: {message}", file.display())
+        }
+        None => format!("{}: {message}", file.display()),
+    }
+}
+
+/// Counts the vehicles, flows and trips of vType `uav_type` in the demand files, so a
+/// demand without UAVs fails before SUMO starts.
+pub fn count_uav_demand(files: &[PathBuf], uav_type: &str) -> anyhow::Result<usize> {
+    let mut count = 0;
+    for file in files {
+        let text = std::fs::read_to_string(file)
+            .with_context(|| format!("cannot read demand file '{}'", file.display()))?;
+        let doc = roxmltree::Document::parse(&text).map_err(|err| {
+            anyhow::anyhow!("demand file '{}' is not valid XML: {err}", file.display())
+        })?;
+        count += doc
+            .descendants()
+            .filter(|node| matches!(node.tag_name().name(), "vehicle" | "flow" | "trip"))
+            .filter(|node| node.attribute("type") == Some(uav_type))
+            .count();
+    }
+    Ok(count)
+}

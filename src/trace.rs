@@ -1,0 +1,187 @@
+//! CSV traces written during a run. Every row is flushed at the end of its step, so a
+//! killed run leaves only complete rows.
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use serde::Serialize;
+
+/// One UAV over one decision step (`steps.csv`): state after the step, the action that
+/// led there, and the radio and rewards of the step.
+#[derive(Debug, Serialize)]
+pub struct StepRow<'a> {
+    /// Episode index.
+    pub episode: u64,
+    /// Decision step within the episode.
+    pub step: u32,
+    /// SUMO time at the end of the step (s).
+    pub sim_time: f64,
+    /// SUMO vehicle id.
+    pub uav: &'a str,
+    /// Position x (m).
+    pub x: f64,
+    /// Position y (m).
+    pub y: f64,
+    /// Altitude (m).
+    pub z: f64,
+    /// Lane index.
+    pub lane: i32,
+    /// Speed (m/s).
+    pub speed: f64,
+    /// Target speed after the action (m/s).
+    pub target_speed: f64,
+    /// Transport action.
+    pub action: &'a str,
+    /// Telecom action.
+    pub telecom: &'a str,
+    /// The transport action could not take effect (lane change at the outermost lane,
+    /// FASTER at the top level, SLOWER at the bottom).
+    pub invalid: bool,
+    /// The UAV collided during the step (and was removed).
+    pub collided: bool,
+    /// Serving station id, empty in outage.
+    pub serving: Option<usize>,
+    /// Kind of the serving station.
+    pub serving_kind: &'a str,
+    /// SINR (dB) on the serving link.
+    pub sinr_db: f64,
+    /// Rate (Mbps).
+    pub rate_mbps: f64,
+    /// Weighted rate WR (Mbps), seed paper eq. 12.
+    pub wr_mbps: f64,
+    /// Handover this step: none, horizontal or vertical.
+    pub handover: &'a str,
+    /// Transport reward, eq. 14.
+    pub r_tran: f64,
+    /// Telecom reward, eq. 15.
+    pub r_tele: f64,
+}
+
+/// The HAPS over one decision step (`haps.csv`).
+#[derive(Debug, Serialize)]
+pub struct HapsRow<'a> {
+    /// Episode index.
+    pub episode: u64,
+    /// Decision step.
+    pub step: u32,
+    /// SUMO time at the end of the step (s).
+    pub sim_time: f64,
+    /// Load B_t (Mbps).
+    pub load_mbps: f64,
+    /// Capacity C (Mbps).
+    pub capacity_mbps: f64,
+    /// B_t > C.
+    pub saturated: bool,
+    /// UAVs attached to the HAPS.
+    pub attached: usize,
+    /// Meta action applied this step.
+    pub meta_action: &'a str,
+    /// Handovers the meta action enforced.
+    pub enforced_handovers: u32,
+    /// HAPS reward, eq. 13.
+    pub r_meta: f64,
+}
+
+/// One episode (`episodes.csv`).
+#[derive(Clone, Debug, Serialize)]
+pub struct EpisodeRow {
+    /// Episode index.
+    pub episode: u64,
+    /// Seed of SUMO and the policy for this episode.
+    pub seed: u64,
+    /// Policy name.
+    pub policy: String,
+    /// UAVs that took part.
+    pub uavs: usize,
+    /// Decision steps run.
+    pub steps: u32,
+    /// Why the episode ended: step_limit, collision, all_collided or no_uavs.
+    pub end_reason: &'static str,
+    /// Sum over steps of the mean over UAVs of r_tran + r_tele.
+    pub total_reward: f64,
+    /// Same sum for r_tran alone.
+    pub transport_reward: f64,
+    /// Same sum for r_tele alone.
+    pub telecom_reward: f64,
+    /// Sum of r_meta over steps.
+    pub meta_return: f64,
+    /// Mean speed over all UAV-steps (m/s).
+    pub mean_speed: f64,
+    /// Collision events.
+    pub collisions: usize,
+    /// UAVs that collided.
+    pub collided_uavs: usize,
+    /// collided_uavs / uavs.
+    pub collision_rate: f64,
+    /// Lane changes carried out.
+    pub lane_changes: u32,
+    /// Actions that could not take effect.
+    pub invalid_actions: u32,
+    /// Handovers between two terrestrial stations.
+    pub horizontal_handovers: u32,
+    /// Handovers between a terrestrial station and the HAPS.
+    pub vertical_handovers: u32,
+    /// Time to (re)start SUMO for the episode (s).
+    pub reset_s: f64,
+    /// Wall time of the episode, reset included (s).
+    pub wall_s: f64,
+}
+
+/// The three CSV files of a run directory.
+pub struct Traces {
+    steps: csv::Writer<File>,
+    haps: csv::Writer<File>,
+    episodes: csv::Writer<File>,
+}
+
+/// Creates `dir` if needed and checks that it can be written, with a one-line error.
+pub fn prepare_out_dir(dir: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create output directory '{}'", dir.display()))?;
+    let probe = dir.join(".skylane-write-test");
+    std::fs::write(&probe, b"")
+        .with_context(|| format!("output directory '{}' is not writable", dir.display()))?;
+    let _ = std::fs::remove_file(probe);
+    Ok(())
+}
+
+fn create(dir: &Path, name: &str) -> anyhow::Result<csv::Writer<File>> {
+    let path: PathBuf = dir.join(name);
+    csv::Writer::from_path(&path).with_context(|| format!("cannot create '{}'", path.display()))
+}
+
+impl Traces {
+    /// Opens `steps.csv`, `haps.csv` and `episodes.csv` in `dir`, replacing old ones.
+    pub fn create(dir: &Path) -> anyhow::Result<Traces> {
+        Ok(Traces {
+            steps: create(dir, "steps.csv")?,
+            haps: create(dir, "haps.csv")?,
+            episodes: create(dir, "episodes.csv")?,
+        })
+    }
+
+    /// Queues one UAV row.
+    pub fn step(&mut self, row: &StepRow<'_>) -> anyhow::Result<()> {
+        self.steps.serialize(row).context("cannot write steps.csv")
+    }
+
+    /// Queues one HAPS row.
+    pub fn haps(&mut self, row: &HapsRow<'_>) -> anyhow::Result<()> {
+        self.haps.serialize(row).context("cannot write haps.csv")
+    }
+
+    /// Writes and flushes one episode row.
+    pub fn episode(&mut self, row: &EpisodeRow) -> anyhow::Result<()> {
+        self.episodes
+            .serialize(row)
+            .context("cannot write episodes.csv")?;
+        self.episodes.flush().context("cannot write episodes.csv")
+    }
+
+    /// Flushes the rows of the step just finished.
+    pub fn end_step(&mut self) -> anyhow::Result<()> {
+        self.steps.flush().context("cannot write steps.csv")?;
+        self.haps.flush().context("cannot write haps.csv")
+    }
+}

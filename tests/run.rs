@@ -1,0 +1,268 @@
+//! End-to-end runs on the real SUMO scenario.
+
+mod common;
+
+use common::*;
+
+#[test]
+fn rule_run_writes_complete_consistent_traces() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let stdout = ok(&skylane(&[
+        "run",
+        "--policy",
+        "rule",
+        "--episodes",
+        "2",
+        "--seed",
+        "7",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(
+        stdout.contains("mean speed"),
+        "summary table missing: {stdout}"
+    );
+
+    let (header, episodes) = read_csv(&out.join("episodes.csv"));
+    assert_eq!(episodes.len(), 2);
+    let seeds: Vec<&str> = episodes
+        .iter()
+        .map(|r| &r[column(&header, "seed")])
+        .collect();
+    assert_eq!(seeds, ["7", "8"]);
+    let steps_col = column(&header, "steps");
+    let total_steps: usize = episodes
+        .iter()
+        .map(|r| r[steps_col].parse::<usize>().unwrap())
+        .sum();
+    for row in &episodes {
+        assert_eq!(&row[column(&header, "uavs")], "5");
+        let steps: u32 = row[steps_col].parse().unwrap();
+        assert!((1..=30).contains(&steps));
+    }
+
+    let (step_header, steps) = read_csv(&out.join("steps.csv"));
+    for name in [
+        "episode",
+        "step",
+        "sim_time",
+        "uav",
+        "x",
+        "y",
+        "z",
+        "lane",
+        "speed",
+        "action",
+        "invalid",
+        "collided",
+        "serving",
+        "serving_kind",
+        "sinr_db",
+        "rate_mbps",
+        "wr_mbps",
+        "telecom",
+        "handover",
+        "r_tran",
+        "r_tele",
+    ] {
+        column(&step_header, name);
+    }
+    assert!(steps.len() >= total_steps, "at least one row per step");
+    // Altitude follows the lane table of scenario.toml.
+    let altitudes = [50.0, 75.0, 100.0, 125.0, 150.0];
+    for row in &steps {
+        let lane: usize = row[column(&step_header, "lane")].parse().unwrap();
+        let z: f64 = row[column(&step_header, "z")].parse().unwrap();
+        assert_eq!(z, altitudes[lane]);
+    }
+    let (_, haps) = read_csv(&out.join("haps.csv"));
+    assert_eq!(haps.len(), total_steps, "one HAPS row per step");
+
+    let run: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(run["seed"], 7);
+    assert_eq!(run["policy"], "rule");
+    assert!(run["git_commit"].is_string());
+    assert_eq!(run["scenario"]["episode"]["steps"], 30);
+}
+
+#[test]
+fn sumo_reference_does_not_collide_and_random_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = scenario_copy(
+        dir.path(),
+        &[
+            (
+                "demand = \"uavs-5.rou.xml\"",
+                "demand = \"uavs-40.rou.xml\"",
+            ),
+            ("end_on_collision = \"any\"", "end_on_collision = \"never\""),
+        ],
+    );
+    let scenario = scenario.to_str().unwrap();
+    let collisions_of = |policy: &str| -> (usize, usize) {
+        let out = dir.path().join(policy);
+        ok(&skylane(&[
+            "run",
+            "--scenario",
+            scenario,
+            "--policy",
+            policy,
+            "--episodes",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ]));
+        let (header, rows) = read_csv(&out.join("episodes.csv"));
+        let (step_header, steps) = read_csv(&out.join("steps.csv"));
+        let collided_col = column(&step_header, "collided");
+        let collided = steps.iter().filter(|r| &r[collided_col] == "true").count();
+        (
+            rows[0][column(&header, "collided_uavs")].parse().unwrap(),
+            collided,
+        )
+    };
+    assert_eq!(
+        collisions_of("sumo"),
+        (0, 0),
+        "SUMO's own models keep their distance"
+    );
+    let (collided, rows_flagged) = collisions_of("random");
+    assert!(
+        collided > 0,
+        "random driving without safety checks collides at 40 UAVs"
+    );
+    assert_eq!(
+        collided, rows_flagged,
+        "each collided UAV is flagged in exactly one row"
+    );
+}
+
+#[test]
+fn collisions_match_sumo_collision_output_exactly_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let xml = dir.path().join("collisions.xml");
+    for action in ["remove", "warn"] {
+        let extra = format!(
+            "[sumo]\nextra_args = [\"--collision-output\", \"{}\"]",
+            xml.display()
+        );
+        let scenario = scenario_copy(
+            dir.path(),
+            &[
+                (
+                    "demand = \"uavs-5.rou.xml\"",
+                    "demand = \"uavs-40.rou.xml\"",
+                ),
+                ("end_on_collision = \"any\"", "end_on_collision = \"never\""),
+                (
+                    "collision_action = \"remove\"",
+                    &format!("collision_action = \"{action}\""),
+                ),
+                ("[sumo]", &extra),
+            ],
+        );
+        let out = dir.path().join(format!("out-{action}"));
+        ok(&skylane(&[
+            "run",
+            "--scenario",
+            scenario.to_str().unwrap(),
+            "--policy",
+            "random",
+            "--episodes",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ]));
+        let (header, rows) = read_csv(&out.join("episodes.csv"));
+        let counted: usize = rows[0][column(&header, "collisions")].parse().unwrap();
+        let text = std::fs::read_to_string(&xml).unwrap();
+        let doc = roxmltree::Document::parse(&text).unwrap();
+        let pairs: std::collections::HashSet<(String, String)> = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("collision"))
+            .map(|n| {
+                (
+                    n.attribute("collider").unwrap().into(),
+                    n.attribute("victim").unwrap().into(),
+                )
+            })
+            .collect();
+        assert!(counted > 0, "{action}: the scenario produces collisions");
+        assert_eq!(
+            counted,
+            pairs.len(),
+            "{action}: one count per distinct SUMO collision"
+        );
+    }
+}
+
+#[test]
+fn demand_flag_and_copied_scenario_directory_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = scenario_copy(dir.path(), &[]);
+    let demand = scenario.join("uavs-10.rou.xml");
+    let out = dir.path().join("out");
+    ok(&skylane(&[
+        "run",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--demand",
+        demand.to_str().unwrap(),
+        "--policy",
+        "sumo",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    let (header, rows) = read_csv(&out.join("episodes.csv"));
+    assert_eq!(&rows[0][column(&header, "uavs")], "10");
+    assert_eq!(&rows[0][column(&header, "steps")], "30");
+}
+
+#[test]
+fn a_killed_run_leaves_only_complete_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let scenario = scenario_copy(
+        dir.path(),
+        &[(
+            "demand = \"uavs-5.rou.xml\"",
+            "demand = \"uavs-40.rou.xml\"",
+        )],
+    );
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_skylane"))
+        .args([
+            "run",
+            "--scenario",
+            scenario.to_str().unwrap(),
+            "--policy",
+            "rule",
+            "--episodes",
+            "100000",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Wait until some steps are written, then kill without warning.
+    let steps = out.join("steps.csv");
+    for _ in 0..200 {
+        std::thread::sleep(std::time::Duration::from_millis(25));
+        if std::fs::metadata(&steps)
+            .map(|m| m.len() > 20_000)
+            .unwrap_or(false)
+        {
+            break;
+        }
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let text = std::fs::read_to_string(&steps).unwrap();
+    assert!(text.ends_with('\n'), "last row is complete");
+    let (header, rows) = read_csv(&steps);
+    assert!(!rows.is_empty());
+    assert!(rows.iter().all(|r| r.len() == header.len()));
+}
