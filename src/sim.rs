@@ -148,6 +148,7 @@ impl<'a> EpisodeRunner<'a> {
         let mut speed_sum = 0.0;
         let mut speed_count = 0usize;
 
+        let mut sim_time = self.sim.time()?;
         // Initial association so the first observation carries radio state.
         self.read(&tracked, lookahead, &mut ids, &mut states)?;
         self.attach_states(&mut tracked, &slot_of, &states);
@@ -163,7 +164,8 @@ impl<'a> EpisodeRunner<'a> {
                 row.end_reason = "no_uavs";
                 break;
             }
-            let observation = self.observe(episode, step, &tracked, &alive, &slot_of, &haps)?;
+            let observation =
+                self.observe(episode, step, sim_time, &tracked, &alive, &slot_of, &haps)?;
             let command = if step % scenario.agents.meta_every_steps == 0 {
                 policy.meta_decide(&observation)?
             } else {
@@ -198,7 +200,7 @@ impl<'a> EpisodeRunner<'a> {
                 &mut collided_now,
                 &mut collisions,
             )?;
-            let sim_time = self.sim.time()?;
+            sim_time = self.sim.time()?;
 
             // Post-step state of the UAVs still flying.
             self.read(&tracked, lookahead, &mut ids, &mut states)?;
@@ -354,6 +356,7 @@ impl<'a> EpisodeRunner<'a> {
                 .step(events)
                 .map_err(|err| sumo_context(err, self.scenario))?;
         }
+        self.sim.refresh_vehicles(events)?;
         Ok(())
     }
 
@@ -489,10 +492,12 @@ impl<'a> EpisodeRunner<'a> {
         self.radio.step(&inputs, command)
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn observe(
         &self,
         episode: u64,
         step: u32,
+        sim_time: f64,
         tracked: &[Tracked],
         alive: &[usize],
         slot_of: &HashMap<String, usize>,
@@ -542,7 +547,7 @@ impl<'a> EpisodeRunner<'a> {
         Ok(Observation {
             episode,
             step,
-            sim_time: self.sim.time()?,
+            sim_time,
             decision_interval_s: scenario.sumo.decision_interval_s,
             speed_levels: levels.clone(),
             speed_range: (

@@ -95,14 +95,16 @@ pub struct Collision {
     pub position_m: f64,
 }
 
-/// What happened during one SUMO sub-step.
+/// What happened since the events were last cleared: collisions from every
+/// [`TrafficSim::step`], vehicle arrivals and departures from
+/// [`TrafficSim::refresh_vehicles`].
 #[derive(Clone, Debug, Default)]
 pub struct StepEvents {
-    /// Vehicles inserted during the step.
+    /// Vehicles that entered the network.
     pub departed: Vec<String>,
-    /// Vehicles that left the network during the step (collision removals included).
+    /// Vehicles that left the network (collision removals included).
     pub arrived: Vec<String>,
-    /// Collisions reported for the step.
+    /// Collisions, as SUMO reported them on each step.
     pub collisions: Vec<Collision>,
 }
 
@@ -121,8 +123,12 @@ pub trait TrafficSim {
     fn backend(&self) -> Backend;
     /// Starts SUMO with these arguments (no binary name), or reloads it when running.
     fn start(&mut self, args: &[String]) -> Result<(), SimError>;
-    /// Advances one SUMO step and appends what happened to `events`.
+    /// Advances one SUMO step and appends its collisions to `events` (SUMO reports a
+    /// collision only on the step it happens, so every step must be read).
     fn step(&mut self, events: &mut StepEvents) -> Result<(), SimError>;
+    /// Appends the vehicles that entered or left the network since the last call (one
+    /// `getIDList` per decision instead of two list reads per SUMO step).
+    fn refresh_vehicles(&mut self, events: &mut StepEvents) -> Result<(), SimError>;
     /// Simulation time (s).
     fn time(&self) -> Result<f64, SimError>;
     /// Declares a vehicle whose state [`TrafficSim::read_states`] will be asked for.

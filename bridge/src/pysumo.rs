@@ -2,7 +2,7 @@
 //! `simulation.step`, ...) so one [`PyApi`] of cached bound methods serves both; what
 //! differs is how SUMO is started and how per-step state is read.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use pyo3::prelude::*;
@@ -51,8 +51,7 @@ fn import<'py>(py: Python<'py>, module: &str) -> Result<Bound<'py, PyModule>, Si
 struct PyApi {
     simulation_step: Py<PyAny>,
     simulation_time: Py<PyAny>,
-    departed: Py<PyAny>,
-    arrived: Py<PyAny>,
+    vehicle_ids: Py<PyAny>,
     collisions: Py<PyAny>,
     net_boundary: Py<PyAny>,
     position: Py<PyAny>,
@@ -83,8 +82,7 @@ impl PyApi {
         Ok(Self {
             simulation_step: get(root, "simulationStep")?,
             simulation_time: get(&simulation, "getTime")?,
-            departed: get(&simulation, "getDepartedIDList")?,
-            arrived: get(&simulation, "getArrivedIDList")?,
+            vehicle_ids: get(&vehicle, "getIDList")?,
             collisions: get(&simulation, "getCollisions")?,
             net_boundary: get(&simulation, "getNetBoundary")?,
             position: get(&vehicle, "getPosition")?,
@@ -137,6 +135,9 @@ struct Session {
     api: Option<PyApi>,
     strategy: ReadStrategy,
     lane_counts: HashMap<String, i32>,
+    /// Vehicles in the network at the last refresh.
+    known: HashSet<String>,
+    current: Vec<String>,
 }
 
 impl Session {
@@ -145,7 +146,35 @@ impl Session {
             api: None,
             strategy,
             lane_counts: HashMap::new(),
+            known: HashSet::new(),
+            current: Vec::new(),
         }
+    }
+
+    /// Forgets per-run caches; called whenever SUMO (re)starts.
+    fn restarted(&mut self) {
+        self.lane_counts.clear();
+        self.known.clear();
+    }
+
+    fn refresh_vehicles(&mut self, events: &mut StepEvents) -> Result<(), SimError> {
+        let mut current = std::mem::take(&mut self.current);
+        current.clear();
+        self.call(|py, api| extend_strings(api.vehicle_ids.call0(py)?.bind(py), &mut current))?;
+        let now: HashSet<&String> = current.iter().collect();
+        events
+            .arrived
+            .extend(self.known.iter().filter(|id| !now.contains(id)).cloned());
+        events.departed.extend(
+            current
+                .iter()
+                .filter(|id| !self.known.contains(*id))
+                .cloned(),
+        );
+        self.known.clear();
+        self.known.extend(current.iter().cloned());
+        self.current = current;
+        Ok(())
     }
 
     fn api(&self) -> Result<&PyApi, SimError> {
@@ -163,8 +192,6 @@ impl Session {
     fn step(&self, events: &mut StepEvents) -> Result<(), SimError> {
         self.call(|py, api| {
             api.simulation_step.call0(py)?;
-            extend_strings(api.departed.call0(py)?.bind(py), &mut events.departed)?;
-            extend_strings(api.arrived.call0(py)?.bind(py), &mut events.arrived)?;
             let collisions = api.collisions.call0(py)?;
             for item in collisions.bind(py).try_iter()? {
                 let item = item?;
@@ -269,6 +296,9 @@ macro_rules! delegate_common {
     () => {
         fn step(&mut self, events: &mut StepEvents) -> Result<(), SimError> {
             self.session.step(events)
+        }
+        fn refresh_vehicles(&mut self, events: &mut StepEvents) -> Result<(), SimError> {
+            self.session.refresh_vehicles(events)
         }
         fn time(&self) -> Result<f64, SimError> {
             self.session
@@ -402,7 +432,7 @@ impl TrafficSim for LibsumoSim {
                 return Err(err);
             }
         }
-        self.session.lane_counts.clear();
+        self.session.restarted();
         Ok(())
     }
 
@@ -485,7 +515,7 @@ impl TrafficSim for TraciSim {
             self.connection = Some(connection.unbind());
             Ok(())
         });
-        self.session.lane_counts.clear();
+        self.session.restarted();
         result.map_err(|err| {
             let err = Python::attach(|py| sumo_error(py, err));
             self.close();

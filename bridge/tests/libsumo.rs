@@ -35,6 +35,7 @@ fn libsumo_backend_end_to_end() {
     sim.start(&scenario_args(&[])).unwrap();
     let mut events = StepEvents::default();
     sim.step(&mut events).unwrap();
+    sim.refresh_vehicles(&mut events).unwrap();
     assert_eq!(events.departed.len(), 10, "all ten UAVs depart at t=0");
     assert_eq!(sim.vehicle_type(&events.departed[0]).unwrap(), "uav");
     assert_eq!(sim.lane_count("corridor_0").unwrap(), 5);

@@ -29,6 +29,7 @@ fn drive(sim: &mut dyn TrafficSim) -> Vec<VehicleState> {
     sim.start(&args()).unwrap();
     let mut events = StepEvents::default();
     sim.step(&mut events).unwrap();
+    sim.refresh_vehicles(&mut events).unwrap();
     let ids = events.departed.clone();
     for id in &ids {
         sim.track(id, 150.0).unwrap();
