@@ -193,6 +193,10 @@ fn run(args: RunArgs) -> anyhow::Result<()> {
     };
     let mut radio = radio_engine(&scenario, scenario.episode.seed)?;
 
+    // Starting SUMO once up front rejects a bad config before any trace file exists and
+    // tells run.json which SUMO ran.
+    sim.start(&scenario.sumo_args(scenario.episode.seed))
+        .map_err(|err| skylane::sim::sumo_context(err, &scenario))?;
     write_run_json(&args.out, &scenario, policy.name(), &*sim)?;
     let mut traces = Traces::create(&args.out)?;
     let bar = ProgressBar::new(args.episodes).with_style(
@@ -226,6 +230,7 @@ fn write_run_json(
         "skylane_version": env!("CARGO_PKG_VERSION"),
         "git_commit": env!("SKYLANE_GIT_COMMIT"),
         "backend": format!("{:?}", sim.backend()),
+        "sumo_version": sim.version()?,
         "policy": policy,
         "seed": scenario.episode.seed,
         "scenario_file": scenario.path.display().to_string(),

@@ -44,7 +44,8 @@ fn nearest_level(levels: &[f64], speed: f64) -> usize {
         .map_or(0, |(i, _)| i)
 }
 
-fn sumo_context(err: SimError, scenario: &Scenario) -> anyhow::Error {
+/// SUMO's own message, prefixed with the config it rejected.
+pub fn sumo_context(err: SimError, scenario: &Scenario) -> anyhow::Error {
     match err {
         SimError::Sumo(message) => anyhow::anyhow!(
             "SUMO rejected '{}': {message}",

@@ -154,6 +154,8 @@ pub trait TrafficSim {
     fn change_lane(&mut self, id: &str, lane_index: i32, duration_s: f64) -> Result<(), SimError>;
     /// Removes a vehicle from the simulation.
     fn remove(&mut self, id: &str) -> Result<(), SimError>;
+    /// SUMO's version string, e.g. `SUMO v1_28_0` (needs a running simulation).
+    fn version(&self) -> Result<String, SimError>;
     /// Network boundary `[xmin, ymin, xmax, ymax]` (m).
     fn net_boundary(&self) -> Result<[f64; 4], SimError>;
     /// Ends the simulation; a later [`TrafficSim::start`] starts a fresh one.

@@ -69,6 +69,7 @@ struct PyApi {
     subscribe: Py<PyAny>,
     subscription_results: Py<PyAny>,
     lane_edge: Py<PyAny>,
+    version: Py<PyAny>,
     edge_lane_count: Py<PyAny>,
 }
 
@@ -100,6 +101,7 @@ impl PyApi {
             subscribe: get(&vehicle, "subscribe")?,
             subscription_results: get(&vehicle, "getAllSubscriptionResults")?,
             lane_edge: get(&lane, "getEdgeID")?,
+            version: get(root, "getVersion")?,
             edge_lane_count: get(&edge, "getLaneNumber")?,
         })
     }
@@ -355,6 +357,12 @@ macro_rules! delegate_common {
         fn remove(&mut self, id: &str) -> Result<(), SimError> {
             self.session
                 .call(|py, api| api.remove.call1(py, (id,)).map(drop))
+        }
+        fn version(&self) -> Result<String, SimError> {
+            self.session.call(|py, api| {
+                let (_, name): (i32, String) = api.version.call0(py)?.extract(py)?;
+                Ok(name)
+            })
         }
         fn net_boundary(&self) -> Result<[f64; 4], SimError> {
             self.session.call(|py, api| {
