@@ -30,3 +30,26 @@ if [[ "$what" == loop || "$what" == all ]]; then
             "$(field "$rust" loop_over_bare_cost)" "$(ratio "$rloop" "$ploop")" "$(field "$rust" reset_ms)"
     done
 fi
+
+if [[ "$what" == channel || "$what" == all ]]; then
+    echo "== channel: all UAV x TBS link budgets per step, one core (Rust engine vs numpy-vectorised reference)"
+    work="$(mktemp -d)"
+    trap 'rm -rf "$work"' EXIT
+    cargo build --release --quiet -p channel --example bench_links
+    "$target/release/examples/bench_links" --dump "$work/dump.json" > "$work/rust.jsonl"
+    # The reference re-evaluates the same inputs and exits non-zero if any value differs by >1e-6 dB.
+    OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 "$py" scripts/channel_numpy_ref.py --dump "$work/dump.json" > "$work/numpy.jsonl"
+    "$py" - "$work" <<'PY'
+import json, sys
+d = sys.argv[1]
+rust = {(j["uavs"], j["stations"]): j for j in map(json.loads, open(f"{d}/rust.jsonl"))}
+print(f"{'uavs x stations':>16} {'rust links/s':>14} {'numpy links/s':>14} {'rust/numpy':>11}")
+for j in map(json.loads, open(f"{d}/numpy.jsonl")):
+    if "check" in j:
+        print("agreement:", j["check"], "max |rust - numpy| (dB):", j["max_abs_err_db"])
+        continue
+    r = rust[(j["uavs"], j["stations"])]
+    print(f"{j['uavs']:>7} x {j['stations']:<6} {r['links_per_second']:>14.3g} {j['links_per_second']:>14.3g} "
+          f"{j['seconds_per_eval'] / r['seconds_per_eval']:>10.1f}x")
+PY
+fi
