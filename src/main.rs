@@ -44,6 +44,14 @@ enum Command {
     ///
     /// Example: skylane coverage --altitude 100 --out runs/coverage
     Coverage(CoverageArgs),
+    /// Run a grid of policies x UAV counts x station counts x seeds and summarise it.
+    ///
+    /// Every cell is a separate `skylane run` process; --jobs of them run in parallel.
+    /// Cells already done are skipped, so an interrupted grid resumes. Writes eval.csv
+    /// (one row per cell x episode) and summary.csv (means with 95% confidence intervals).
+    ///
+    /// Example: skylane eval --policies sumo,rule --uavs 5,20 --stations 5,10 --jobs 2
+    Eval(EvalArgs),
 }
 
 /// Output format of the probe.
@@ -117,9 +125,44 @@ struct RunArgs {
     /// Output directory for steps.csv, haps.csv, episodes.csv and run.json.
     #[arg(long, default_value = "runs/latest")]
     out: PathBuf,
+    /// Number of terrestrial base stations, laid out from the seed; overrides the
+    /// scenario's channel.n_tbs.
+    #[arg(long)]
+    stations: Option<usize>,
     /// Watch the run in sumo-gui (TraCI over TCP instead of in-process libsumo).
     #[arg(long)]
     gui: bool,
+}
+
+#[derive(clap::Args, Debug)]
+struct EvalArgs {
+    /// Scenario directory (must hold uavs-N.rou.xml for every --uavs value).
+    #[arg(long, default_value = "sumo-scenarios/aerial-highway")]
+    scenario: PathBuf,
+    /// Policies to compare, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "sumo,rule,random")]
+    policies: Vec<String>,
+    /// UAV counts, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "5,10,20,30,40")]
+    uavs: Vec<usize>,
+    /// Terrestrial base-station counts, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "5,10,15,20")]
+    stations: Vec<usize>,
+    /// Episodes per cell.
+    #[arg(long, default_value_t = 5)]
+    episodes: u64,
+    /// Seeds per policy x UAVs x stations; seed k runs from base seed + 1000 k.
+    #[arg(long, default_value_t = 2)]
+    seeds: u64,
+    /// Base seed; overrides the scenario's episode.seed.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Cells run at once, each its own process with its own SUMO.
+    #[arg(long, default_value_t = 1)]
+    jobs: usize,
+    /// Output directory: eval.csv, summary.csv and cells/.
+    #[arg(long, default_value = "runs/eval")]
+    out: PathBuf,
 }
 
 fn main() -> ExitCode {
@@ -135,6 +178,7 @@ fn main() -> ExitCode {
         Command::Run(args) => run(args),
         Command::Channel(args) => probe(args),
         Command::Coverage(args) => coverage(args),
+        Command::Eval(args) => eval(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -169,6 +213,15 @@ fn run(args: RunArgs) -> anyhow::Result<()> {
     }
     if let Some(seed) = args.seed {
         scenario.episode.seed = seed;
+    }
+    if let Some(stations) = args.stations {
+        scenario.channel.n_tbs = stations;
+        scenario.channel.tbs_positions = None;
+        scenario.channel.tbs_azimuths_deg = None;
+        scenario
+            .channel
+            .validate()
+            .map_err(|err| anyhow::anyhow!("--stations {stations}: {err}"))?;
     }
     let demand = scenario.demand_files()?;
     let uav_demand = count_uav_demand(&demand, &scenario.sumo.uav_type)?;
@@ -418,5 +471,58 @@ fn coverage(args: CoverageArgs) -> anyhow::Result<()> {
         &marks,
     )?;
     println!("wrote {} and {}", png.display(), csv_path.display());
+    Ok(())
+}
+
+fn eval(args: EvalArgs) -> anyhow::Result<()> {
+    let scenario = Scenario::load(&args.scenario)?;
+    for name in &args.policies {
+        make_policy(name, &scenario)?;
+    }
+    if args.jobs == 0 {
+        bail!("--jobs must be at least 1");
+    }
+    let grid = skylane::eval::Grid {
+        scenario: args.scenario.clone(),
+        policies: args.policies.clone(),
+        uavs: args.uavs.clone(),
+        stations: args.stations.clone(),
+        episodes: args.episodes,
+        seeds: args.seeds,
+        seed_base: args.seed.unwrap_or(scenario.episode.seed),
+        extra_args: Vec::new(),
+    };
+    let cells = grid.cells()?;
+    prepare_out_dir(&args.out)?;
+    let bar = ProgressBar::new(cells.len() as u64).with_style(
+        ProgressStyle::with_template("{spinner} cell {pos}/{len} [{elapsed_precise}] eta {eta} {msg}")
+            .expect("static template"),
+    );
+    let started = Instant::now();
+    let ran = skylane::eval::run_grid(&grid, &args.out, args.jobs, |cell, skipped| {
+        bar.set_message(format!(
+            "{} {} uavs {} stations seed {}{}",
+            cell.policy,
+            cell.uavs,
+            cell.stations,
+            cell.seed,
+            if skipped { " (done before)" } else { "" }
+        ));
+        bar.inc(1);
+    })?;
+    bar.finish_and_clear();
+    let rows = skylane::eval::aggregate(&grid, &args.out)?;
+    println!(
+        "{} cells ({ran} run now, {} done before) in {:.1} s with {} job(s); {rows} episode rows",
+        cells.len(),
+        cells.len() - ran,
+        started.elapsed().as_secs_f64(),
+        args.jobs
+    );
+    println!(
+        "wrote {} and {}",
+        args.out.join("eval.csv").display(),
+        args.out.join("summary.csv").display()
+    );
     Ok(())
 }

@@ -1,0 +1,361 @@
+//! The evaluation grid: every policy on exactly the same scenarios and seeds, scored by
+//! the same loop. Each cell (policy x UAVs x stations x seed) is a separate `skylane run`
+//! process, because libsumo holds one simulation per process; `--jobs` of them run at
+//! once. A finished cell leaves a `DONE` marker, so an interrupted grid resumes where it
+//! stopped.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+use anyhow::{Context, bail};
+use serde::Serialize;
+
+/// One cell of the grid.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Cell {
+    /// Policy name.
+    pub policy: String,
+    /// UAVs in the demand (`uavs-N.rou.xml` of the scenario).
+    pub uavs: usize,
+    /// Terrestrial base stations.
+    pub stations: usize,
+    /// Seed index; the cell's base seed is `seed_base + 1000 * seed`.
+    pub seed: u64,
+}
+
+impl Cell {
+    /// Directory of the cell under the grid's output directory.
+    pub fn dir(&self, out: &Path) -> PathBuf {
+        out.join("cells").join(format!(
+            "{}-u{}-s{}-seed{}",
+            self.policy, self.uavs, self.stations, self.seed
+        ))
+    }
+}
+
+/// The grid to run.
+#[derive(Clone, Debug)]
+pub struct Grid {
+    /// Scenario directory or file.
+    pub scenario: PathBuf,
+    /// Policies.
+    pub policies: Vec<String>,
+    /// UAV counts.
+    pub uavs: Vec<usize>,
+    /// Station counts.
+    pub stations: Vec<usize>,
+    /// Episodes per cell.
+    pub episodes: u64,
+    /// Seeds per (policy, UAVs, stations).
+    pub seeds: u64,
+    /// Base seed.
+    pub seed_base: u64,
+    /// Extra `skylane run` arguments passed to every cell (e.g. `--checkpoint`).
+    pub extra_args: Vec<String>,
+}
+
+impl Grid {
+    /// All cells, checking the grid is not empty.
+    pub fn cells(&self) -> anyhow::Result<Vec<Cell>> {
+        for (name, empty) in [
+            ("--policies", self.policies.is_empty()),
+            ("--uavs", self.uavs.is_empty()),
+            ("--stations", self.stations.is_empty()),
+            ("--seeds", self.seeds == 0),
+            ("--episodes", self.episodes == 0),
+        ] {
+            if empty {
+                bail!("the evaluation grid is empty: {name} names nothing");
+            }
+        }
+        let mut cells = Vec::new();
+        for policy in &self.policies {
+            for &uavs in &self.uavs {
+                for &stations in &self.stations {
+                    for seed in 0..self.seeds {
+                        cells.push(Cell {
+                            policy: policy.clone(),
+                            uavs,
+                            stations,
+                            seed,
+                        });
+                    }
+                }
+            }
+        }
+        Ok(cells)
+    }
+}
+
+fn spawn(exe: &Path, grid: &Grid, cell: &Cell, dir: &Path) -> anyhow::Result<Child> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create '{}'", dir.display()))?;
+    let log = std::fs::File::create(dir.join("run.log"))
+        .with_context(|| format!("cannot create '{}'", dir.join("run.log").display()))?;
+    let scenario_dir = if grid.scenario.is_dir() {
+        grid.scenario.clone()
+    } else {
+        grid.scenario.parent().unwrap_or(Path::new(".")).to_path_buf()
+    };
+    let demand = scenario_dir.join(format!("uavs-{}.rou.xml", cell.uavs));
+    if !demand.is_file() {
+        bail!(
+            "--uavs {}: the scenario has no demand file '{}'",
+            cell.uavs,
+            demand.display()
+        );
+    }
+    let seed = grid.seed_base + 1000 * cell.seed;
+    Command::new(exe)
+        .arg("run")
+        .arg("--scenario")
+        .arg(&grid.scenario)
+        .arg("--demand")
+        .arg(&demand)
+        .args(["--policy", &cell.policy])
+        .args(["--stations", &cell.stations.to_string()])
+        .args(["--episodes", &grid.episodes.to_string()])
+        .args(["--seed", &seed.to_string()])
+        .arg("--out")
+        .arg(dir)
+        .args(&grid.extra_args)
+        .stdout(log.try_clone()?)
+        .stderr(log)
+        .stdin(Stdio::null())
+        .spawn()
+        .with_context(|| format!("cannot start '{}'", exe.display()))
+}
+
+/// Runs every cell not yet done, `jobs` processes at a time; returns how many ran.
+pub fn run_grid(
+    grid: &Grid,
+    out: &Path,
+    jobs: usize,
+    mut progress: impl FnMut(&Cell, bool),
+) -> anyhow::Result<usize> {
+    if jobs == 0 {
+        bail!("--jobs must be at least 1");
+    }
+    let exe = std::env::current_exe().context("cannot locate the skylane executable")?;
+    let mut pending: Vec<Cell> = grid
+        .cells()?
+        .into_iter()
+        .filter(|cell| {
+            let done = cell.dir(out).join("DONE").is_file();
+            if done {
+                progress(cell, true);
+            }
+            !done
+        })
+        .collect();
+    pending.reverse();
+    let ran = pending.len();
+    let mut running: Vec<(Cell, Child)> = Vec::new();
+    let mut failure: Option<anyhow::Error> = None;
+    while failure.is_none() && (!pending.is_empty() || !running.is_empty()) {
+        while running.len() < jobs {
+            let Some(cell) = pending.pop() else { break };
+            let dir = cell.dir(out);
+            let child = spawn(&exe, grid, &cell, &dir)?;
+            running.push((cell, child));
+        }
+        let mut index = 0;
+        while index < running.len() {
+            match running[index].1.try_wait()? {
+                None => index += 1,
+                Some(status) => {
+                    let (cell, _) = running.swap_remove(index);
+                    let dir = cell.dir(out);
+                    if status.success() {
+                        std::fs::write(dir.join("DONE"), b"")?;
+                        progress(&cell, false);
+                    } else {
+                        let log = std::fs::read_to_string(dir.join("run.log")).unwrap_or_default();
+                        let last = log.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("");
+                        failure = Some(anyhow::anyhow!(
+                            "cell {} failed ({}): {last}",
+                            dir.display(),
+                            status
+                        ));
+                    }
+                }
+            }
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    if let Some(err) = failure {
+        for (_, mut child) in running {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+        return Err(err);
+    }
+    Ok(ran)
+}
+
+/// Metrics aggregated in `summary.csv`, by their `episodes.csv` column names.
+pub const METRICS: [&str; 7] = [
+    "total_reward",
+    "transport_reward",
+    "telecom_reward",
+    "meta_return",
+    "collision_rate",
+    "steps",
+    "mean_speed",
+];
+
+/// Builds `eval.csv` (one row per cell x episode) and `summary.csv` (means and 95%
+/// confidence intervals per policy x UAVs x stations) from the cells' episodes.
+pub fn aggregate(grid: &Grid, out: &Path) -> anyhow::Result<usize> {
+    let eval_path = out.join("eval.csv");
+    let mut eval = csv::Writer::from_path(&eval_path)
+        .with_context(|| format!("cannot create '{}'", eval_path.display()))?;
+    let mut groups: BTreeMap<(String, usize, usize), Vec<Vec<f64>>> = BTreeMap::new();
+    let mut header_written = false;
+    let mut rows = 0;
+    for cell in grid.cells()? {
+        let path = cell.dir(out).join("episodes.csv");
+        let mut reader = csv::Reader::from_path(&path)
+            .with_context(|| format!("cannot read '{}'", path.display()))?;
+        let header = reader.headers()?.clone();
+        if !header_written {
+            let mut full = vec!["uavs_grid", "stations", "seed_index"];
+            full.extend(header.iter());
+            eval.write_record(&full)?;
+            header_written = true;
+        }
+        let indices: Vec<usize> = METRICS
+            .iter()
+            .map(|m| {
+                header
+                    .iter()
+                    .position(|h| h == *m)
+                    .with_context(|| format!("'{}' has no column {m}", path.display()))
+            })
+            .collect::<anyhow::Result<_>>()?;
+        for record in reader.records() {
+            let record = record.with_context(|| format!("'{}' has a broken row", path.display()))?;
+            let mut full = vec![
+                cell.uavs.to_string(),
+                cell.stations.to_string(),
+                cell.seed.to_string(),
+            ];
+            full.extend(record.iter().map(String::from));
+            eval.write_record(&full)?;
+            let values = indices
+                .iter()
+                .map(|&i| record[i].parse::<f64>().unwrap_or(f64::NAN))
+                .collect();
+            groups
+                .entry((cell.policy.clone(), cell.uavs, cell.stations))
+                .or_default()
+                .push(values);
+            rows += 1;
+        }
+    }
+    eval.flush()?;
+
+    let summary_path = out.join("summary.csv");
+    let mut summary = csv::Writer::from_path(&summary_path)
+        .with_context(|| format!("cannot create '{}'", summary_path.display()))?;
+    let mut header = vec!["policy".to_string(), "uavs".into(), "stations".into(), "n".into()];
+    for metric in METRICS {
+        header.push(format!("{metric}_mean"));
+        header.push(format!("{metric}_ci95"));
+    }
+    summary.write_record(&header)?;
+    for ((policy, uavs, stations), values) in &groups {
+        let mut record = vec![
+            policy.clone(),
+            uavs.to_string(),
+            stations.to_string(),
+            values.len().to_string(),
+        ];
+        for m in 0..METRICS.len() {
+            let column: Vec<f64> = values.iter().map(|row| row[m]).collect();
+            let stats = MeanCi::of(&column);
+            record.push(stats.mean.to_string());
+            record.push(stats.half_width.to_string());
+        }
+        summary.write_record(&record)?;
+    }
+    summary.flush()?;
+    Ok(rows)
+}
+
+/// A sample mean with the half-width of its 95% confidence interval (Student t).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct MeanCi {
+    /// Sample mean.
+    pub mean: f64,
+    /// Half-width of the two-sided 95% interval; 0 for a single sample.
+    pub half_width: f64,
+}
+
+impl MeanCi {
+    /// Mean and 95% half-width of `values`.
+    pub fn of(values: &[f64]) -> MeanCi {
+        let n = values.len();
+        if n == 0 {
+            return MeanCi { mean: f64::NAN, half_width: f64::NAN };
+        }
+        let mean = values.iter().sum::<f64>() / n as f64;
+        if n == 1 {
+            return MeanCi { mean, half_width: 0.0 };
+        }
+        let variance = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+        MeanCi {
+            mean,
+            half_width: t_quantile_975(n - 1) * (variance / n as f64).sqrt(),
+        }
+    }
+}
+
+/// Two-sided 95% Student-t quantile for `df` degrees of freedom.
+fn t_quantile_975(df: usize) -> f64 {
+    const TABLE: [f64; 30] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
+        2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
+        2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
+    ];
+    match df {
+        0 => f64::NAN,
+        1..=30 => TABLE[df - 1],
+        31..=60 => 2.000,
+        61..=120 => 1.980,
+        _ => 1.960,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn confidence_interval_by_hand() {
+        // values 1, 2, 3: mean 2, sample sd 1, se 1/sqrt(3) = 0.57735, t(2) = 4.303
+        // half-width = 4.303 * 0.57735 = 2.4843.
+        let ci = MeanCi::of(&[1.0, 2.0, 3.0]);
+        assert_eq!(ci.mean, 2.0);
+        assert!((ci.half_width - 2.4843).abs() < 1e-3);
+        assert_eq!(MeanCi::of(&[5.0]).half_width, 0.0);
+    }
+
+    #[test]
+    fn empty_grids_are_rejected() {
+        let grid = Grid {
+            scenario: PathBuf::from("."),
+            policies: vec!["rule".into()],
+            uavs: vec![],
+            stations: vec![5],
+            episodes: 1,
+            seeds: 1,
+            seed_base: 0,
+            extra_args: vec![],
+        };
+        let err = grid.cells().unwrap_err().to_string();
+        assert!(err.contains("--uavs"), "{err}");
+    }
+}
