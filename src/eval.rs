@@ -90,14 +90,16 @@ impl Grid {
 }
 
 fn spawn(exe: &Path, grid: &Grid, cell: &Cell, dir: &Path) -> anyhow::Result<Child> {
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("cannot create '{}'", dir.display()))?;
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create '{}'", dir.display()))?;
     let log = std::fs::File::create(dir.join("run.log"))
         .with_context(|| format!("cannot create '{}'", dir.join("run.log").display()))?;
     let scenario_dir = if grid.scenario.is_dir() {
         grid.scenario.clone()
     } else {
-        grid.scenario.parent().unwrap_or(Path::new(".")).to_path_buf()
+        grid.scenario
+            .parent()
+            .unwrap_or(Path::new("."))
+            .to_path_buf()
     };
     let demand = scenario_dir.join(format!("uavs-{}.rou.xml", cell.uavs));
     if !demand.is_file() {
@@ -173,7 +175,11 @@ pub fn run_grid(
                         progress(&cell, false);
                     } else {
                         let log = std::fs::read_to_string(dir.join("run.log")).unwrap_or_default();
-                        let last = log.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("");
+                        let last = log
+                            .lines()
+                            .rev()
+                            .find(|l| !l.trim().is_empty())
+                            .unwrap_or("");
                         failure = Some(anyhow::anyhow!(
                             "cell {} failed ({}): {last}",
                             dir.display(),
@@ -236,7 +242,8 @@ pub fn aggregate(grid: &Grid, out: &Path) -> anyhow::Result<usize> {
             })
             .collect::<anyhow::Result<_>>()?;
         for record in reader.records() {
-            let record = record.with_context(|| format!("'{}' has a broken row", path.display()))?;
+            let record =
+                record.with_context(|| format!("'{}' has a broken row", path.display()))?;
             let mut full = vec![
                 cell.uavs.to_string(),
                 cell.stations.to_string(),
@@ -260,7 +267,12 @@ pub fn aggregate(grid: &Grid, out: &Path) -> anyhow::Result<usize> {
     let summary_path = out.join("summary.csv");
     let mut summary = csv::Writer::from_path(&summary_path)
         .with_context(|| format!("cannot create '{}'", summary_path.display()))?;
-    let mut header = vec!["policy".to_string(), "uavs".into(), "stations".into(), "n".into()];
+    let mut header = vec![
+        "policy".to_string(),
+        "uavs".into(),
+        "stations".into(),
+        "n".into(),
+    ];
     for metric in METRICS {
         header.push(format!("{metric}_mean"));
         header.push(format!("{metric}_ci95"));
@@ -299,11 +311,17 @@ impl MeanCi {
     pub fn of(values: &[f64]) -> MeanCi {
         let n = values.len();
         if n == 0 {
-            return MeanCi { mean: f64::NAN, half_width: f64::NAN };
+            return MeanCi {
+                mean: f64::NAN,
+                half_width: f64::NAN,
+            };
         }
         let mean = values.iter().sum::<f64>() / n as f64;
         if n == 1 {
-            return MeanCi { mean, half_width: 0.0 };
+            return MeanCi {
+                mean,
+                half_width: 0.0,
+            };
         }
         let variance = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
         MeanCi {
@@ -316,9 +334,9 @@ impl MeanCi {
 /// Two-sided 95% Student-t quantile for `df` degrees of freedom.
 fn t_quantile_975(df: usize) -> f64 {
     const TABLE: [f64; 30] = [
-        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
-        2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
-        2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+        2.052, 2.048, 2.045, 2.042,
     ];
     match df {
         0 => f64::NAN,

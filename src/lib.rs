@@ -1,8 +1,8 @@
 //! The skylane co-simulator as a library: scenario files, the SUMO-stepped control loop
 //! and the CSV traces. The `skylane` binary is a thin CLI over it.
 
+pub mod eval;
 pub mod plot;
 pub mod scenario;
 pub mod sim;
 pub mod trace;
-pub mod eval;

@@ -40,7 +40,8 @@ enum Command {
     ///
     /// Example: skylane channel --positions uavs.csv --no-fading --format csv
     Channel(ChannelArgs),
-    /// Heat map of the best-station SINR over the corridor at one altitude (PNG + CSV).
+    /// Coverage map over the corridor at one altitude: best terrestrial SINR and HAPS SNR
+    /// (PNG of the terrestrial layer, CSV of both and of the best station).
     ///
     /// Example: skylane coverage --altitude 100 --out runs/coverage
     Coverage(CoverageArgs),
@@ -435,21 +436,27 @@ fn coverage(args: CoverageArgs) -> anyhow::Result<()> {
     let y_mid = corridor.start[1];
     let xs = axis(corridor.start[0], corridor.end[0]);
     let ys = axis(y_mid - args.half_width, y_mid + args.half_width);
-    let values: Vec<Vec<f64>> = ys
-        .iter()
-        .map(|&y| {
-            xs.iter()
-                .map(|&x| engine.best_sinr_db(nalgebra::Point3::new(x, y, args.altitude)))
-                .collect()
-        })
-        .collect();
     let csv_path = args.out.join("coverage.csv");
     let mut writer = csv::Writer::from_path(&csv_path)
         .with_context(|| format!("cannot create '{}'", csv_path.display()))?;
-    writer.write_record(["x", "y", "z", "best_sinr_db"])?;
+    writer.write_record([
+        "x",
+        "y",
+        "z",
+        "best_tbs_sinr_db",
+        "haps_snr_db",
+        "best_sinr_db",
+    ])?;
+    let mut values = vec![vec![0.0; xs.len()]; ys.len()];
+    let mut haps_range = (f64::INFINITY, f64::NEG_INFINITY);
     for (iy, &y) in ys.iter().enumerate() {
         for (ix, &x) in xs.iter().enumerate() {
-            writer.write_record([x, y, args.altitude, values[iy][ix]].map(|v| v.to_string()))?;
+            let (tbs, haps) = engine.coverage_at(nalgebra::Point3::new(x, y, args.altitude));
+            values[iy][ix] = tbs;
+            haps_range = (haps_range.0.min(haps), haps_range.1.max(haps));
+            writer.write_record(
+                [x, y, args.altitude, tbs, haps, tbs.max(haps)].map(|v| v.to_string()),
+            )?;
         }
     }
     writer.flush()?;
@@ -462,11 +469,13 @@ fn coverage(args: CoverageArgs) -> anyhow::Result<()> {
     let png = args.out.join("coverage.png");
     skylane::plot::heat_map(
         &png,
+        // The HAPS SNR barely varies over a few km, so the map shows the terrestrial layer
+        // and the title the HAPS one.
         &format!(
-            "Best-station SINR at {} m altitude (red: terrestrial stations)",
-            args.altitude
+            "Best terrestrial SINR at {} m (red: stations); HAPS SNR {:.1} to {:.1} dB",
+            args.altitude, haps_range.0, haps_range.1
         ),
-        "SINR (dB)",
+        "best TBS SINR (dB)",
         &skylane::plot::Grid { xs, ys, values },
         &marks,
     )?;
@@ -495,8 +504,10 @@ fn eval(args: EvalArgs) -> anyhow::Result<()> {
     let cells = grid.cells()?;
     prepare_out_dir(&args.out)?;
     let bar = ProgressBar::new(cells.len() as u64).with_style(
-        ProgressStyle::with_template("{spinner} cell {pos}/{len} [{elapsed_precise}] eta {eta} {msg}")
-            .expect("static template"),
+        ProgressStyle::with_template(
+            "{spinner} cell {pos}/{len} [{elapsed_precise}] eta {eta} {msg}",
+        )
+        .expect("static template"),
     );
     let started = Instant::now();
     let ran = skylane::eval::run_grid(&grid, &args.out, args.jobs, |cell, skipped| {

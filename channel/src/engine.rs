@@ -575,13 +575,20 @@ impl RadioEngine {
     /// (all TBS interfering) and the HAPS SNR with b = 1, p = 1, |h|² = 1 (the probe's HAPS row
     /// without fading). Uses no engine state or RNG.
     pub fn best_sinr_db(&self, position: Point3<f64>) -> f64 {
+        let (tbs, haps) = self.coverage_at(position);
+        tbs.max(haps)
+    }
+
+    /// Best terrestrial SINR and the HAPS SNR (b = 1, p = 1, no fading) at a point, in dB:
+    /// the two layers of a coverage map.
+    pub fn coverage_at(&self, position: Point3<f64>) -> (f64, f64) {
         let tbs = self.links.best_sinr_db_at(position);
         let haps = units::lin_to_db(self.haps.snr_full_band(
             self.haps.distance(position),
             1.0,
             1.0,
         ));
-        tbs.max(haps)
+        (tbs, haps)
     }
 }
 
