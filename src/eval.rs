@@ -52,8 +52,8 @@ pub struct Grid {
     pub seeds: u64,
     /// Base seed.
     pub seed_base: u64,
-    /// Extra `skylane run` arguments passed to every cell (e.g. `--checkpoint`).
-    pub extra_args: Vec<String>,
+    /// Directory with one checkpoint per learning policy (`ROOT/<policy>`).
+    pub checkpoint_root: Option<PathBuf>,
 }
 
 impl Grid {
@@ -122,7 +122,12 @@ fn spawn(exe: &Path, grid: &Grid, cell: &Cell, dir: &Path) -> anyhow::Result<Chi
         .args(["--seed", &seed.to_string()])
         .arg("--out")
         .arg(dir)
-        .args(&grid.extra_args)
+        .args(
+            grid.checkpoint_root
+                .iter()
+                .filter(|root| root.join(&cell.policy).is_dir())
+                .flat_map(|root| [PathBuf::from("--checkpoint"), root.join(&cell.policy)]),
+        )
         .stdout(log.try_clone()?)
         .stderr(log)
         .stdin(Stdio::null())
@@ -371,7 +376,7 @@ mod tests {
             episodes: 1,
             seeds: 1,
             seed_base: 0,
-            extra_args: vec![],
+            checkpoint_root: None,
         };
         let err = grid.cells().unwrap_err().to_string();
         assert!(err.contains("--uavs"), "{err}");

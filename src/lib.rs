@@ -2,7 +2,9 @@
 //! and the CSV traces. The `skylane` binary is a thin CLI over it.
 
 pub mod eval;
+pub mod figures;
 pub mod plot;
+pub mod policies;
 pub mod scenario;
 pub mod sim;
 pub mod trace;

@@ -53,6 +53,60 @@ enum Command {
     ///
     /// Example: skylane eval --policies sumo,rule --uavs 5,20 --stations 5,10 --jobs 2
     Eval(EvalArgs),
+    /// Train a learning policy (ddqn, envelope) and write its learning curve, train.csv.
+    ///
+    /// Checkpoints (weights, optimiser state, replay buffer, RNG state, episode counter)
+    /// go to --checkpoint every --checkpoint-every episodes; --resume continues a killed or
+    /// finished run from its last checkpoint up to --episodes in total, on the same curve.
+    ///
+    /// Example: skylane train --policy ddqn --episodes 200 --out runs/ddqn
+    Train(TrainArgs),
+    /// Draw the seed paper's figures as PNGs from a directory of results.
+    ///
+    /// Learning curves (total, transport, telecom reward, steps; moving average with a
+    /// ±1 sd band) from DIR/train.csv and DIR/*/train.csv, one line per policy; and, from
+    /// DIR/eval.csv, total reward, telecom reward, collision rate and steps against UAV
+    /// density and against station count (mean with 95% CI).
+    ///
+    /// Example: skylane plot runs/eval
+    Plot {
+        /// Directory with train.csv files and/or eval.csv.
+        dir: PathBuf,
+    },
+}
+
+#[derive(clap::Args, Debug)]
+struct TrainArgs {
+    /// Scenario directory or file.
+    #[arg(long, default_value = "sumo-scenarios/aerial-highway")]
+    scenario: PathBuf,
+    /// Demand file replacing the scenario's.
+    #[arg(long)]
+    demand: Option<PathBuf>,
+    /// Learning policy: ddqn or envelope.
+    #[arg(long)]
+    policy: String,
+    /// Episodes to train in total (a resumed run continues up to this count).
+    #[arg(long, default_value_t = 100)]
+    episodes: u64,
+    /// Base seed; episode e runs with seed + e.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Terrestrial base stations; overrides channel.n_tbs.
+    #[arg(long)]
+    stations: Option<usize>,
+    /// Checkpoint directory (default: OUT/checkpoint).
+    #[arg(long)]
+    checkpoint: Option<PathBuf>,
+    /// Save a checkpoint every this many episodes (and always after the last).
+    #[arg(long, default_value_t = 10)]
+    checkpoint_every: u64,
+    /// Continue from the checkpoint instead of refusing to overwrite it.
+    #[arg(long)]
+    resume: bool,
+    /// Output directory: train.csv plus the usual traces.
+    #[arg(long, default_value = "runs/train")]
+    out: PathBuf,
 }
 
 /// Output format of the probe.
@@ -130,9 +184,29 @@ struct RunArgs {
     /// scenario's channel.n_tbs.
     #[arg(long)]
     stations: Option<usize>,
+    /// Checkpoint of a learning policy (ddqn, envelope), written by `skylane train`; the
+    /// policy then acts greedily.
+    #[arg(long)]
+    checkpoint: Option<PathBuf>,
     /// Watch the run in sumo-gui (TraCI over TCP instead of in-process libsumo).
     #[arg(long)]
     gui: bool,
+}
+
+/// A comma-separated list of counts; an empty list is left for the grid to reject.
+#[derive(Clone, Debug)]
+struct CountList(Vec<usize>);
+
+fn count_list(text: &str) -> Result<CountList, String> {
+    text.split(',')
+        .map(str::trim)
+        .filter(|part| !part.is_empty())
+        .map(|part| {
+            part.parse::<usize>()
+                .map_err(|_| format!("'{part}' is not a whole number"))
+        })
+        .collect::<Result<_, _>>()
+        .map(CountList)
 }
 
 #[derive(clap::Args, Debug)]
@@ -144,11 +218,11 @@ struct EvalArgs {
     #[arg(long, value_delimiter = ',', default_value = "sumo,rule,random")]
     policies: Vec<String>,
     /// UAV counts, comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "5,10,20,30,40")]
-    uavs: Vec<usize>,
+    #[arg(long, value_parser = count_list, default_value = "5,10,20,30,40")]
+    uavs: CountList,
     /// Terrestrial base-station counts, comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "5,10,15,20")]
-    stations: Vec<usize>,
+    #[arg(long, value_parser = count_list, default_value = "5,10,15,20")]
+    stations: CountList,
     /// Episodes per cell.
     #[arg(long, default_value_t = 5)]
     episodes: u64,
@@ -164,9 +238,19 @@ struct EvalArgs {
     /// Output directory: eval.csv, summary.csv and cells/.
     #[arg(long, default_value = "runs/eval")]
     out: PathBuf,
+    /// Directory holding one checkpoint per learning policy, as ROOT/ddqn, ROOT/envelope.
+    #[arg(long = "checkpoint-root")]
+    checkpoint: Option<PathBuf>,
 }
 
 fn main() -> ExitCode {
+    // candle parallelises small matmuls badly: one thread is 2-3x faster for these MLPs,
+    // and candle reads the variable on every call. Set before any thread exists.
+    let (variable, value) = agents::rl::single_thread_env();
+    if std::env::var_os(variable).is_none() {
+        // SAFETY: first statement of main, no other thread is running yet.
+        unsafe { std::env::set_var(variable, value) };
+    }
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()
@@ -180,6 +264,12 @@ fn main() -> ExitCode {
         Command::Channel(args) => probe(args),
         Command::Coverage(args) => coverage(args),
         Command::Eval(args) => eval(args),
+        Command::Train(args) => train(args),
+        Command::Plot { dir } => skylane::figures::plot_dir(&dir).map(|files| {
+            for file in files {
+                println!("wrote {}", file.display());
+            }
+        }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -195,46 +285,10 @@ fn one_line(err: &anyhow::Error) -> String {
     format!("{err:#}").replace('\n', " ")
 }
 
-fn make_policy(name: &str, scenario: &Scenario) -> anyhow::Result<Box<dyn agents::Policy>> {
-    agents::builtin(name, &scenario.agents.rule).with_context(|| {
-        format!(
-            "unknown policy '{name}' (available: {})",
-            agents::BUILTIN_POLICIES.join(", ")
-        )
-    })
-}
-
 fn run(args: RunArgs) -> anyhow::Result<()> {
-    let mut scenario = Scenario::load(&args.scenario)?;
-    if let Some(demand) = args.demand {
-        if !demand.is_file() {
-            bail!("--demand '{}' does not exist", demand.display());
-        }
-        scenario.set_demand(demand);
-    }
-    if let Some(seed) = args.seed {
-        scenario.episode.seed = seed;
-    }
-    if let Some(stations) = args.stations {
-        scenario.channel.n_tbs = stations;
-        scenario.channel.tbs_positions = None;
-        scenario.channel.tbs_azimuths_deg = None;
-        scenario
-            .channel
-            .validate()
-            .map_err(|err| anyhow::anyhow!("--stations {stations}: {err}"))?;
-    }
-    let demand = scenario.demand_files()?;
-    let uav_demand = count_uav_demand(&demand, &scenario.sumo.uav_type)?;
-    if uav_demand == 0 {
-        let names: Vec<String> = demand.iter().map(|p| p.display().to_string()).collect();
-        bail!(
-            "demand '{}' has no vehicles of type '{}' for skylane to control",
-            names.join(","),
-            scenario.sumo.uav_type
-        );
-    }
-    let mut policy = make_policy(&args.policy, &scenario)?;
+    let scenario = scenario_with(&args.scenario, args.demand, args.seed, args.stations)?;
+    let mut policy =
+        skylane::policies::for_run(&args.policy, &scenario, args.checkpoint.as_deref())?;
     if args.episodes == 0 {
         bail!("--episodes must be at least 1");
     }
@@ -486,7 +540,12 @@ fn coverage(args: CoverageArgs) -> anyhow::Result<()> {
 fn eval(args: EvalArgs) -> anyhow::Result<()> {
     let scenario = Scenario::load(&args.scenario)?;
     for name in &args.policies {
-        make_policy(name, &scenario)?;
+        skylane::policies::check_name(name)?;
+        if skylane::policies::TRAINABLE.contains(&name.as_str()) && args.checkpoint.is_none() {
+            bail!(
+                "policy '{name}' needs --checkpoint-root DIR holding DIR/{name}/ from `skylane train`"
+            );
+        }
     }
     if args.jobs == 0 {
         bail!("--jobs must be at least 1");
@@ -494,12 +553,12 @@ fn eval(args: EvalArgs) -> anyhow::Result<()> {
     let grid = skylane::eval::Grid {
         scenario: args.scenario.clone(),
         policies: args.policies.clone(),
-        uavs: args.uavs.clone(),
-        stations: args.stations.clone(),
+        uavs: args.uavs.0.clone(),
+        stations: args.stations.0.clone(),
         episodes: args.episodes,
         seeds: args.seeds,
         seed_base: args.seed.unwrap_or(scenario.episode.seed),
-        extra_args: Vec::new(),
+        checkpoint_root: args.checkpoint.clone(),
     };
     let cells = grid.cells()?;
     prepare_out_dir(&args.out)?;
@@ -534,6 +593,170 @@ fn eval(args: EvalArgs) -> anyhow::Result<()> {
         "wrote {} and {}",
         args.out.join("eval.csv").display(),
         args.out.join("summary.csv").display()
+    );
+    Ok(())
+}
+
+/// Applies the overrides shared by run and train.
+fn scenario_with(
+    path: &std::path::Path,
+    demand: Option<PathBuf>,
+    seed: Option<u64>,
+    stations: Option<usize>,
+) -> anyhow::Result<Scenario> {
+    let mut scenario = Scenario::load(path)?;
+    if let Some(demand) = demand {
+        if !demand.is_file() {
+            bail!("--demand '{}' does not exist", demand.display());
+        }
+        scenario.set_demand(demand);
+    }
+    if let Some(seed) = seed {
+        scenario.episode.seed = seed;
+    }
+    if let Some(stations) = stations {
+        scenario.channel.n_tbs = stations;
+        scenario.channel.tbs_positions = None;
+        scenario.channel.tbs_azimuths_deg = None;
+        scenario
+            .channel
+            .validate()
+            .map_err(|err| anyhow::anyhow!("--stations {stations}: {err}"))?;
+    }
+    let demand = scenario.demand_files()?;
+    if count_uav_demand(&demand, &scenario.sumo.uav_type)? == 0 {
+        let names: Vec<String> = demand.iter().map(|p| p.display().to_string()).collect();
+        bail!(
+            "demand '{}' has no vehicles of type '{}' for skylane to control",
+            names.join(","),
+            scenario.sumo.uav_type
+        );
+    }
+    Ok(scenario)
+}
+
+/// Keeps the rows of train.csv whose episode is below `episodes`, so a resumed run
+/// continues the curve exactly where its checkpoint left it.
+fn truncate_curve(path: &std::path::Path, episodes: u64) -> anyhow::Result<()> {
+    if !path.is_file() {
+        return Ok(());
+    }
+    let mut reader = csv::Reader::from_path(path)
+        .with_context(|| format!("cannot read '{}'", path.display()))?;
+    let header = reader.headers()?.clone();
+    let column = header
+        .iter()
+        .position(|h| h == "episode")
+        .with_context(|| format!("'{}' has no episode column", path.display()))?;
+    let mut kept = Vec::new();
+    for record in reader.records() {
+        // A row cut by a kill is dropped with everything after it.
+        let Ok(record) = record else { break };
+        match record[column].parse::<u64>() {
+            Ok(episode) if episode < episodes => kept.push(record),
+            _ => break,
+        }
+    }
+    let mut writer = csv::Writer::from_path(path)?;
+    writer.write_record(&header)?;
+    for record in &kept {
+        writer.write_record(record)?;
+    }
+    writer.flush()?;
+    Ok(())
+}
+
+fn train(args: TrainArgs) -> anyhow::Result<()> {
+    let scenario = scenario_with(&args.scenario, args.demand, args.seed, args.stations)?;
+    if args.checkpoint_every == 0 {
+        bail!("--checkpoint-every must be at least 1");
+    }
+    let checkpoint = args
+        .checkpoint
+        .clone()
+        .unwrap_or_else(|| args.out.join("checkpoint"));
+    let mut policy =
+        skylane::policies::for_training(&args.policy, &scenario, &checkpoint, args.resume)?;
+    let first = policy.episodes_done();
+    if first >= args.episodes {
+        println!(
+            "{} has already trained {first} episodes (--episodes {})",
+            checkpoint.display(),
+            args.episodes
+        );
+        return Ok(());
+    }
+    prepare_out_dir(&args.out)?;
+    let resumed = first > 0;
+    let curve_path = args.out.join("train.csv");
+    if resumed {
+        truncate_curve(&curve_path, first)?;
+    }
+    let mut curve = skylane::trace::open_csv(&curve_path, resumed)?;
+    let mut sim = LibsumoSim::new()?;
+    sim.start(&scenario.sumo_args(scenario.episode.seed))
+        .map_err(|err| skylane::sim::sumo_context(err, &scenario))?;
+    write_run_json(&args.out, &scenario, policy.name(), &sim)?;
+    let mut radio = radio_engine(&scenario, scenario.episode.seed)?;
+    let mut traces = Traces::open(&args.out, resumed)?;
+    let bar = ProgressBar::new(args.episodes).with_style(
+        ProgressStyle::with_template(
+            "{spinner} {prefix} episode {pos}/{len} [{elapsed_precise}] eta {eta} {msg}",
+        )
+        .expect("static template"),
+    );
+    bar.set_prefix(policy.name().to_string());
+    bar.set_position(first);
+    let mut recent: std::collections::VecDeque<f64> = std::collections::VecDeque::new();
+    for episode in first..args.episodes {
+        let seed = scenario.episode.seed + episode;
+        let row = EpisodeRunner::new(&scenario, &mut sim, &mut radio, &mut traces).run(
+            &mut *policy,
+            episode,
+            seed,
+        )?;
+        let stats = policy.stats();
+        curve.serialize(skylane::trace::TrainRow {
+            policy: policy.name().to_string(),
+            episode,
+            seed,
+            total_reward: row.total_reward,
+            transport_reward: row.transport_reward,
+            telecom_reward: row.telecom_reward,
+            meta_reward: row.meta_return,
+            steps: row.steps,
+            collisions: row.collisions,
+            collision_rate: row.collision_rate,
+            epsilon: stats.epsilon,
+            updates: stats.updates,
+            wall_s: row.wall_s,
+        })?;
+        curve.flush()?;
+        if (episode + 1) % args.checkpoint_every == 0 || episode + 1 == args.episodes {
+            policy
+                .save_checkpoint(&checkpoint)
+                .with_context(|| format!("cannot save checkpoint '{}'", checkpoint.display()))?;
+        }
+        recent.push_back(row.total_reward);
+        if recent.len() > 20 {
+            recent.pop_front();
+        }
+        let mean = recent.iter().sum::<f64>() / recent.len() as f64;
+        bar.set_message(format!(
+            "mean reward (last {}) {mean:.2}, eps {:.2}",
+            recent.len(),
+            stats.epsilon
+        ));
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    println!(
+        "trained {} episodes of {} ({} in total); curve {}, checkpoint {}",
+        args.episodes - first,
+        policy.name(),
+        args.episodes,
+        curve_path.display(),
+        checkpoint.display()
     );
     Ok(())
 }

@@ -133,3 +133,108 @@ pub fn heat_map(
         .map_err(|err| anyhow::anyhow!("{err}"))
         .with_context(|| format!("cannot draw '{}'", path.display()))
 }
+
+/// One line of a chart with its error band: `(x, y, half_width)` points.
+pub struct Series {
+    /// Legend label.
+    pub label: String,
+    /// Points, ascending in x.
+    pub points: Vec<(f64, f64, f64)>,
+}
+
+/// Writes a line chart with shaded error bands and a legend.
+pub fn line_chart(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+) -> anyhow::Result<()> {
+    register_font();
+    let draw = || -> Result<(), Box<dyn std::error::Error>> {
+        let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let all = series.iter().flat_map(|s| s.points.iter());
+        let (mut x0, mut x1, mut y0, mut y1) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
+        for &(x, y, h) in all {
+            let h = if h.is_finite() { h } else { 0.0 };
+            if x.is_finite() && y.is_finite() {
+                x0 = x0.min(x);
+                x1 = x1.max(x);
+                y0 = y0.min(y - h);
+                y1 = y1.max(y + h);
+            }
+        }
+        if !x0.is_finite() {
+            (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+        }
+        if x1 <= x0 {
+            x1 = x0 + 1.0;
+        }
+        let pad = ((y1 - y0) * 0.08).max(1e-6);
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 24))
+            .margin(16)
+            .x_label_area_size(48)
+            .y_label_area_size(72)
+            .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .label_style(("sans-serif", 15))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()?;
+        for (index, line) in series.iter().enumerate() {
+            let colour = Palette99::pick(index).to_rgba();
+            let band: Vec<(f64, f64)> = line
+                .points
+                .iter()
+                .map(|&(x, y, h)| (x, y + if h.is_finite() { h } else { 0.0 }))
+                .chain(
+                    line.points
+                        .iter()
+                        .rev()
+                        .map(|&(x, y, h)| (x, y - if h.is_finite() { h } else { 0.0 })),
+                )
+                .collect();
+            chart.draw_series(std::iter::once(Polygon::new(
+                band,
+                colour.mix(0.18).filled(),
+            )))?;
+            chart
+                .draw_series(LineSeries::new(
+                    line.points.iter().map(|&(x, y, _)| (x, y)),
+                    colour.stroke_width(2),
+                ))?
+                .label(line.label.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(3))
+                });
+            if line.points.len() <= 12 {
+                chart.draw_series(
+                    line.points
+                        .iter()
+                        .map(|&(x, y, _)| Circle::new((x, y), 4, colour.filled())),
+                )?;
+            }
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 15))
+            .position(SeriesLabelPosition::LowerRight)
+            .draw()?;
+        root.present()?;
+        Ok(())
+    };
+    draw()
+        .map_err(|err| anyhow::anyhow!("{err}"))
+        .with_context(|| format!("cannot draw '{}'", path.display()))
+}

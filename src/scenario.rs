@@ -64,6 +64,9 @@ pub struct SumoSection {
     pub collision_mingap_factor: f64,
     /// How far ahead the leader gap is looked for (m).
     pub leader_lookahead_m: f64,
+    /// Show SUMO's warnings (collision removals, etc.) on stderr; skylane records the
+    /// collisions itself, so they are off by default.
+    pub show_warnings: bool,
     /// Further SUMO command-line options, appended as given.
     pub extra_args: Vec<String>,
 }
@@ -79,6 +82,7 @@ impl Default for SumoSection {
             collision_action: CollisionAction::Remove,
             collision_mingap_factor: 0.0,
             leader_lookahead_m: 200.0,
+            show_warnings: false,
             extra_args: Vec::new(),
         }
     }
@@ -137,6 +141,10 @@ pub struct AgentsSection {
     pub meta_every_steps: u32,
     /// The time-gap rule.
     pub rule: agents::RuleConfig,
+    /// Double DQN baseline.
+    pub ddqn: agents::rl::DdqnConfig,
+    /// Envelope multi-objective Q-learning baseline.
+    pub envelope: agents::rl::EnvelopeConfig,
 }
 
 impl Default for AgentsSection {
@@ -144,6 +152,8 @@ impl Default for AgentsSection {
         Self {
             meta_every_steps: 5,
             rule: agents::RuleConfig::default(),
+            ddqn: agents::rl::DdqnConfig::default(),
+            envelope: agents::rl::EnvelopeConfig::default(),
         }
     }
 }
@@ -365,6 +375,10 @@ impl Scenario {
             "--no-step-log".into(),
             "true".into(),
         ];
+        if !sumo.show_warnings {
+            args.push("--no-warnings".into());
+            args.push("true".into());
+        }
         if let Some(demand) = &sumo.demand {
             args.push("--route-files".into());
             args.push(demand.display().to_string());

@@ -225,8 +225,14 @@ impl<'a> EpisodeRunner<'a> {
                 let uav = &mut tracked[slot];
                 uav.steps += 1;
                 let collided = collided_now.contains(&uav.id);
-                let state = uav.last.as_ref().or(before[n].as_ref()).cloned();
-                let Some(state) = state else { continue };
+                // Every UAV that decided had a state, so feedback stays aligned with the
+                // observation; a collided UAV keeps its last state.
+                let state = uav
+                    .last
+                    .as_ref()
+                    .or(before[n].as_ref())
+                    .cloned()
+                    .context("a UAV that decided has no state")?;
                 let flying = uav.last.is_some();
                 let radio = if flying { uav.radio.clone() } else { None };
                 let lane_change_ratio = f64::from(uav.lane_changes) / f64::from(uav.steps);

@@ -128,6 +128,37 @@ pub struct EpisodeRow {
     pub wall_s: f64,
 }
 
+/// One training episode (`train.csv`): the learning curve.
+#[derive(Clone, Debug, Serialize)]
+pub struct TrainRow {
+    /// Policy name.
+    pub policy: String,
+    /// Episode index, counting from the first episode the policy ever trained.
+    pub episode: u64,
+    /// Seed of the episode.
+    pub seed: u64,
+    /// Sum over steps of the mean over UAVs of r_tran + r_tele.
+    pub total_reward: f64,
+    /// Transport part of the total.
+    pub transport_reward: f64,
+    /// Telecom part of the total.
+    pub telecom_reward: f64,
+    /// Sum of r_meta over steps.
+    pub meta_reward: f64,
+    /// Decision steps run.
+    pub steps: u32,
+    /// Collision events.
+    pub collisions: usize,
+    /// collided UAVs / UAVs.
+    pub collision_rate: f64,
+    /// Exploration rate after the episode.
+    pub epsilon: f64,
+    /// Gradient updates so far.
+    pub updates: u64,
+    /// Wall time of the episode, learning included (s).
+    pub wall_s: f64,
+}
+
 /// The three CSV files of a run directory.
 pub struct Traces {
     steps: csv::Writer<File>,
@@ -146,18 +177,42 @@ pub fn prepare_out_dir(dir: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn create(dir: &Path, name: &str) -> anyhow::Result<csv::Writer<File>> {
+/// Opens a CSV trace for writing; with `append`, rows go after the existing ones and the
+/// header is written only if the file is new or empty.
+pub fn open_csv(path: &Path, append: bool) -> anyhow::Result<csv::Writer<File>> {
+    let has_rows = append
+        && std::fs::metadata(path)
+            .map(|m| m.len() > 0)
+            .unwrap_or(false);
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .write(true)
+        .append(append)
+        .truncate(!append)
+        .open(path)
+        .with_context(|| format!("cannot create '{}'", path.display()))?;
+    Ok(csv::WriterBuilder::new()
+        .has_headers(!has_rows)
+        .from_writer(file))
+}
+
+fn open(dir: &Path, name: &str, append: bool) -> anyhow::Result<csv::Writer<File>> {
     let path: PathBuf = dir.join(name);
-    csv::Writer::from_path(&path).with_context(|| format!("cannot create '{}'", path.display()))
+    open_csv(&path, append)
 }
 
 impl Traces {
     /// Opens `steps.csv`, `haps.csv` and `episodes.csv` in `dir`, replacing old ones.
     pub fn create(dir: &Path) -> anyhow::Result<Traces> {
+        Self::open(dir, false)
+    }
+
+    /// Opens the three traces, appending to existing ones when `append` (resumed training).
+    pub fn open(dir: &Path, append: bool) -> anyhow::Result<Traces> {
         Ok(Traces {
-            steps: create(dir, "steps.csv")?,
-            haps: create(dir, "haps.csv")?,
-            episodes: create(dir, "episodes.csv")?,
+            steps: open(dir, "steps.csv", append)?,
+            haps: open(dir, "haps.csv", append)?,
+            episodes: open(dir, "episodes.csv", append)?,
         })
     }
 

@@ -1,0 +1,506 @@
+//! What DDQN and Envelope share: networks, optimiser, replay, RNG, counters, turning the
+//! step-by-step `decide`/`feedback` calls into transitions, and checkpoints.
+//!
+//! # Transitions from the control loop
+//! The loop calls `decide(o_t)` then `feedback(o_t, rewards_t)`; the successor state of
+//! step t only appears with `decide(o_{t+1})`. So `feedback` parks each UAV's
+//! (s_t, a_t, r_t) under its key, and the next `decide` completes it with the same key's
+//! state in o_{t+1}. A UAV that collided, or whose key is missing from o_{t+1} (it left
+//! the highway or was removed), ends its transition as terminal. The episode's last step
+//! is terminal too: the state carries no time feature and no o_{T+1} is ever observed.
+
+use std::collections::{BTreeMap, HashMap};
+use std::path::Path;
+
+use candle_core::Tensor;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::checkpoint::{self, Array, Arrays, Counters, Manifest, ReplayMeta, RngState, StateFile};
+use super::config::LearnerParams;
+use super::net::{Adam, DEVICE, Mlp};
+use super::replay::{OBJECTIVES, Replay};
+use super::{RlError, TrainStats};
+use crate::features::{state_len, state_vector};
+use crate::{Observation, StepFeedback};
+
+/// A decision waiting for its reward.
+struct Decided {
+    key: u32,
+    state: Vec<f32>,
+    action: u32,
+}
+
+/// A rewarded transition waiting for its successor state.
+struct Pending {
+    state: Vec<f32>,
+    action: u32,
+    reward: [f32; OBJECTIVES],
+}
+
+/// Shared learner state; the policies add their inputs, targets and losses.
+pub(crate) struct Core {
+    pub p: LearnerParams,
+    pub state_len: usize,
+    pub n_actions: usize,
+    /// Q-values per action: 1 (scalar) or 2 (one per objective).
+    pub heads: usize,
+    pub online: Mlp,
+    pub target: Mlp,
+    pub adam: Adam,
+    pub replay: Replay,
+    pub rng: ChaCha8Rng,
+    pub counters: Counters,
+    pub training: bool,
+    pub last_loss: Option<f64>,
+    decided: Vec<Decided>,
+    pending: BTreeMap<u32, Pending>,
+    /// An update error from `feedback` (which cannot fail), returned by the next `decide`.
+    deferred: Option<RlError>,
+}
+
+impl Core {
+    /// Fresh networks (target = online), zero optimiser state, empty replay.
+    pub fn new(
+        p: LearnerParams,
+        n_actions: usize,
+        heads: usize,
+        extra_inputs: usize,
+    ) -> Result<Core, RlError> {
+        let state_len = state_len(p.neighbours);
+        let mut rng = ChaCha8Rng::seed_from_u64(p.seed);
+        let input = state_len + extra_inputs;
+        let online = Mlp::new(input, &p.hidden, n_actions * heads, &mut rng)?;
+        let target = Mlp::new(input, &p.hidden, n_actions * heads, &mut rng)?;
+        target.copy_from(&online)?;
+        let adam = Adam::new(p.adam, &online);
+        let replay = Replay::new(p.replay_capacity, state_len);
+        Ok(Core {
+            p,
+            state_len,
+            n_actions,
+            heads,
+            online,
+            target,
+            adam,
+            replay,
+            rng,
+            counters: Counters::default(),
+            training: true,
+            last_loss: None,
+            decided: Vec::new(),
+            pending: BTreeMap::new(),
+            deferred: None,
+        })
+    }
+
+    /// The state vector of every UAV in observation order.
+    pub fn states(&self, observation: &Observation) -> Vec<Vec<f32>> {
+        (0..observation.uavs.len())
+            .map(|i| state_vector(observation, i, self.p.neighbours))
+            .collect()
+    }
+
+    /// Current exploration rate (0 when evaluating).
+    pub fn epsilon(&self) -> f64 {
+        if self.training {
+            self.p.epsilon(self.counters.decisions)
+        } else {
+            0.0
+        }
+    }
+
+    /// A tensor of `rows` rows from a row-major vector.
+    pub fn matrix(data: Vec<f32>, rows: usize) -> Result<Tensor, RlError> {
+        let cols = data.len().checked_div(rows).unwrap_or(0);
+        Ok(Tensor::from_vec(data, (rows, cols), &DEVICE)?)
+    }
+
+    /// Picks one action per row: uniformly at random with probability ε, otherwise the
+    /// argmax of `score(rows)` (called only when some row acts greedily). While training,
+    /// one uniform draw per row whatever the outcome keeps the RNG stream predictable.
+    pub fn select(
+        &mut self,
+        rows: usize,
+        score: impl FnOnce(&Core) -> Result<Vec<f32>, RlError>,
+    ) -> Result<Vec<u32>, RlError> {
+        let eps = self.epsilon();
+        // Evaluation draws nothing, so interleaved evaluation episodes leave the training
+        // RNG stream (and hence a resumed run's curve) untouched.
+        let explore: Vec<bool> = if eps > 0.0 {
+            (0..rows).map(|_| self.rng.random::<f64>() < eps).collect()
+        } else {
+            vec![false; rows]
+        };
+        let mut actions: Vec<u32> = explore
+            .iter()
+            .map(|&e| {
+                if e {
+                    self.rng.random_range(0..self.n_actions as u32)
+                } else {
+                    0
+                }
+            })
+            .collect();
+        if explore.iter().any(|e| !e) {
+            let scores = score(self)?;
+            let a = self.n_actions;
+            for (row, action) in actions.iter_mut().enumerate() {
+                if !explore[row] {
+                    *action = argmax(&scores[row * a..(row + 1) * a]) as u32;
+                }
+            }
+        }
+        Ok(actions)
+    }
+
+    /// At `decide`: returns a deferred update error, then completes the transitions
+    /// parked by the last `feedback` with this observation's states.
+    pub fn before_decide(
+        &mut self,
+        observation: &Observation,
+        states: &[Vec<f32>],
+    ) -> Result<(), RlError> {
+        if let Some(e) = self.deferred.take() {
+            return Err(e);
+        }
+        if !self.training {
+            self.pending.clear();
+            return Ok(());
+        }
+        let index: HashMap<u32, usize> = observation
+            .uavs
+            .iter()
+            .enumerate()
+            .map(|(i, u)| (u.key, i))
+            .collect();
+        for (key, p) in std::mem::take(&mut self.pending) {
+            let next = index.get(&key).map(|&i| states[i].as_slice());
+            self.push(&p.state, p.action, p.reward, next);
+        }
+        Ok(())
+    }
+
+    /// At the end of `decide`: remembers what each UAV did, for `feedback`.
+    pub fn after_decide(
+        &mut self,
+        observation: &Observation,
+        states: Vec<Vec<f32>>,
+        actions: &[u32],
+    ) {
+        if !self.training {
+            return;
+        }
+        self.counters.decisions += 1;
+        self.decided = observation
+            .uavs
+            .iter()
+            .zip(states)
+            .zip(actions)
+            .map(|((u, state), &action)| Decided {
+                key: u.key,
+                state,
+                action,
+            })
+            .collect();
+    }
+
+    /// At `feedback`: attaches rewards to the remembered decisions. Terminal ones go to
+    /// the replay now, the rest wait for the next `decide`.
+    pub fn absorb(&mut self, observation: &Observation, feedback: &StepFeedback) {
+        if !self.training {
+            return;
+        }
+        let decided = std::mem::take(&mut self.decided);
+        let n = decided.len();
+        let aligned = n == observation.uavs.len()
+            && feedback.transport_rewards.len() >= n
+            && feedback.telecom_rewards.len() >= n
+            && feedback.collided.len() >= n
+            && decided
+                .iter()
+                .zip(&observation.uavs)
+                .all(|(d, u)| d.key == u.key);
+        if !aligned {
+            tracing::warn!(
+                decided = n,
+                uavs = observation.uavs.len(),
+                rewards = feedback.transport_rewards.len(),
+                "feedback does not match the last decision; dropping this step's transitions"
+            );
+        } else {
+            for (i, d) in decided.into_iter().enumerate() {
+                let reward = [
+                    feedback.transport_rewards[i] as f32,
+                    feedback.telecom_rewards[i] as f32,
+                ];
+                if feedback.collided[i] || feedback.done {
+                    self.push(&d.state, d.action, reward, None);
+                } else {
+                    self.pending.insert(
+                        d.key,
+                        Pending {
+                            state: d.state,
+                            action: d.action,
+                            reward,
+                        },
+                    );
+                }
+            }
+        }
+        if feedback.done {
+            self.pending.clear();
+            self.counters.episodes += 1;
+        }
+    }
+
+    fn push(
+        &mut self,
+        state: &[f32],
+        action: u32,
+        reward: [f32; OBJECTIVES],
+        next: Option<&[f32]>,
+    ) {
+        self.replay.push(state, action, reward, next);
+        self.counters.transitions += 1;
+        // Count toward the cadence only once learning can start, so reaching the warmup
+        // does not release a burst of catch-up updates.
+        if self.replay.len() >= self.learn_start() {
+            self.counters.since_learn += 1;
+        }
+    }
+
+    fn learn_start(&self) -> usize {
+        self.p.warmup.max(self.p.batch_size)
+    }
+
+    /// Whether a gradient update is due now.
+    pub fn update_due(&self) -> bool {
+        self.training
+            && self.counters.since_learn >= self.p.learn_every as u64
+            && self.replay.len() >= self.learn_start()
+    }
+
+    /// Books a finished update and syncs the target net on schedule.
+    pub fn after_update(&mut self, loss: f64) -> Result<(), RlError> {
+        self.counters.since_learn -= self.p.learn_every as u64;
+        self.counters.updates += 1;
+        self.last_loss = Some(loss);
+        if self
+            .counters
+            .updates
+            .is_multiple_of(self.p.target_sync_every)
+        {
+            self.target.copy_from(&self.online)?;
+        }
+        Ok(())
+    }
+
+    /// Keeps an update failure for the next `decide`, which can report it.
+    pub fn defer(&mut self, error: RlError) {
+        tracing::error!(%error, "RL update failed");
+        self.deferred = Some(error);
+    }
+
+    /// Forgets half-finished transitions of an episode that ended without `done`.
+    pub fn begin_episode(&mut self) {
+        self.decided.clear();
+        self.pending.clear();
+    }
+
+    /// Progress counters for logs and the harness.
+    pub fn stats(&self) -> TrainStats {
+        TrainStats {
+            episodes: self.counters.episodes,
+            decisions: self.counters.decisions,
+            transitions: self.counters.transitions,
+            updates: self.counters.updates,
+            replay_len: self.replay.len(),
+            epsilon: self.p.epsilon(self.counters.decisions),
+            last_loss: self.last_loss,
+        }
+    }
+
+    /// Writes the whole learner state to `dir` (see [`checkpoint`] for atomicity).
+    pub fn save(&self, dir: &Path, policy: &str, config: serde_json::Value) -> Result<(), RlError> {
+        let online = self.online.export()?;
+        let target = self.target.export()?;
+        let names = self.online.param_names();
+        let shapes = self.online.param_shapes();
+        let mut arrays: Arrays<'_> = Vec::new();
+        for (prefix, values) in [
+            ("online", &online),
+            ("target", &target),
+            ("adam_m", &self.adam.m),
+            ("adam_v", &self.adam.v),
+        ] {
+            for ((name, shape), v) in names.iter().zip(&shapes).zip(values.iter()) {
+                arrays.push((format!("{prefix}.{name}"), shape.clone(), Array::F32(v)));
+            }
+        }
+        let r = &self.replay;
+        let n = r.len();
+        arrays.push((
+            "replay.states".into(),
+            vec![n, r.state_len],
+            Array::F32(&r.states),
+        ));
+        arrays.push((
+            "replay.next_states".into(),
+            vec![n, r.state_len],
+            Array::F32(&r.next_states),
+        ));
+        arrays.push(("replay.actions".into(), vec![n], Array::U32(&r.actions)));
+        arrays.push((
+            "replay.rewards".into(),
+            vec![n, OBJECTIVES],
+            Array::F32(&r.rewards),
+        ));
+        arrays.push(("replay.dones".into(), vec![n], Array::U8(&r.dones)));
+        let manifest = Manifest::new(
+            policy,
+            self.state_len,
+            self.n_actions,
+            self.heads,
+            self.online.sizes().to_vec(),
+            config,
+            self.counters,
+            self.adam.step,
+            RngState::capture(&self.rng),
+            ReplayMeta {
+                capacity: r.capacity,
+                len: n,
+                head: r.head,
+            },
+        );
+        checkpoint::write(dir, manifest, arrays)
+    }
+
+    /// Replaces the learner state with the checkpoint in `dir`. Everything is read and
+    /// checked before anything changes, so a failed load leaves the policy as it was.
+    pub fn load(
+        &mut self,
+        dir: &Path,
+        policy: &str,
+        config: &serde_json::Value,
+    ) -> Result<(), RlError> {
+        let m = checkpoint::read_manifest(dir)?;
+        let mismatch = |what: &'static str, expected: String, found: String| RlError::Mismatch {
+            path: dir.to_path_buf(),
+            what,
+            expected,
+            found,
+        };
+        if m.policy != policy {
+            return Err(mismatch("policy", policy.into(), m.policy));
+        }
+        if m.state_len != self.state_len {
+            return Err(mismatch(
+                "state_len",
+                self.state_len.to_string(),
+                m.state_len.to_string(),
+            ));
+        }
+        if m.action_count != self.n_actions {
+            return Err(mismatch(
+                "action_count",
+                self.n_actions.to_string(),
+                m.action_count.to_string(),
+            ));
+        }
+        if m.objectives != self.heads {
+            return Err(mismatch(
+                "objectives",
+                self.heads.to_string(),
+                m.objectives.to_string(),
+            ));
+        }
+        if m.layers != self.online.sizes() {
+            return Err(mismatch(
+                "network layers",
+                format!("{:?}", self.online.sizes()),
+                format!("{:?}", m.layers),
+            ));
+        }
+        let corrupt = |reason: String| RlError::Corrupt {
+            path: dir.to_path_buf(),
+            reason,
+        };
+        let rm = m.replay;
+        if rm.capacity == 0 || rm.len > rm.capacity || rm.head >= rm.capacity {
+            return Err(corrupt(format!("impossible replay ring {rm:?}")));
+        }
+        let rng = m
+            .rng
+            .restore()
+            .ok_or_else(|| corrupt("unreadable RNG state".into()))?;
+        let file = StateFile::open(dir, &m)?;
+        let names = self.online.param_names();
+        let shapes = self.online.param_shapes();
+        let read = |prefix: &str| -> Result<Vec<Vec<f32>>, RlError> {
+            names
+                .iter()
+                .zip(&shapes)
+                .map(|(name, shape)| file.f32(&format!("{prefix}.{name}"), shape))
+                .collect()
+        };
+        let (online, target, adam_m, adam_v) = (
+            read("online")?,
+            read("target")?,
+            read("adam_m")?,
+            read("adam_v")?,
+        );
+        let s = self.state_len;
+        let n = rm.len;
+        let replay = Replay {
+            capacity: rm.capacity,
+            state_len: s,
+            states: file.f32("replay.states", &[n, s])?,
+            next_states: file.f32("replay.next_states", &[n, s])?,
+            actions: file.u32("replay.actions", &[n])?,
+            rewards: file.f32("replay.rewards", &[n, OBJECTIVES])?,
+            dones: file.u8("replay.dones", &[n])?,
+            head: rm.head,
+        };
+        if replay.actions.iter().any(|&a| a as usize >= self.n_actions) {
+            return Err(corrupt("replay holds an out-of-range action".into()));
+        }
+        let replay = if rm.capacity == self.p.replay_capacity {
+            replay
+        } else {
+            replay.resized(self.p.replay_capacity)
+        };
+        let changed = checkpoint::config_differences(&m.config, config);
+        if !changed.is_empty() {
+            tracing::warn!(
+                ?changed,
+                "resuming with settings that differ from the checkpoint's; using the current ones"
+            );
+        }
+
+        self.online.import(&online)?;
+        self.target.import(&target)?;
+        self.adam.m = adam_m;
+        self.adam.v = adam_v;
+        self.adam.step = m.adam_step;
+        self.replay = replay;
+        self.rng = rng;
+        self.counters = m.counters;
+        self.last_loss = None;
+        self.decided.clear();
+        self.pending.clear();
+        self.deferred = None;
+        Ok(())
+    }
+}
+
+/// Index of the largest value; the first one on ties, NaN never wins.
+pub(crate) fn argmax(values: &[f32]) -> usize {
+    let mut best = 0;
+    for (i, &v) in values.iter().enumerate() {
+        if v > values[best] || values[best].is_nan() {
+            best = i;
+        }
+    }
+    best
+}

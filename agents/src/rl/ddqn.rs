@@ -1,0 +1,243 @@
+//! The `ddqn` baseline: Double DQN (van Hasselt, Guez & Silver, 2016) over the joint
+//! action space, with one network shared by every UAV.
+//!
+//! The UAVs are homogeneous agents (same dynamics, same reward, same action set), so one
+//! set of parameters serves them all: each UAV feeds its own state vector through the
+//! shared network, and every UAV's experience lands in the one replay buffer. This is
+//! parameter sharing, not a centralised controller: no UAV sees another's action.
+
+use std::path::Path;
+
+use candle_core::{DType, Tensor};
+
+use super::config::{ActionSpace, DdqnConfig};
+use super::core::{Core, argmax};
+use super::net::DEVICE;
+use super::replay::OBJECTIVES;
+use super::{RlError, TrainStats, Trainable};
+use crate::{JointAction, Observation, Policy, StepFeedback, TelecomAction, TransportAction};
+
+/// Double DQN policy; see the module docs for parameter sharing across UAVs.
+pub struct DdqnPolicy {
+    config: DdqnConfig,
+    core: Core,
+}
+
+impl DdqnPolicy {
+    /// Name on the command line and in checkpoints.
+    pub const NAME: &'static str = "ddqn";
+
+    /// A fresh, untrained policy in training mode.
+    pub fn new(config: DdqnConfig) -> Result<DdqnPolicy, RlError> {
+        let params = config.params()?;
+        let core = Core::new(params, config.action_space.count(), 1, 0)?;
+        Ok(DdqnPolicy { config, core })
+    }
+
+    /// A policy built from the config stored in a checkpoint, with its state loaded.
+    pub fn from_checkpoint(dir: &Path) -> Result<DdqnPolicy, RlError> {
+        let config = super::checkpoint_config(dir, Self::NAME)?;
+        let mut policy = DdqnPolicy::new(config)?;
+        policy.load_checkpoint(dir)?;
+        Ok(policy)
+    }
+
+    /// The hyper-parameters this policy runs with.
+    pub fn config(&self) -> &DdqnConfig {
+        &self.config
+    }
+
+    /// Online-network Q-values of every UAV in `observation` (one row per UAV).
+    pub fn q_values(&self, observation: &Observation) -> Result<Vec<Vec<f32>>, RlError> {
+        let states = self.core.states(observation);
+        let n = states.len();
+        let q = forward_with(&self.core, &states)?;
+        Ok(q.chunks(self.core.n_actions)
+            .take(n)
+            .map(<[f32]>::to_vec)
+            .collect())
+    }
+
+    fn to_joint(&self, action: u32) -> JointAction {
+        match self.config.action_space {
+            ActionSpace::Joint => JointAction::from_index(action as usize),
+            ActionSpace::Telecom => JointAction {
+                transport: TransportAction::Idle,
+                telecom: TelecomAction::ALL[action as usize % TelecomAction::ALL.len()],
+            },
+        }
+    }
+
+    /// One gradient step on a replay mini-batch; returns the Huber loss.
+    fn update(&mut self) -> Result<f64, RlError> {
+        let core = &mut self.core;
+        let b = core.p.batch_size;
+        let a = core.n_actions;
+        let batch = core.replay.sample(&mut core.rng, b);
+        let next = Core::matrix(batch.next_states, b)?;
+        let q_next_online = core
+            .online
+            .forward(&next)?
+            .detach()
+            .flatten_all()?
+            .to_vec1()?;
+        let q_next_target = core.target.forward(&next)?.flatten_all()?.to_vec1()?;
+        let w = self.config.reward_weights.map(|x| x as f32);
+        let rewards: Vec<f32> = batch
+            .rewards
+            .iter()
+            .map(|r: &[f32; OBJECTIVES]| w[0] * r[0] + w[1] * r[1])
+            .collect();
+        let y = double_dqn_targets(
+            &q_next_online,
+            &q_next_target,
+            &rewards,
+            &batch.dones,
+            a,
+            core.p.gamma,
+        );
+        let y = Tensor::from_vec(y, b, &DEVICE)?;
+        let actions = Tensor::from_vec(batch.actions, (b, 1), &DEVICE)?;
+        let q = core
+            .online
+            .forward(&Core::matrix(batch.states, b)?)?
+            .gather(&actions, 1)?
+            .squeeze(1)?;
+        let loss = huber(&(q - y)?, self.config.huber_delta)?;
+        let grads = loss.backward()?;
+        core.adam.step(&core.online, &grads, core.p.max_grad_norm)?;
+        Ok(f64::from(loss.to_dtype(DType::F32)?.to_scalar::<f32>()?))
+    }
+
+    fn learn(&mut self) {
+        while self.core.update_due() {
+            if let Err(e) = self.update().and_then(|loss| self.core.after_update(loss)) {
+                self.core.defer(e);
+                return;
+            }
+        }
+    }
+}
+
+/// Mean Huber loss of residuals `d`: ½d² inside ±δ, δ(|d| − ½δ) outside, written as
+/// ½q² + δ(|d| − q) with q = min(|d|, δ) so it stays one differentiable expression.
+fn huber(d: &Tensor, delta: f64) -> Result<Tensor, RlError> {
+    let abs = d.abs()?;
+    let quad = abs.minimum(delta)?;
+    let linear = (&abs - &quad)?;
+    Ok(((quad.sqr()? * 0.5)? + (linear * delta)?)?.mean_all()?)
+}
+
+/// Double DQN targets y = r + γ(1 − done)·Q_target(s', argmax_a Q_online(s', a)).
+/// Q arrays are row-major `[batch][action]`; the first action wins ties.
+pub(crate) fn double_dqn_targets(
+    q_next_online: &[f32],
+    q_next_target: &[f32],
+    rewards: &[f32],
+    dones: &[bool],
+    n_actions: usize,
+    gamma: f32,
+) -> Vec<f32> {
+    rewards
+        .iter()
+        .zip(dones)
+        .enumerate()
+        .map(|(j, (&r, &done))| {
+            if done {
+                return r;
+            }
+            let row = j * n_actions..(j + 1) * n_actions;
+            let best = argmax(&q_next_online[row.clone()]);
+            r + gamma * q_next_target[row][best]
+        })
+        .collect()
+}
+
+impl Policy for DdqnPolicy {
+    fn name(&self) -> &str {
+        Self::NAME
+    }
+
+    fn begin_episode(&mut self, _episode: u64, _seed: u64) {
+        self.core.begin_episode();
+    }
+
+    fn decide(&mut self, observation: &Observation) -> anyhow::Result<Vec<JointAction>> {
+        let states = self.core.states(observation);
+        self.core.before_decide(observation, &states)?;
+        let n = states.len();
+        let actions = self.core.select(n, |core| forward_with(core, &states))?;
+        let joint = actions.iter().map(|&a| self.to_joint(a)).collect();
+        self.core.after_decide(observation, states, &actions);
+        Ok(joint)
+    }
+
+    fn feedback(&mut self, observation: &Observation, feedback: &StepFeedback) {
+        self.core.absorb(observation, feedback);
+        self.learn();
+    }
+}
+
+/// Online Q-values of `states` through `core`'s network, row-major.
+fn forward_with(core: &Core, states: &[Vec<f32>]) -> Result<Vec<f32>, RlError> {
+    if states.is_empty() {
+        return Ok(Vec::new());
+    }
+    let x = Core::matrix(states.concat(), states.len())?;
+    Ok(core.online.forward(&x)?.flatten_all()?.to_vec1()?)
+}
+
+impl Trainable for DdqnPolicy {
+    fn set_training(&mut self, training: bool) {
+        self.core.training = training;
+        self.core.begin_episode();
+    }
+
+    fn is_training(&self) -> bool {
+        self.core.training
+    }
+
+    fn episodes_done(&self) -> u64 {
+        self.core.counters.episodes
+    }
+
+    fn stats(&self) -> TrainStats {
+        self.core.stats()
+    }
+
+    fn save_checkpoint(&self, dir: &Path) -> Result<(), RlError> {
+        let config = serde_json::to_value(&self.config)
+            .map_err(|e| RlError::InvalidConfig(format!("config does not serialise: {e}")))?;
+        self.core.save(dir, Self::NAME, config)
+    }
+
+    fn load_checkpoint(&mut self, dir: &Path) -> Result<(), RlError> {
+        let config = serde_json::to_value(&self.config).unwrap_or_default();
+        self.core.load(dir, Self::NAME, &config)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn double_dqn_target_by_hand() {
+        // Two transitions, three actions, γ = 0.5.
+        // Row 0: the online net prefers action 2 (0.9); the target net values it at 4,
+        //   so y = 1 + 0.5·4 = 3 (not 1 + 0.5·10 from the target's own max).
+        // Row 1: terminal, y = r = −1.
+        let online = [0.1, 0.2, 0.9, 5.0, 0.0, 0.0];
+        let target = [10.0, 0.0, 4.0, 7.0, 7.0, 7.0];
+        let y = double_dqn_targets(&online, &target, &[1.0, -1.0], &[false, true], 3, 0.5);
+        assert_eq!(y, vec![3.0, -1.0]);
+    }
+
+    #[test]
+    fn huber_matches_both_branches() {
+        // δ = 1: d = 0.5 → 0.125; d = −3 → 1·(3 − 0.5) = 2.5; mean 1.3125.
+        let d = Tensor::new(&[0.5f32, -3.0], &DEVICE).unwrap();
+        let l = huber(&d, 1.0).unwrap().to_scalar::<f32>().unwrap();
+        assert!((l - 1.3125).abs() < 1e-6, "{l}");
+    }
+}

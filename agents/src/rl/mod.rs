@@ -1,0 +1,139 @@
+//! Reinforcement-learning baselines of the seed paper: DDQN, Envelope MOQ-learning and LLM+DDQN.
+//!
+//! * [`DdqnPolicy`] (`ddqn`): Double DQN over the 15 joint actions.
+//! * [`EnvelopePolicy`] (`envelope`): Envelope multi-objective Q-learning over
+//!   (transport, telecom) reward.
+//! * The LLM+DDQN hybrid reuses [`DdqnPolicy`] with [`ActionSpace::Telecom`] and
+//!   `reward_weights = [0, 1]` as its telecom head, overriding the transport action.
+//!
+//! Both read [`crate::features::state_vector`], the same normalised state the LLM memory
+//! uses, and share one network across all UAVs (the UAVs are homogeneous agents).
+//! Networks are small candle MLPs on the CPU; a 38→64→64→15 update takes well under a
+//! millisecond, so training time is dominated by SUMO, not by learning.
+//!
+//! Checkpoints ([`Trainable::save_checkpoint`]) hold everything a resumed run needs to
+//! continue the same learning curve: both networks, Adam moments and step, the replay
+//! buffer, the RNG position and the counters. Save between episodes: transitions of an
+//! unfinished step are not part of a checkpoint.
+//!
+//! Threading: candle's CPU matmuls split across `RAYON_NUM_THREADS` threads (default: all
+//! cores), which for these tiny matrices is ~3× slower than one thread on a busy 2-core
+//! machine. The harness should set `RAYON_NUM_THREADS=1` (see [`single_thread_env`]).
+
+mod checkpoint;
+mod config;
+mod core;
+mod ddqn;
+mod envelope;
+mod error;
+mod net;
+mod replay;
+
+use std::path::Path;
+
+pub use config::{ActionSpace, DdqnConfig, EnvelopeConfig};
+pub use ddqn::DdqnPolicy;
+pub use envelope::{EnvelopePolicy, envelope_targets};
+pub use error::RlError;
+
+use crate::Policy;
+
+/// A policy that learns: training/evaluation switch, progress and checkpoints.
+pub trait Trainable: Policy {
+    /// Training explores ε-greedily and learns from feedback; evaluation is greedy and
+    /// changes nothing.
+    fn set_training(&mut self, training: bool);
+
+    /// Whether the policy is in training mode (the initial mode).
+    fn is_training(&self) -> bool;
+
+    /// Training episodes finished, including those before a resumed checkpoint.
+    fn episodes_done(&self) -> u64;
+
+    /// Counters and the latest loss, for progress bars and logs.
+    fn stats(&self) -> TrainStats;
+
+    /// Writes the full learner state to `dir`, replacing an earlier checkpoint atomically.
+    fn save_checkpoint(&self, dir: &Path) -> Result<(), RlError>;
+
+    /// Restores the state saved in `dir`; on error the policy is unchanged. The current
+    /// config stays in force (a warning names settings that differ from the checkpoint's).
+    fn load_checkpoint(&mut self, dir: &Path) -> Result<(), RlError>;
+}
+
+/// Learning progress of a [`Trainable`] policy.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TrainStats {
+    /// Training episodes finished.
+    pub episodes: u64,
+    /// Training decision steps taken.
+    pub decisions: u64,
+    /// Transitions collected (all UAVs).
+    pub transitions: u64,
+    /// Gradient updates taken.
+    pub updates: u64,
+    /// Transitions currently in the replay buffer.
+    pub replay_len: usize,
+    /// Exploration rate at the current training step.
+    pub epsilon: f64,
+    /// Loss of the latest update in this process, if any.
+    pub last_loss: Option<f64>,
+}
+
+/// What a checkpoint directory holds, read from its manifest alone.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct CheckpointInfo {
+    /// Policy that wrote it (`ddqn`, `envelope`).
+    pub policy: String,
+    /// Training episodes finished when it was saved.
+    pub episodes_done: u64,
+    /// Gradient updates taken when it was saved.
+    pub updates: u64,
+    /// Network input state length.
+    pub state_len: usize,
+    /// Number of discrete actions.
+    pub action_count: usize,
+}
+
+/// Whether `dir` holds a checkpoint manifest, for deciding whether `--resume` can resume.
+pub fn has_checkpoint(dir: &Path) -> bool {
+    checkpoint::exists(dir)
+}
+
+/// Reads a checkpoint's manifest without loading its arrays.
+pub fn checkpoint_info(dir: &Path) -> Result<CheckpointInfo, RlError> {
+    let m = checkpoint::read_manifest(dir)?;
+    Ok(CheckpointInfo {
+        policy: m.policy,
+        episodes_done: m.counters.episodes,
+        updates: m.counters.updates,
+        state_len: m.state_len,
+        action_count: m.action_count,
+    })
+}
+
+/// The environment setting that makes candle's CPU kernels single-threaded, for the
+/// harness to apply before it starts any thread (or to pass to child processes).
+pub fn single_thread_env() -> (&'static str, &'static str) {
+    ("RAYON_NUM_THREADS", "1")
+}
+
+/// The config stored in `dir`'s manifest, checked to belong to `policy`.
+fn checkpoint_config<C: serde::de::DeserializeOwned>(
+    dir: &Path,
+    policy: &str,
+) -> Result<C, RlError> {
+    let m = checkpoint::read_manifest(dir)?;
+    if m.policy != policy {
+        return Err(RlError::Mismatch {
+            path: dir.to_path_buf(),
+            what: "policy",
+            expected: policy.to_string(),
+            found: m.policy,
+        });
+    }
+    serde_json::from_value(m.config).map_err(|e| RlError::Corrupt {
+        path: dir.to_path_buf(),
+        reason: format!("stored config does not parse: {e}"),
+    })
+}

@@ -1,0 +1,117 @@
+//! Timing of RL updates and decisions; ignored by default. Run in release, once per
+//! thread setting, e.g.
+//! `RAYON_NUM_THREADS=1 cargo test --release -p agents --test rl_bench -- --ignored --nocapture`.
+
+use std::time::Instant;
+
+use agents::rl::{DdqnConfig, DdqnPolicy, EnvelopeConfig, EnvelopePolicy, Trainable};
+use agents::{Observation, StepFeedback, UavObservation};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn observation(step: u32, uavs: u32, env: &mut ChaCha8Rng) -> Observation {
+    Observation {
+        step,
+        speed_range: (10.0, 20.0),
+        uavs: (0..uavs)
+            .map(|key| {
+                let lane = env.random_range(0..5);
+                UavObservation {
+                    key,
+                    id: format!("uav{key}"),
+                    x: env.random_range(0.0..2000.0),
+                    y: 0.0,
+                    z: 50.0 + 25.0 * f64::from(lane),
+                    speed: env.random_range(10.0..20.0),
+                    heading_deg: 90.0,
+                    lane_index: lane,
+                    lane_count: 5,
+                    leader_gap_m: None,
+                    leader_speed: None,
+                    target_speed: 15.0,
+                    radio: Default::default(),
+                }
+            })
+            .collect(),
+        ..Default::default()
+    }
+}
+
+/// Seconds spent in `steps` decide+feedback steps of 30-step episodes.
+fn run(p: &mut dyn Trainable, uavs: u32, steps: u32) -> f64 {
+    let mut env = ChaCha8Rng::seed_from_u64(1);
+    let start = Instant::now();
+    for t in 0..steps {
+        if t % 30 == 0 {
+            p.begin_episode(u64::from(t / 30), 0);
+        }
+        let o = observation(t % 30, uavs, &mut env);
+        let actions = p.decide(&o).unwrap();
+        let n = actions.len();
+        let fb = StepFeedback {
+            transport_rewards: (0..n).map(|_| env.random_range(-0.5..0.5)).collect(),
+            telecom_rewards: (0..n).map(|_| env.random_range(0.0..0.5)).collect(),
+            collided: vec![false; n],
+            meta_reward: 0.0,
+            done: t % 30 == 29,
+        };
+        p.feedback(&o, &fb);
+    }
+    start.elapsed().as_secs_f64()
+}
+
+/// Per-update time: learning run minus an identical run whose warmup is never reached.
+fn per_update(
+    make: &dyn Fn(usize) -> Box<dyn Trainable>,
+    uavs: u32,
+    steps: u32,
+) -> (f64, f64, f64, u64) {
+    let mut learning = make(64);
+    let mut acting = make(usize::MAX / 2);
+    let _ = run(acting.as_mut(), uavs, 60);
+    let t_act = run(acting.as_mut(), uavs, steps);
+    let t_learn = run(learning.as_mut(), uavs, steps);
+    let updates = learning.stats().updates;
+    // Greedy decisions run the network for every UAV, unlike early ε-greedy steps.
+    learning.set_training(false);
+    let t_eval = run(learning.as_mut(), uavs, 300);
+    let per_update_ms = (t_learn - t_act) / updates as f64 * 1e3;
+    let per_step_ms = t_act / f64::from(steps) * 1e3;
+    (per_update_ms, per_step_ms, t_eval / 300.0 * 1e3, updates)
+}
+
+#[test]
+#[ignore = "timing; run explicitly in release"]
+fn update_and_decision_times() {
+    let threads = std::env::var("RAYON_NUM_THREADS").unwrap_or_else(|_| "default".into());
+    for uavs in [5, 20, 40] {
+        let ddqn = |warmup: usize| -> Box<dyn Trainable> {
+            Box::new(
+                DdqnPolicy::new(DdqnConfig {
+                    warmup,
+                    ..Default::default()
+                })
+                .unwrap(),
+            )
+        };
+        let (u, s, e, n) = per_update(&ddqn, uavs, 900);
+        println!(
+            "threads={threads} ddqn     uavs={uavs:2}: {u:.3} ms/update ({n} updates); \
+             per step: {s:.3} ms exploring, {e:.3} ms greedy"
+        );
+        let envelope = |warmup: usize| -> Box<dyn Trainable> {
+            Box::new(
+                EnvelopePolicy::new(EnvelopeConfig {
+                    warmup,
+                    ..Default::default()
+                })
+                .unwrap(),
+            )
+        };
+        let (u, s, e, n) = per_update(&envelope, uavs, 300);
+        println!(
+            "threads={threads} envelope uavs={uavs:2}: {u:.3} ms/update ({n} updates); \
+             per step: {s:.3} ms exploring, {e:.3} ms greedy"
+        );
+    }
+}

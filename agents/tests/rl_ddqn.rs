@@ -1,0 +1,233 @@
+//! DDQN behaviour on synthetic observations: transition assembly, a contextual bandit and
+//! a two-step MDP that only bootstrapping can solve.
+
+use agents::rl::{ActionSpace, DdqnConfig, DdqnPolicy, Trainable};
+use agents::{
+    JointAction, Observation, Policy, StepFeedback, TelecomAction, TransportAction, UavObservation,
+};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn uav(key: u32, lane: i32) -> UavObservation {
+    UavObservation {
+        key,
+        id: format!("uav{key}"),
+        x: 300.0 * f64::from(key),
+        y: 0.0,
+        z: 50.0 + 25.0 * f64::from(lane),
+        speed: 15.0,
+        heading_deg: 90.0,
+        lane_index: lane,
+        lane_count: 5,
+        leader_gap_m: None,
+        leader_speed: None,
+        target_speed: 15.0,
+        radio: Default::default(),
+    }
+}
+
+fn observation(step: u32, uavs: Vec<UavObservation>) -> Observation {
+    Observation {
+        step,
+        speed_range: (10.0, 20.0),
+        uavs,
+        ..Default::default()
+    }
+}
+
+fn feedback(transport: Vec<f64>, collided: Vec<bool>, done: bool) -> StepFeedback {
+    StepFeedback {
+        telecom_rewards: vec![0.0; transport.len()],
+        transport_rewards: transport,
+        collided,
+        meta_reward: 0.0,
+        done,
+    }
+}
+
+fn index_of(action: JointAction) -> usize {
+    (0..JointAction::COUNT)
+        .find(|&i| JointAction::from_index(i) == action)
+        .unwrap()
+}
+
+fn fast_config() -> DdqnConfig {
+    DdqnConfig {
+        hidden: vec![32, 32],
+        lr: 2e-3,
+        batch_size: 32,
+        warmup: 64,
+        learn_every: 1,
+        target_sync_every: 50,
+        epsilon_decay_steps: 150,
+        replay_capacity: 5_000,
+        seed: 7,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn transitions_follow_keys_across_steps() {
+    let mut p = DdqnPolicy::new(fast_config()).unwrap();
+    p.begin_episode(0, 0);
+    let o0 = observation(0, vec![uav(0, 1), uav(1, 2), uav(2, 3)]);
+    p.decide(&o0).unwrap();
+    // UAV 1 collides: its transition is terminal at once; the others wait for s'.
+    p.feedback(
+        &o0,
+        &feedback(vec![0.1; 3], vec![false, true, false], false),
+    );
+    assert_eq!(p.stats().transitions, 1);
+    // UAV 2 has left: the next decision closes UAV 0 with its new state, UAV 2 as terminal.
+    let o1 = observation(1, vec![uav(0, 2)]);
+    p.decide(&o1).unwrap();
+    assert_eq!(p.stats().transitions, 3);
+    p.feedback(&o1, &feedback(vec![0.2], vec![false], true));
+    let s = p.stats();
+    assert_eq!((s.transitions, s.episodes, s.decisions), (4, 1, 2));
+    assert_eq!(p.episodes_done(), 1);
+}
+
+#[test]
+fn evaluation_neither_explores_nor_learns() {
+    let mut p = DdqnPolicy::new(fast_config()).unwrap();
+    p.set_training(false);
+    let o = observation(0, vec![uav(0, 1), uav(1, 3)]);
+    let first = p.decide(&o).unwrap();
+    p.feedback(&o, &feedback(vec![1.0; 2], vec![false; 2], true));
+    for _ in 0..20 {
+        assert_eq!(
+            p.decide(&o).unwrap(),
+            first,
+            "greedy actions must be deterministic"
+        );
+    }
+    assert_eq!(p.stats().transitions, 0);
+    assert_eq!(p.episodes_done(), 0);
+}
+
+/// The rewarded joint action for a UAV in `lane`.
+fn bandit_answer(lane: i32) -> usize {
+    [0, 4, 8, 10, 14][lane as usize]
+}
+
+#[test]
+fn learns_a_contextual_bandit() {
+    // One-step episodes: reward 1 for the lane's answer, 0 otherwise; the lane is the
+    // only informative feature (neighbour rows are noise).
+    let mut p = DdqnPolicy::new(DdqnConfig {
+        lr: 5e-3,
+        batch_size: 64,
+        learn_every: 2,
+        epsilon_decay_steps: 200,
+        ..fast_config()
+    })
+    .unwrap();
+    let mut env = ChaCha8Rng::seed_from_u64(1);
+    for episode in 0..250 {
+        p.begin_episode(episode, episode);
+        let uavs = (0..6).map(|k| uav(k, env.random_range(0..5))).collect();
+        let o = observation(0, uavs);
+        let actions = p.decide(&o).unwrap();
+        let rewards = o
+            .uavs
+            .iter()
+            .zip(&actions)
+            .map(|(u, &a)| f64::from(u8::from(index_of(a) == bandit_answer(u.lane_index))))
+            .collect();
+        p.feedback(&o, &feedback(rewards, vec![false; 6], true));
+    }
+    let updates = p.stats().updates;
+    assert!(updates <= 750, "took {updates} updates");
+    p.set_training(false);
+    let o = observation(0, (0..5).map(|lane| uav(lane as u32, lane)).collect());
+    let greedy: Vec<usize> = p.decide(&o).unwrap().into_iter().map(index_of).collect();
+    let wanted: Vec<usize> = (0..5).map(bandit_answer).collect();
+    assert_eq!(greedy, wanted, "after {updates} updates");
+}
+
+#[test]
+fn bootstraps_through_a_two_step_mdp() {
+    // Step 0 from lane 1 pays nothing; FASTER (any telecom) moves the UAV to lane 4, any
+    // other action to lane 0. Step 1 pays 1 in lane 4 and ends the episode. Only the
+    // bootstrapped value γ·max Q(s', ·) can make FASTER look better at step 0.
+    let mut p = DdqnPolicy::new(DdqnConfig {
+        gamma: 0.9,
+        ..fast_config()
+    })
+    .unwrap();
+    for episode in 0..200 {
+        p.begin_episode(episode, episode);
+        let o0 = observation(0, vec![uav(0, 1), uav(1, 1)]);
+        let a0 = p.decide(&o0).unwrap();
+        p.feedback(&o0, &feedback(vec![0.0; 2], vec![false; 2], false));
+        let lanes: Vec<i32> = a0
+            .iter()
+            .map(|a| {
+                if a.transport == TransportAction::Faster {
+                    4
+                } else {
+                    0
+                }
+            })
+            .collect();
+        let o1 = observation(1, vec![uav(0, lanes[0]), uav(1, lanes[1])]);
+        p.decide(&o1).unwrap();
+        let r1 = lanes
+            .iter()
+            .map(|&l| if l == 4 { 1.0 } else { 0.0 })
+            .collect();
+        p.feedback(&o1, &feedback(r1, vec![false; 2], true));
+    }
+    p.set_training(false);
+    // Probe UAV 0 in the training layout: its neighbour row is part of the state.
+    let q = p
+        .q_values(&observation(0, vec![uav(0, 1), uav(1, 1)]))
+        .unwrap()
+        .remove(0);
+    let faster = index_of(JointAction {
+        transport: TransportAction::Faster,
+        telecom: TelecomAction::T1,
+    });
+    let best = (0..q.len()).max_by(|&a, &b| q[a].total_cmp(&q[b])).unwrap();
+    assert_eq!(
+        JointAction::from_index(best).transport,
+        TransportAction::Faster,
+        "Q(s0) = {q:?}"
+    );
+    // Q(s0, FASTER) should approach γ·1 = 0.9.
+    assert!(
+        (q[faster] - 0.9).abs() < 0.25,
+        "Q(s0, FASTER/t1) = {}",
+        q[faster]
+    );
+}
+
+#[test]
+fn telecom_head_picks_only_telecom() {
+    let mut p = DdqnPolicy::new(DdqnConfig {
+        action_space: ActionSpace::Telecom,
+        reward_weights: [0.0, 1.0],
+        ..fast_config()
+    })
+    .unwrap();
+    let o = observation(0, (0..6).map(|k| uav(k, 2)).collect());
+    for action in p.decide(&o).unwrap() {
+        assert_eq!(action.transport, TransportAction::Idle);
+    }
+    assert_eq!(p.q_values(&o).unwrap()[0].len(), 3);
+}
+
+#[test]
+fn configs_reject_unknown_keys_and_bad_values() {
+    let partial: DdqnConfig = serde_json::from_str(r#"{"gamma": 0.99, "hidden": [16]}"#).unwrap();
+    assert_eq!(partial.gamma, 0.99);
+    assert_eq!(partial.batch_size, DdqnConfig::default().batch_size);
+    assert!(serde_json::from_str::<DdqnConfig>(r#"{"gama": 0.9}"#).is_err());
+    let bad = DdqnPolicy::new(DdqnConfig {
+        batch_size: 128,
+        replay_capacity: 64,
+        ..Default::default()
+    });
+    assert!(matches!(bad, Err(agents::rl::RlError::InvalidConfig(_))));
+}

@@ -1,0 +1,171 @@
+//! `skylane plot`: PNG figures mirroring the seed paper's, from `train.csv` learning
+//! curves and an `eval.csv` grid.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+
+use crate::eval::MeanCi;
+use crate::plot::{Series, line_chart};
+
+/// Reads `path` into a header and rows of strings.
+fn read(path: &Path) -> anyhow::Result<(Vec<String>, Vec<Vec<String>>)> {
+    let mut reader = csv::Reader::from_path(path)
+        .with_context(|| format!("cannot read '{}'", path.display()))?;
+    let header = reader.headers()?.iter().map(String::from).collect();
+    let mut rows = Vec::new();
+    for record in reader.records() {
+        let record = record.with_context(|| format!("'{}' has a broken row", path.display()))?;
+        rows.push(record.iter().map(String::from).collect());
+    }
+    Ok((header, rows))
+}
+
+fn index(header: &[String], name: &str, path: &Path) -> anyhow::Result<usize> {
+    header
+        .iter()
+        .position(|h| h == name)
+        .with_context(|| format!("'{}' has no column '{name}'", path.display()))
+}
+
+/// Learning curves found as `DIR/train.csv` or `DIR/*/train.csv`, by policy.
+fn learning_curves(dir: &Path) -> anyhow::Result<BTreeMap<String, Vec<[f64; 5]>>> {
+    let mut files = vec![dir.join("train.csv")];
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        let mut subdirs: Vec<PathBuf> = entries
+            .filter_map(|e| e.ok().map(|e| e.path().join("train.csv")))
+            .collect();
+        subdirs.sort();
+        files.extend(subdirs);
+    }
+    let mut curves: BTreeMap<String, Vec<[f64; 5]>> = BTreeMap::new();
+    for file in files.iter().filter(|f| f.is_file()) {
+        let (header, rows) = read(file)?;
+        let columns = [
+            "episode",
+            "total_reward",
+            "transport_reward",
+            "telecom_reward",
+            "steps",
+        ]
+        .map(|name| index(&header, name, file));
+        let policy = index(&header, "policy", file)?;
+        for row in rows {
+            let mut values = [0.0; 5];
+            for (value, column) in values.iter_mut().zip(&columns) {
+                let column = *column.as_ref().map_err(|e| anyhow::anyhow!("{e}"))?;
+                *value = row[column].parse().unwrap_or(f64::NAN);
+            }
+            curves.entry(row[policy].clone()).or_default().push(values);
+        }
+    }
+    Ok(curves)
+}
+
+/// Moving average over a trailing window, with the window's standard deviation as band.
+fn moving(points: &[(f64, f64)], window: usize) -> Vec<(f64, f64, f64)> {
+    (0..points.len())
+        .map(|i| {
+            let slice = &points[i.saturating_sub(window - 1)..=i];
+            let n = slice.len() as f64;
+            let mean = slice.iter().map(|p| p.1).sum::<f64>() / n;
+            let var = slice.iter().map(|p| (p.1 - mean).powi(2)).sum::<f64>() / n;
+            (points[i].0, mean, var.sqrt())
+        })
+        .collect()
+}
+
+/// Writes every figure the data in `dir` supports; returns the files written.
+pub fn plot_dir(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
+    let curves = learning_curves(dir)?;
+    if !curves.is_empty() {
+        let panels = [
+            (1, "total", "Total reward per episode"),
+            (2, "transport", "Transport reward per episode"),
+            (3, "telecom", "Telecom reward per episode"),
+            (4, "steps", "Steps per episode"),
+        ];
+        for (column, name, title) in panels {
+            let series: Vec<Series> = curves
+                .iter()
+                .map(|(policy, rows)| {
+                    let points: Vec<(f64, f64)> = rows.iter().map(|r| (r[0], r[column])).collect();
+                    let window = (points.len() / 20).max(1);
+                    Series {
+                        label: format!("{policy} (moving average of {window})"),
+                        points: moving(&points, window),
+                    }
+                })
+                .collect();
+            let path = dir.join(format!("learning_{name}.png"));
+            let unit = if name == "steps" {
+                "decision steps"
+            } else {
+                "reward (sum over steps)"
+            };
+            line_chart(&path, title, "training episode", unit, &series)?;
+            written.push(path);
+        }
+    }
+    let eval = dir.join("eval.csv");
+    if eval.is_file() {
+        let (header, rows) = read(&eval)?;
+        let policy = index(&header, "policy", &eval)?;
+        for (axis, axis_column, axis_label) in [
+            ("uavs", "uavs_grid", "UAVs on the corridor"),
+            ("stations", "stations", "terrestrial base stations"),
+        ] {
+            let x = index(&header, axis_column, &eval)?;
+            for (metric, label, unit) in [
+                ("total_reward", "Total reward", "reward per episode"),
+                ("telecom_reward", "Telecom reward", "reward per episode"),
+                ("collision_rate", "Collision rate", "collided UAVs / UAVs"),
+                ("steps", "Average steps", "decision steps per episode"),
+            ] {
+                let m = index(&header, metric, &eval)?;
+                let mut groups: BTreeMap<String, BTreeMap<u64, Vec<f64>>> = BTreeMap::new();
+                for row in &rows {
+                    let key: u64 = row[x].parse().unwrap_or(0);
+                    let value: f64 = row[m].parse().unwrap_or(f64::NAN);
+                    groups
+                        .entry(row[policy].clone())
+                        .or_default()
+                        .entry(key)
+                        .or_default()
+                        .push(value);
+                }
+                let series: Vec<Series> = groups
+                    .into_iter()
+                    .map(|(name, by_x)| Series {
+                        label: name,
+                        points: by_x
+                            .into_iter()
+                            .map(|(x, values)| {
+                                let ci = MeanCi::of(&values);
+                                (x as f64, ci.mean, ci.half_width)
+                            })
+                            .collect(),
+                    })
+                    .collect();
+                let path = dir.join(format!("{axis}_{metric}.png"));
+                line_chart(
+                    &path,
+                    &format!("{label} against {axis_label} (mean, 95% CI)"),
+                    axis_label,
+                    unit,
+                    &series,
+                )?;
+                written.push(path);
+            }
+        }
+    }
+    if written.is_empty() {
+        bail!(
+            "'{}' holds no train.csv (or */train.csv) and no eval.csv to plot",
+            dir.display()
+        );
+    }
+    Ok(written)
+}

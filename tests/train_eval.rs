@@ -1,0 +1,293 @@
+//! Training, resuming and evaluating on the real SUMO scenario, with fixed seeds.
+
+mod common;
+
+use common::*;
+
+fn column_f64(path: &std::path::Path, name: &str) -> Vec<f64> {
+    let (header, rows) = read_csv(path);
+    let i = column(&header, name);
+    rows.iter().map(|r| r[i].parse().unwrap()).collect()
+}
+
+fn mean(values: &[f64]) -> f64 {
+    values.iter().sum::<f64>() / values.len() as f64
+}
+
+#[test]
+fn trained_ddqn_beats_random_on_the_same_seeds() {
+    let dir = tempfile::tempdir().unwrap();
+    let train = dir.path().join("train");
+    ok(&skylane(&[
+        "train",
+        "--policy",
+        "ddqn",
+        "--episodes",
+        "150",
+        "--seed",
+        "1",
+        "--checkpoint-every",
+        "50",
+        "--out",
+        train.to_str().unwrap(),
+    ]));
+    let curve = column_f64(&train.join("train.csv"), "total_reward");
+    assert_eq!(curve.len(), 150);
+
+    let eval = |policy: &str, extra: &[&str]| -> Vec<f64> {
+        let out = dir.path().join(policy);
+        let mut args = vec![
+            "run",
+            "--policy",
+            policy,
+            "--episodes",
+            "20",
+            "--seed",
+            "5000",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        ok(&skylane(&args));
+        column_f64(&out.join("episodes.csv"), "total_reward")
+    };
+    let checkpoint = train.join("checkpoint");
+    let ddqn = eval("ddqn", &["--checkpoint", checkpoint.to_str().unwrap()]);
+    let random = eval("random", &[]);
+    // The learning curve's last 20-episode moving average, still exploring, and the
+    // greedy policy both beat uniform random actions.
+    let moving = mean(&curve[curve.len() - 20..]);
+    assert!(
+        moving > mean(&random),
+        "moving average {moving:.2} vs random {:.2}",
+        mean(&random)
+    );
+    assert!(
+        mean(&ddqn) > mean(&random),
+        "greedy ddqn {:.2} vs random {:.2}",
+        mean(&ddqn),
+        mean(&random)
+    );
+}
+
+#[test]
+fn a_resumed_run_continues_the_same_curve() {
+    let dir = tempfile::tempdir().unwrap();
+    for policy in ["ddqn", "envelope"] {
+        let whole = dir.path().join(format!("{policy}-whole"));
+        ok(&skylane(&[
+            "train",
+            "--policy",
+            policy,
+            "--episodes",
+            "16",
+            "--checkpoint-every",
+            "4",
+            "--out",
+            whole.to_str().unwrap(),
+        ]));
+        let split = dir.path().join(format!("{policy}-split"));
+        ok(&skylane(&[
+            "train",
+            "--policy",
+            policy,
+            "--episodes",
+            "8",
+            "--checkpoint-every",
+            "4",
+            "--out",
+            split.to_str().unwrap(),
+        ]));
+        // A kill after episode 9's row but before its checkpoint: the extra row is dropped.
+        let curve = split.join("train.csv");
+        let mut text = std::fs::read_to_string(&curve).unwrap();
+        let last = text.lines().last().unwrap().to_string();
+        text.push_str(&last.replacen(",7,", ",8,", 1));
+        text.push('\n');
+        std::fs::write(&curve, text).unwrap();
+        let refused = skylane(&[
+            "train",
+            "--policy",
+            policy,
+            "--episodes",
+            "16",
+            "--out",
+            split.to_str().unwrap(),
+        ]);
+        assert!(user_error(&refused).contains("--resume"));
+        ok(&skylane(&[
+            "train",
+            "--policy",
+            policy,
+            "--episodes",
+            "16",
+            "--checkpoint-every",
+            "4",
+            "--resume",
+            "--out",
+            split.to_str().unwrap(),
+        ]));
+
+        let (header, a) = read_csv(&whole.join("train.csv"));
+        let (_, b) = read_csv(&split.join("train.csv"));
+        assert_eq!(a.len(), 16);
+        assert_eq!(b.len(), 16, "{policy}: the episode counter continues at 8");
+        let skip = column(&header, "wall_s");
+        for (ra, rb) in a.iter().zip(&b) {
+            let strip = |r: &csv::StringRecord| {
+                r.iter()
+                    .enumerate()
+                    .filter(|(i, _)| *i != skip)
+                    .map(|(_, v)| v.to_string())
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(
+                strip(ra),
+                strip(rb),
+                "{policy}: same rewards, steps and updates"
+            );
+        }
+    }
+}
+
+#[test]
+fn bad_checkpoints_and_grids_are_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let train = dir.path().join("t");
+    ok(&skylane(&[
+        "train",
+        "--policy",
+        "ddqn",
+        "--episodes",
+        "2",
+        "--out",
+        train.to_str().unwrap(),
+    ]));
+    let checkpoint = train.join("checkpoint");
+
+    // Another observation size: a scenario whose DDQN sees more neighbours.
+    let wider = scenario_copy(
+        dir.path(),
+        &[(
+            "[agents.rule]",
+            "[agents.ddqn]\nneighbours = 6\n\n[agents.rule]",
+        )],
+    );
+    let line = user_error(&skylane(&[
+        "run",
+        "--scenario",
+        wider.to_str().unwrap(),
+        "--policy",
+        "ddqn",
+        "--checkpoint",
+        checkpoint.to_str().unwrap(),
+        "--out",
+        dir.path().join("x").to_str().unwrap(),
+    ]));
+    assert!(
+        line.contains("state_len") || line.contains("neighbours"),
+        "{line}"
+    );
+
+    // Another policy's checkpoint.
+    let line = user_error(&skylane(&[
+        "run",
+        "--policy",
+        "envelope",
+        "--checkpoint",
+        checkpoint.to_str().unwrap(),
+    ]));
+    assert!(line.contains("envelope") || line.contains("ddqn"), "{line}");
+
+    // A corrupt checkpoint.
+    let manifest = std::fs::read_dir(&checkpoint)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|e| e == "safetensors"))
+        .unwrap();
+    let bytes = std::fs::read(&manifest).unwrap();
+    std::fs::write(&manifest, &bytes[..bytes.len() / 2]).unwrap();
+    let line = user_error(&skylane(&[
+        "run",
+        "--policy",
+        "ddqn",
+        "--checkpoint",
+        checkpoint.to_str().unwrap(),
+    ]));
+    assert!(line.contains(checkpoint.to_str().unwrap()), "{line}");
+
+    assert!(user_error(&skylane(&["run", "--policy", "ddqn"])).contains("--checkpoint"));
+    assert!(user_error(&skylane(&["train", "--policy", "rule"])).contains("does not learn"));
+    assert!(user_error(&skylane(&["train", "--policy", "nope"])).contains("unknown policy"));
+    let out = dir.path().join("e");
+    let out = out.to_str().unwrap();
+    assert!(user_error(&skylane(&["eval", "--uavs", "", "--out", out])).contains("empty"));
+    assert!(user_error(&skylane(&["eval", "--jobs", "0", "--out", out])).contains("--jobs"));
+    assert!(
+        user_error(&skylane(&["eval", "--policies", "sumo,nope", "--out", out])).contains("nope")
+    );
+    assert!(
+        !std::path::Path::new(out).join("eval.csv").exists(),
+        "no partial output"
+    );
+}
+
+#[test]
+fn eval_grid_rows_and_summary_agree() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("grid");
+    let args = [
+        "eval",
+        "--policies",
+        "sumo,rule",
+        "--uavs",
+        "5,10",
+        "--stations",
+        "5,10",
+        "--episodes",
+        "2",
+        "--seeds",
+        "2",
+        "--jobs",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let stdout = ok(&skylane(&args));
+    assert!(stdout.contains("16 cells (16 run now"), "{stdout}");
+    let (header, rows) = read_csv(&out.join("eval.csv"));
+    assert_eq!(
+        rows.len(),
+        2 * 2 * 2 * 2 * 2,
+        "policy x uavs x stations x seed x episode"
+    );
+    let (sheader, summary) = read_csv(&out.join("summary.csv"));
+    assert_eq!(summary.len(), 2 * 2 * 2);
+    for group in &summary {
+        let key = |r: &csv::StringRecord, h: &[String]| {
+            (
+                r[column(h, "policy")].to_string(),
+                r[column(h, "uavs_grid")].to_string(),
+                r[column(h, "stations")].to_string(),
+            )
+        };
+        let wanted = (
+            group[0].to_string(),
+            group[1].to_string(),
+            group[2].to_string(),
+        );
+        let values: Vec<f64> = rows
+            .iter()
+            .filter(|r| key(r, &header) == wanted)
+            .map(|r| r[column(&header, "total_reward")].parse().unwrap())
+            .collect();
+        assert_eq!(values.len(), 4);
+        let reported: f64 = group[column(&sheader, "total_reward_mean")]
+            .parse()
+            .unwrap();
+        assert!((reported - mean(&values)).abs() < 1e-9);
+    }
+    // Resumable: a second call runs nothing and rebuilds the same tables.
+    let again = ok(&skylane(&args));
+    assert!(again.contains("0 run now, 16 done before"), "{again}");
+}
