@@ -11,9 +11,13 @@ use crate::scenario::Scenario;
 /// Policies that learn and are trained with `skylane train`.
 pub const TRAINABLE: [&str; 2] = [DdqnPolicy::NAME, EnvelopePolicy::NAME];
 
+/// Rule UAVs under the seed paper's Algorithm 1 meta-controller.
+pub const RULE_META: &str = agents::RuleMeta::NAME;
+
 /// Every policy name, for help texts and errors.
 pub fn all_names() -> Vec<&'static str> {
     let mut names: Vec<&'static str> = agents::BUILTIN_POLICIES.to_vec();
+    names.push(RULE_META);
     names.extend(TRAINABLE);
     names
 }
@@ -42,6 +46,13 @@ pub fn for_run(
 ) -> anyhow::Result<Box<dyn Policy>> {
     if let Some(policy) = agents::builtin(name, &scenario.agents.rule) {
         return Ok(policy);
+    }
+    if name == RULE_META {
+        return Ok(Box::new(agents::Hierarchical::new(
+            RULE_META,
+            Box::new(agents::RulePolicy::new(scenario.agents.rule.clone())),
+            Box::new(agents::RuleMeta::new(scenario.agents.rule_meta.clone())),
+        )));
     }
     if !TRAINABLE.contains(&name) {
         return Err(unknown(name));

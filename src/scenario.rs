@@ -141,6 +141,8 @@ pub struct AgentsSection {
     pub meta_every_steps: u32,
     /// The time-gap rule.
     pub rule: agents::RuleConfig,
+    /// The seed paper's Algorithm 1 meta-controller.
+    pub rule_meta: agents::RuleMetaConfig,
     /// Double DQN baseline.
     pub ddqn: agents::rl::DdqnConfig,
     /// Envelope multi-objective Q-learning baseline.
@@ -152,6 +154,7 @@ impl Default for AgentsSection {
         Self {
             meta_every_steps: 5,
             rule: agents::RuleConfig::default(),
+            rule_meta: agents::RuleMetaConfig::default(),
             ddqn: agents::rl::DdqnConfig::default(),
             envelope: agents::rl::EnvelopeConfig::default(),
         }

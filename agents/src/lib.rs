@@ -11,6 +11,7 @@
 
 mod action;
 mod builtin;
+mod meta;
 pub mod features;
 pub mod llm;
 pub mod rl;
@@ -19,6 +20,7 @@ mod observation;
 pub use action::{JointAction, TransportAction};
 pub use builtin::{BUILTIN_POLICIES, RandomPolicy, RuleConfig, RulePolicy, SumoPolicy, builtin};
 pub use channel::{HapsCommand, TelecomAction};
+pub use meta::{Hierarchical, MetaController, RuleMeta, RuleMetaConfig};
 pub use observation::{HapsObservation, Observation, RadioObservation, UavObservation};
 
 /// What a policy learns from after each step, one entry per UAV in observation order.
