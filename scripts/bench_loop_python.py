@@ -2,15 +2,16 @@
 """What a researcher would otherwise write: a plain Python libsumo loop doing the same
 per-step reads and commands as skylane's loop with the rule policy (position, speed,
 heading, lane index, lane id and leader of every UAV; one speed or lane command per UAV;
-one CSV row per UAV per step). It does no radio computation, so it is the cheaper side.
+one CSV row per UAV per step, written to a file and flushed every step as skylane does).
+It computes no radio, rewards or association, so it does less work than skylane's loop.
 
 Usage: bench_loop_python.py <uavs> <episodes>; prints one JSON line.
 """
 import csv
-import io
 import json
 import pathlib
 import sys
+import tempfile
 import time
 
 import libsumo as traci
@@ -25,7 +26,7 @@ def main() -> None:
     args = ["-c", str(ROOT / "aerial-highway.sumocfg"), "--route-files", str(ROOT / f"uavs-{uavs}.rou.xml"),
             "--step-length", "0.1", "--collision.action", "remove", "--collision.mingap-factor", "0",
             "--no-step-log", "true"]
-    sink = io.StringIO()
+    sink = tempfile.TemporaryFile("w+", newline="")
     writer = csv.writer(sink)
     started = time.perf_counter()
     steps_run = 0
@@ -67,6 +68,7 @@ def main() -> None:
                     traci.vehicle.setSpeed(v, LEVELS[level[v]])
                     action = "FASTER"
                 writer.writerow([episode, step, v, pos[0], pos[1], lane, speed, action])
+            sink.flush()
             for _ in range(SUBSTEPS):
                 traci.simulationStep()
                 traci.simulation.getCollisions()
