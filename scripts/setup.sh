@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Creates the project's Python environment (.venv) with SUMO and libsumo from the package
-# index, pinned in scripts/requirements.txt. Idempotent: a second run only checks a stamp.
+# index, pinned in scripts/requirements.txt, and installs the local LLM server and model
+# (scripts/setup-llm.sh). Idempotent: a second run only checks stamps.
 #
 # Caches live outside the clone, under SKYLANE_CACHE (default ~/.cache/skylane), so a fresh
 # clone or a CI run reuses downloaded wheels and the cargo target directory.
@@ -27,6 +28,9 @@ else
     "$venv/bin/pip" install --quiet --disable-pip-version-check --cache-dir "$cache/pip" -r "$requirements"
     echo "$want" > "$stamp"
 fi
+
+# The local LLM server and model for the llm policies (built once into the cache).
+"$root/scripts/setup-llm.sh"
 
 # Sanity: libsumo imports and the real sumo binary exists.
 "$venv/bin/python" - <<'PY'

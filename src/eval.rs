@@ -54,6 +54,8 @@ pub struct Grid {
     pub seed_base: u64,
     /// Directory with one checkpoint per learning policy (`ROOT/<policy>`).
     pub checkpoint_root: Option<PathBuf>,
+    /// Further `skylane run` arguments for every cell (the LLM server settings).
+    pub extra_args: Vec<String>,
 }
 
 impl Grid {
@@ -128,6 +130,7 @@ fn spawn(exe: &Path, grid: &Grid, cell: &Cell, dir: &Path) -> anyhow::Result<Chi
                 .filter(|root| root.join(&cell.policy).is_dir())
                 .flat_map(|root| [PathBuf::from("--checkpoint"), root.join(&cell.policy)]),
         )
+        .args(&grid.extra_args)
         .stdout(log.try_clone()?)
         .stderr(log)
         .stdin(Stdio::null())
@@ -377,6 +380,7 @@ mod tests {
             seeds: 1,
             seed_base: 0,
             checkpoint_root: None,
+            extra_args: vec![],
         };
         let err = grid.cells().unwrap_err().to_string();
         assert!(err.contains("--uavs"), "{err}");

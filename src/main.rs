@@ -159,8 +159,79 @@ struct CoverageArgs {
     out: PathBuf,
 }
 
+/// LLM server and memory settings shared by run, train and eval; they override the
+/// scenario's `[agents.llm]`, which falls back to OPENAI_BASE_URL / OPENAI_API_KEY.
+#[derive(clap::Args, Debug, Clone, Default)]
+struct LlmArgs {
+    /// Base URL of an OpenAI-compatible server, up to /v1 (Ollama: http://localhost:11434/v1).
+    #[arg(long)]
+    llm_base_url: Option<String>,
+    /// Model name the server serves.
+    #[arg(long)]
+    llm_model: Option<String>,
+    /// Per-request timeout in seconds; a late reply falls back to IDLE+t1 / Idle.
+    #[arg(long)]
+    llm_timeout: Option<f64>,
+    /// UAV experience memory (JSON Lines), loaded at start and appended to; the
+    /// meta-controller's goes next to it as <stem>-meta.jsonl.
+    #[arg(long)]
+    memory: Option<PathBuf>,
+    /// Write every raw LLM request and reply to OUT/llm.jsonl.
+    #[arg(long)]
+    llm_log: bool,
+}
+
+impl LlmArgs {
+    fn apply(&self, scenario: &mut Scenario) -> anyhow::Result<()> {
+        let llm = &mut scenario.agents.llm;
+        if let Some(url) = &self.llm_base_url {
+            llm.client.base_url = url.clone();
+        }
+        if let Some(model) = &self.llm_model {
+            llm.client.model = model.clone();
+        }
+        if let Some(timeout) = self.llm_timeout {
+            if !(timeout.is_finite() && timeout > 0.0) {
+                bail!("--llm-timeout must be a positive number of seconds, got {timeout}");
+            }
+            llm.client.timeout_s = timeout;
+        }
+        if let Some(memory) = &self.memory {
+            let stem = memory
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            llm.uav_memory = Some(memory.clone());
+            llm.meta_memory = Some(memory.with_file_name(format!("{stem}-meta.jsonl")));
+        }
+        Ok(())
+    }
+
+    fn as_args(&self) -> Vec<String> {
+        let mut args = Vec::new();
+        if let Some(url) = &self.llm_base_url {
+            args.extend(["--llm-base-url".to_string(), url.clone()]);
+        }
+        if let Some(model) = &self.llm_model {
+            args.extend(["--llm-model".to_string(), model.clone()]);
+        }
+        if let Some(timeout) = self.llm_timeout {
+            args.extend(["--llm-timeout".to_string(), timeout.to_string()]);
+        }
+        if let Some(memory) = &self.memory {
+            args.extend(["--memory".to_string(), memory.display().to_string()]);
+        }
+        if self.llm_log {
+            args.push("--llm-log".into());
+        }
+        args
+    }
+}
+
 #[derive(clap::Args, Debug)]
 struct RunArgs {
+    #[command(flatten)]
+    llm: LlmArgs,
     /// Scenario directory (holding scenario.toml) or scenario file.
     #[arg(long, default_value = "sumo-scenarios/aerial-highway")]
     scenario: PathBuf,
@@ -211,6 +282,8 @@ fn count_list(text: &str) -> Result<CountList, String> {
 
 #[derive(clap::Args, Debug)]
 struct EvalArgs {
+    #[command(flatten)]
+    llm: LlmArgs,
     /// Scenario directory (must hold uavs-N.rou.xml for every --uavs value).
     #[arg(long, default_value = "sumo-scenarios/aerial-highway")]
     scenario: PathBuf,
@@ -286,12 +359,25 @@ fn one_line(err: &anyhow::Error) -> String {
 }
 
 fn run(args: RunArgs) -> anyhow::Result<()> {
-    let scenario = scenario_with(&args.scenario, args.demand, args.seed, args.stations)?;
-    let mut policy =
-        skylane::policies::for_run(&args.policy, &scenario, args.checkpoint.as_deref())?;
+    let mut scenario = scenario_with(
+        &args.scenario,
+        args.demand.clone(),
+        args.seed,
+        args.stations,
+    )?;
+    args.llm.apply(&mut scenario)?;
+    skylane::policies::check_name(&args.policy)?;
     if args.episodes == 0 {
         bail!("--episodes must be at least 1");
     }
+    let mut policy = skylane::policies::for_run(
+        &args.policy,
+        &scenario,
+        args.checkpoint.as_deref(),
+        skylane::policies::LlmRunOptions {
+            keep_raw: args.llm.llm_log,
+        },
+    )?;
     prepare_out_dir(&args.out)?;
 
     let mut sim: Box<dyn TrafficSim> = if args.gui {
@@ -307,6 +393,9 @@ fn run(args: RunArgs) -> anyhow::Result<()> {
         .map_err(|err| skylane::sim::sumo_context(err, &scenario))?;
     write_run_json(&args.out, &scenario, policy.name(), &*sim)?;
     let mut traces = Traces::create(&args.out)?;
+    if args.llm.llm_log {
+        traces = traces.with_llm_log(&args.out, false)?;
+    }
     let bar = ProgressBar::new(args.episodes).with_style(
         ProgressStyle::with_template("{spinner} episode {pos}/{len} [{elapsed_precise}] {msg}")
             .expect("static template"),
@@ -473,9 +562,8 @@ fn coverage(args: CoverageArgs) -> anyhow::Result<()> {
     if !(args.altitude.is_finite() && args.altitude >= 0.0) {
         bail!("--altitude must be a non-negative number of metres");
     }
-    if !(args.cell.is_finite() && args.cell > 0.0)
-        || !(args.half_width.is_finite() && args.half_width > 0.0)
-    {
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    if !(positive(args.cell) && positive(args.half_width)) {
         bail!("--cell and --half-width must be positive");
     }
     let scenario = Scenario::load(&args.scenario)?;
@@ -559,6 +647,7 @@ fn eval(args: EvalArgs) -> anyhow::Result<()> {
         seeds: args.seeds,
         seed_base: args.seed.unwrap_or(scenario.episode.seed),
         checkpoint_root: args.checkpoint.clone(),
+        extra_args: args.llm.as_args(),
     };
     let cells = grid.cells()?;
     prepare_out_dir(&args.out)?;

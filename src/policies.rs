@@ -14,12 +14,32 @@ pub const TRAINABLE: [&str; 2] = [DdqnPolicy::NAME, EnvelopePolicy::NAME];
 /// Rule UAVs under the seed paper's Algorithm 1 meta-controller.
 pub const RULE_META: &str = agents::RuleMeta::NAME;
 
+/// The seed paper's method and its ablations: (name, LLM UAV agents?, LLM meta-controller?).
+pub const LLM_POLICIES: [(&str, bool, bool); 3] = [
+    ("llm-llm", true, true),
+    ("llm-rulemeta", true, false),
+    ("rule-llmmeta", false, true),
+];
+
 /// Every policy name, for help texts and errors.
 pub fn all_names() -> Vec<&'static str> {
     let mut names: Vec<&'static str> = agents::BUILTIN_POLICIES.to_vec();
     names.push(RULE_META);
+    names.extend(LLM_POLICIES.iter().map(|(name, _, _)| *name));
     names.extend(TRAINABLE);
     names
+}
+
+/// Whether a policy talks to an LLM server.
+pub fn uses_llm(name: &str) -> bool {
+    LLM_POLICIES.iter().any(|(n, _, _)| *n == name)
+}
+
+/// Options for LLM policies that come from the command line, not the scenario.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LlmRunOptions {
+    /// Keep every raw request and reply for `llm.jsonl`.
+    pub keep_raw: bool,
 }
 
 fn unknown(name: &str) -> anyhow::Error {
@@ -43,9 +63,24 @@ pub fn for_run(
     name: &str,
     scenario: &Scenario,
     checkpoint: Option<&Path>,
+    llm: LlmRunOptions,
 ) -> anyhow::Result<Box<dyn Policy>> {
     if let Some(policy) = agents::builtin(name, &scenario.agents.rule) {
         return Ok(policy);
+    }
+    if let Some(&(_, llm_uavs, llm_meta)) = LLM_POLICIES.iter().find(|(n, _, _)| *n == name) {
+        let config = &scenario.agents.llm;
+        let uavs: Box<dyn Policy> = if llm_uavs {
+            Box::new(agents::LlmUavPolicy::new(config, llm.keep_raw)?)
+        } else {
+            Box::new(agents::RulePolicy::new(scenario.agents.rule.clone()))
+        };
+        let meta: Box<dyn agents::MetaController> = if llm_meta {
+            Box::new(agents::LlmMeta::new(config, llm.keep_raw)?)
+        } else {
+            Box::new(agents::RuleMeta::new(scenario.agents.rule_meta.clone()))
+        };
+        return Ok(Box::new(agents::Hierarchical::new(name, uavs, meta)));
     }
     if name == RULE_META {
         return Ok(Box::new(agents::Hierarchical::new(

@@ -143,6 +143,8 @@ pub struct AgentsSection {
     pub rule: agents::RuleConfig,
     /// The seed paper's Algorithm 1 meta-controller.
     pub rule_meta: agents::RuleMetaConfig,
+    /// LLM agents: server, prompts, observation encoding, memory.
+    pub llm: agents::LlmAgentsConfig,
     /// Double DQN baseline.
     pub ddqn: agents::rl::DdqnConfig,
     /// Envelope multi-objective Q-learning baseline.
@@ -155,6 +157,7 @@ impl Default for AgentsSection {
             meta_every_steps: 5,
             rule: agents::RuleConfig::default(),
             rule_meta: agents::RuleMetaConfig::default(),
+            llm: agents::LlmAgentsConfig::default(),
             ddqn: agents::rl::DdqnConfig::default(),
             envelope: agents::rl::EnvelopeConfig::default(),
         }
@@ -238,7 +241,7 @@ impl Scenario {
                 sumo.step_length_s
             );
         }
-        if !(sumo.leader_lookahead_m > 0.0) {
+        if sumo.leader_lookahead_m.is_nan() || sumo.leader_lookahead_m <= 0.0 {
             bail!("{where_}: sumo.leader_lookahead_m must be positive");
         }
         if self.agents.meta_every_steps == 0 {

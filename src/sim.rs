@@ -143,11 +143,16 @@ impl<'a> EpisodeRunner<'a> {
             invalid_actions: 0,
             horizontal_handovers: 0,
             vertical_handovers: 0,
+            llm_decisions: 0,
+            llm_fallbacks: 0,
+            llm_p50_ms: None,
+            llm_p95_ms: None,
             reset_s,
             wall_s: 0.0,
         };
         let mut speed_sum = 0.0;
         let mut speed_count = 0usize;
+        let mut llm_latencies: Vec<f64> = Vec::new();
 
         let mut sim_time = self.sim.time()?;
         // Initial association so the first observation carries radio state.
@@ -173,6 +178,12 @@ impl<'a> EpisodeRunner<'a> {
                 HapsCommand::Idle
             };
             let actions = policy.decide(&observation)?;
+            for record in policy.take_decisions() {
+                self.traces.decision(episode, step, &record)?;
+                llm_latencies.push(record.latency_ms);
+                row.llm_decisions += 1;
+                row.llm_fallbacks += usize::from(record.fell_back);
+            }
             if actions.len() != alive.len() {
                 bail!(
                     "policy '{}' returned {} actions for {} UAVs",
@@ -351,6 +362,9 @@ impl<'a> EpisodeRunner<'a> {
         row.collided_uavs = collided_total;
         row.collision_rate = collided_total as f64 / tracked.len().max(1) as f64;
         row.lane_changes = tracked.iter().map(|uav| uav.lane_changes).sum();
+        llm_latencies.sort_by(f64::total_cmp);
+        row.llm_p50_ms = percentile(&llm_latencies, 0.50);
+        row.llm_p95_ms = percentile(&llm_latencies, 0.95);
         row.wall_s = started.elapsed().as_secs_f64();
         self.traces.episode(&row)?;
         Ok(row)
@@ -613,6 +627,15 @@ impl<'a> EpisodeRunner<'a> {
         };
         Ok(invalid)
     }
+}
+
+/// Nearest-rank percentile of sorted values.
+pub fn percentile(sorted: &[f64], q: f64) -> Option<f64> {
+    if sorted.is_empty() {
+        return None;
+    }
+    let rank = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
+    Some(sorted[rank - 1])
 }
 
 fn store_radio(tracked: &mut [Tracked], step: RadioStep) {

@@ -122,10 +122,49 @@ pub struct EpisodeRow {
     pub horizontal_handovers: u32,
     /// Handovers between a terrestrial station and the HAPS.
     pub vertical_handovers: u32,
+    /// LLM decisions made (UAV and meta).
+    pub llm_decisions: usize,
+    /// LLM decisions that fell back to the safe default.
+    pub llm_fallbacks: usize,
+    /// Median LLM decision latency (ms); empty without LLM decisions.
+    pub llm_p50_ms: Option<f64>,
+    /// 95th-percentile LLM decision latency (ms).
+    pub llm_p95_ms: Option<f64>,
     /// Time to (re)start SUMO for the episode (s).
     pub reset_s: f64,
     /// Wall time of the episode, reset included (s).
     pub wall_s: f64,
+}
+
+/// One LLM decision (`decisions.csv`).
+#[derive(Debug, Serialize)]
+pub struct DecisionRow<'a> {
+    /// Episode index.
+    pub episode: u64,
+    /// Decision step.
+    pub step: u32,
+    /// `uav` or `meta`.
+    pub level: &'a str,
+    /// UAV id (empty for the meta-controller).
+    pub uav: &'a str,
+    /// Action taken.
+    pub action: &'a str,
+    /// The reply was unusable and the safe default was taken.
+    pub fell_back: bool,
+    /// Why it fell back.
+    pub reason: &'a str,
+    /// Latency (ms).
+    pub latency_ms: f64,
+    /// Wait for a request slot (ms).
+    pub queued_ms: f64,
+    /// HTTP attempts.
+    pub attempts: u32,
+    /// Prompt tokens.
+    pub prompt_tokens: Option<u32>,
+    /// Completion tokens.
+    pub completion_tokens: Option<u32>,
+    /// Prompt tokens from the server's cache.
+    pub cached_tokens: Option<u32>,
 }
 
 /// One training episode (`train.csv`): the learning curve.
@@ -164,6 +203,8 @@ pub struct Traces {
     steps: csv::Writer<File>,
     haps: csv::Writer<File>,
     episodes: csv::Writer<File>,
+    decisions: csv::Writer<File>,
+    llm_log: Option<std::io::BufWriter<File>>,
 }
 
 /// Creates `dir` if needed and checks that it can be written, with a one-line error.
@@ -213,7 +254,65 @@ impl Traces {
             steps: open(dir, "steps.csv", append)?,
             haps: open(dir, "haps.csv", append)?,
             episodes: open(dir, "episodes.csv", append)?,
+            decisions: open(dir, "decisions.csv", append)?,
+            llm_log: None,
         })
+    }
+
+    /// Also writes every raw LLM request and reply to `llm.jsonl` in `dir`.
+    pub fn with_llm_log(mut self, dir: &Path, append: bool) -> anyhow::Result<Traces> {
+        let path = dir.join("llm.jsonl");
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .write(true)
+            .append(append)
+            .truncate(!append)
+            .open(&path)
+            .with_context(|| format!("cannot create '{}'", path.display()))?;
+        self.llm_log = Some(std::io::BufWriter::new(file));
+        Ok(self)
+    }
+
+    /// Queues one LLM decision, and its raw exchange when `llm.jsonl` is on.
+    pub fn decision(
+        &mut self,
+        episode: u64,
+        step: u32,
+        record: &agents::DecisionRecord,
+    ) -> anyhow::Result<()> {
+        self.decisions
+            .serialize(DecisionRow {
+                episode,
+                step,
+                level: record.level,
+                uav: &record.uav,
+                action: &record.action,
+                fell_back: record.fell_back,
+                reason: &record.reason,
+                latency_ms: record.latency_ms,
+                queued_ms: record.queued_ms,
+                attempts: record.attempts,
+                prompt_tokens: record.prompt_tokens,
+                completion_tokens: record.completion_tokens,
+                cached_tokens: record.cached_tokens,
+            })
+            .context("cannot write decisions.csv")?;
+        if let (Some(log), Some(raw)) = (self.llm_log.as_mut(), record.raw.as_ref()) {
+            use std::io::Write;
+            let line = serde_json::json!({
+                "episode": episode,
+                "step": step,
+                "level": record.level,
+                "uav": record.uav,
+                "request": {"system": raw.system, "user": raw.user},
+                "reply": raw.reply,
+                "action": record.action,
+                "fell_back": record.fell_back,
+                "reason": record.reason,
+            });
+            writeln!(log, "{line}").context("cannot write llm.jsonl")?;
+        }
+        Ok(())
     }
 
     /// Queues one UAV row.
@@ -237,6 +336,14 @@ impl Traces {
     /// Flushes the rows of the step just finished.
     pub fn end_step(&mut self) -> anyhow::Result<()> {
         self.steps.flush().context("cannot write steps.csv")?;
-        self.haps.flush().context("cannot write haps.csv")
+        self.haps.flush().context("cannot write haps.csv")?;
+        self.decisions
+            .flush()
+            .context("cannot write decisions.csv")?;
+        if let Some(log) = self.llm_log.as_mut() {
+            use std::io::Write;
+            log.flush().context("cannot write llm.jsonl")?;
+        }
+        Ok(())
     }
 }

@@ -97,8 +97,9 @@ mod tests {
 
     #[test]
     fn joint_index_covers_every_pair_once() {
-        let all: std::collections::HashSet<_> =
-            (0..JointAction::COUNT).map(JointAction::from_index).collect();
+        let all: std::collections::HashSet<_> = (0..JointAction::COUNT)
+            .map(JointAction::from_index)
+            .collect();
         assert_eq!(all.len(), JointAction::COUNT);
     }
 }

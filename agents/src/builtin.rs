@@ -227,11 +227,22 @@ mod tests {
         let leader = uav(1, 122.0, 2, 5.0);
         let obs = observation(vec![ego.clone(), leader.clone()]);
         let mut rule = RulePolicy::new(RuleConfig::default());
-        assert_eq!(rule.decide(&obs).unwrap()[0].transport, TransportAction::LaneLeft);
+        assert_eq!(
+            rule.decide(&obs).unwrap()[0].transport,
+            TransportAction::LaneLeft
+        );
 
         // Both neighbouring lanes blocked right beside the ego: it must brake.
-        let blocked = observation(vec![ego, leader, uav(2, 100.0, 3, 15.0), uav(3, 95.0, 1, 15.0)]);
-        assert_eq!(rule.decide(&blocked).unwrap()[0].transport, TransportAction::Slower);
+        let blocked = observation(vec![
+            ego,
+            leader,
+            uav(2, 100.0, 3, 15.0),
+            uav(3, 95.0, 1, 15.0),
+        ]);
+        assert_eq!(
+            rule.decide(&blocked).unwrap()[0].transport,
+            TransportAction::Slower
+        );
     }
 
     #[test]

@@ -11,15 +11,17 @@
 
 mod action;
 mod builtin;
-mod meta;
 pub mod features;
 pub mod llm;
-pub mod rl;
+mod llm_agents;
+mod meta;
 mod observation;
+pub mod rl;
 
 pub use action::{JointAction, TransportAction};
 pub use builtin::{BUILTIN_POLICIES, RandomPolicy, RuleConfig, RulePolicy, SumoPolicy, builtin};
 pub use channel::{HapsCommand, TelecomAction};
+pub use llm_agents::{DecisionRecord, LlmAgentsConfig, LlmMeta, LlmUavPolicy, RawExchange};
 pub use meta::{Hierarchical, MetaController, RuleMeta, RuleMetaConfig};
 pub use observation::{HapsObservation, Observation, RadioObservation, UavObservation};
 
@@ -62,4 +64,9 @@ pub trait Policy {
 
     /// Rewards and outcomes of the step just taken.
     fn feedback(&mut self, _observation: &Observation, _feedback: &StepFeedback) {}
+
+    /// LLM decisions made since the last call, for the traces (empty for other policies).
+    fn take_decisions(&mut self) -> Vec<DecisionRecord> {
+        Vec::new()
+    }
 }

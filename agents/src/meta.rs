@@ -18,6 +18,11 @@ pub trait MetaController {
     fn decide(&mut self, observation: &Observation) -> anyhow::Result<HapsCommand>;
     /// Outcome of the step (meta reward in `feedback.meta_reward`).
     fn feedback(&mut self, _observation: &Observation, _feedback: &StepFeedback) {}
+
+    /// LLM decisions made since the last call, for the traces.
+    fn take_decisions(&mut self) -> Vec<crate::DecisionRecord> {
+        Vec::new()
+    }
 }
 
 /// Parameters of [`RuleMeta`] (scenario section `[agents.rule_meta]`).
@@ -151,6 +156,12 @@ impl Policy for Hierarchical {
     fn feedback(&mut self, observation: &Observation, feedback: &StepFeedback) {
         self.uavs.feedback(observation, feedback);
         self.meta.feedback(observation, feedback);
+    }
+
+    fn take_decisions(&mut self) -> Vec<crate::DecisionRecord> {
+        let mut records = self.meta.take_decisions();
+        records.extend(self.uavs.take_decisions());
+        records
     }
 }
 

@@ -1,0 +1,174 @@
+//! Against a real OpenAI-compatible server; skipped unless `SKYLANE_LLM_URL` names one
+//! (for example `scripts/llm-server.sh with cargo test -p agents --test llm_live`).
+
+use std::io::Write;
+use std::time::Instant;
+
+use agents::llm::prompt::{Link, MetaUavRow};
+use agents::llm::{
+    BatchSummary, Experience, ExperienceMemory, LlmClient, LlmConfig, MemoryConfig,
+    MetaPromptBuilder, MetaView, ObservationConfig, PromptConfig, TelecomAction, TransportAction,
+    UavDecision, UavPromptBuilder, UavView, Verdict,
+};
+
+fn live_config() -> Option<LlmConfig> {
+    let Some(url) = std::env::var("SKYLANE_LLM_URL")
+        .ok()
+        .filter(|u| !u.is_empty())
+    else {
+        // Straight to the stderr handle: libtest captures eprintln! of passing tests, and a
+        // skip must be visible.
+        let _ = writeln!(
+            std::io::stderr(),
+            "llm_live: skipped, set SKYLANE_LLM_URL (e.g. http://127.0.0.1:8089/v1) to a running server"
+        );
+        return None;
+    };
+    // A tiny model on 2 shared cores takes seconds per reply; be patient, not flaky.
+    Some(LlmConfig {
+        base_url: url,
+        timeout_s: 120.0,
+        batch_deadline_s: 300.0,
+        ..LlmConfig::default()
+    })
+}
+
+fn view(i: usize) -> UavView {
+    let f = i as f64;
+    UavView {
+        rows: vec![
+            [0.0, 4.0 * (i % 4) as f64, 12.0 + f, 0.0],
+            [30.0 - 7.0 * f, 0.0, -2.0, 0.0],
+            [-25.0, 4.0, 1.5, 0.0],
+        ],
+        gbs_cnt: (i % 3) as u32,
+        haps_cnt: 1,
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn uav_decisions_from_the_real_server_parse_or_are_counted() {
+    let Some(cfg) = live_config() else { return };
+    let builder =
+        UavPromptBuilder::load(&PromptConfig::default(), ObservationConfig::default(), true)
+            .unwrap();
+    let mut memory = ExperienceMemory::in_memory(MemoryConfig::default());
+    for i in 0..20 {
+        memory
+            .push(Experience {
+                state: builder.state_vector(&view(i)),
+                action: UavDecision {
+                    transport: TransportAction::ALL[i % 5],
+                    telecom: TelecomAction::ALL[i % 3],
+                },
+                reward: if i % 2 == 0 { 1.0 } else { -1.0 },
+                collided: i % 7 == 0,
+            })
+            .unwrap();
+    }
+    let prompts = (0..5)
+        .map(|i| {
+            builder
+                .build_with_memory(&view(i), &memory, Some(Verdict::Good))
+                .unwrap()
+        })
+        .collect();
+    let client = LlmClient::new(cfg).unwrap();
+    let t0 = Instant::now();
+    let results = client.decide_uavs(prompts).await;
+    let summary = BatchSummary::of(&results, t0.elapsed());
+    eprintln!("{summary:?}");
+    assert_eq!(results.len(), 5);
+    for r in &results {
+        eprintln!("{:?} in {:?}", r.outcome, r.latency);
+    }
+    // Schema-constrained output must never be rejected; only transport trouble may fall back.
+    assert_eq!(summary.fallback_kinds.get("rejected"), None, "{summary:?}");
+    assert_eq!(summary.fallback_kinds.get("garbled"), None, "{summary:?}");
+    assert!(summary.mean_prompt_tokens > 100.0, "{summary:?}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn meta_decision_from_the_real_server_names_only_eligible_uavs() {
+    let Some(cfg) = live_config() else { return };
+    let builder = MetaPromptBuilder::load(&PromptConfig::default(), true).unwrap();
+    let view = MetaView {
+        rows: vec![
+            MetaUavRow {
+                id: 1,
+                link: Link::Haps,
+                rate_mbps: 28.0,
+                priority: 2,
+                offloaded: false,
+            },
+            MetaUavRow {
+                id: 2,
+                link: Link::Haps,
+                rate_mbps: 26.0,
+                priority: 3,
+                offloaded: false,
+            },
+            MetaUavRow {
+                id: 3,
+                link: Link::Haps,
+                rate_mbps: 24.0,
+                priority: 1,
+                offloaded: false,
+            },
+            MetaUavRow {
+                id: 4,
+                link: Link::Haps,
+                rate_mbps: 22.0,
+                priority: 4,
+                offloaded: false,
+            },
+            MetaUavRow {
+                id: 5,
+                link: Link::Tbs,
+                rate_mbps: 18.0,
+                priority: 3,
+                offloaded: true,
+            },
+        ],
+        load_mbps: 112.0,
+        capacity_mbps: 100.0,
+    };
+    let memory = ExperienceMemory::in_memory(MemoryConfig::default());
+    let prompt = builder.build_with_memory(&view, &memory, None).unwrap();
+    let client = LlmClient::new(cfg).unwrap();
+    let d = client.decide_meta(prompt, &view.eligibility()).await;
+    eprintln!("{:?} in {:?}", d.outcome, d.latency);
+    assert!(
+        !matches!(d.outcome, Err(agents::llm::FallbackReason::Rejected(_))),
+        "{:?} / {:?}",
+        d.outcome,
+        d.reply
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn free_form_reply_is_parsed_or_counted() {
+    let Some(cfg) = live_config() else { return };
+    let cfg = LlmConfig {
+        structured_output: false,
+        ..cfg
+    };
+    let builder = UavPromptBuilder::load(
+        &PromptConfig::default(),
+        ObservationConfig::default(),
+        false,
+    )
+    .unwrap();
+    let memory = ExperienceMemory::in_memory(MemoryConfig::default());
+    let prompt = builder.build_with_memory(&view(0), &memory, None).unwrap();
+    let client = LlmClient::new(cfg).unwrap();
+    let results = client.decide_uavs(vec![prompt]).await;
+    assert_eq!(results.len(), 1);
+    // A 135M model rarely follows the tag format; either outcome is fine, silence is not.
+    eprintln!(
+        "{:?} / {:?}",
+        results[0].outcome,
+        results[0].reply.as_ref().map(|r| &r.content)
+    );
+    assert!(results[0].reply.is_some() || results[0].fell_back());
+}

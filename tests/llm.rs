@@ -1,0 +1,177 @@
+//! The LLM policies end to end: against dead and deliberately misbehaving local servers
+//! (fault injection) and, when `SKYLANE_LLM_URL` names one, the real local llama-server.
+//! Every decision must be a parsed LLM decision or a counted fallback, and the run must
+//! complete with complete traces.
+
+mod common;
+
+use std::io::{Read, Write};
+use std::net::TcpListener;
+
+use common::*;
+
+/// What the fake server does with every request.
+#[derive(Clone, Copy)]
+enum Misbehaviour {
+    Garbage,
+    Status500,
+    Hang,
+    /// A well-formed chat reply naming a UAV id that does not exist.
+    GhostUav,
+}
+
+/// Serves `behaviour` on 127.0.0.1 from a background thread; returns the base URL.
+fn serve(behaviour: Misbehaviour) -> String {
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = listener.local_addr().unwrap().port();
+    std::thread::spawn(move || {
+        for stream in listener.incoming() {
+            let Ok(mut stream) = stream else { continue };
+            std::thread::spawn(move || {
+                let mut buf = [0u8; 65536];
+                let _ = stream.read(&mut buf);
+                let (status, body) = match behaviour {
+                    Misbehaviour::Garbage => {
+                        ("200 OK", "\u{1f}\u{8b}this is not json at all".to_string())
+                    }
+                    Misbehaviour::Status500 => (
+                        "500 Internal Server Error",
+                        "{\"error\":\"boom\"}".to_string(),
+                    ),
+                    Misbehaviour::Hang => {
+                        std::thread::sleep(std::time::Duration::from_secs(30));
+                        return;
+                    }
+                    Misbehaviour::GhostUav => {
+                        let content = r#"{\"action\": \"OFFLOAD\", \"ids\": [999]}"#;
+                        (
+                            "200 OK",
+                            format!(
+                                "{{\"choices\":[{{\"message\":{{\"role\":\"assistant\",\"content\":\"{content}\"}}}}]}}"
+                            ),
+                        )
+                    }
+                };
+                let _ = write!(
+                    stream,
+                    "HTTP/1.1 {status}\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+                    body.len()
+                );
+            });
+        }
+    });
+    format!("http://127.0.0.1:{port}/v1")
+}
+
+/// Runs a 3-step llm-llm episode against `url`; returns decisions.csv and episodes.csv.
+fn run_against(
+    url: &str,
+    dir: &std::path::Path,
+    steps: u32,
+) -> (
+    Vec<String>,
+    Vec<csv::StringRecord>,
+    Vec<String>,
+    Vec<csv::StringRecord>,
+) {
+    let scenario = scenario_copy(dir, &[("steps = 30", &format!("steps = {steps}"))]);
+    let out = dir.join("out");
+    ok(&skylane(&[
+        "run",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--policy",
+        "llm-llm",
+        "--llm-base-url",
+        url,
+        "--llm-timeout",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    let (dh, decisions) = read_csv(&out.join("decisions.csv"));
+    let (eh, episodes) = read_csv(&out.join("episodes.csv"));
+    (dh, decisions, eh, episodes)
+}
+
+#[test]
+fn every_fault_completes_the_run_and_counts_every_fallback() {
+    let dead = {
+        // A port that was just free: nothing listens, so connections are refused.
+        let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+        let port = listener.local_addr().unwrap().port();
+        drop(listener);
+        format!("http://127.0.0.1:{port}/v1")
+    };
+    let cases = [
+        ("refused", dead),
+        ("garbage", serve(Misbehaviour::Garbage)),
+        ("500", serve(Misbehaviour::Status500)),
+        ("hang", serve(Misbehaviour::Hang)),
+        ("ghost uav", serve(Misbehaviour::GhostUav)),
+    ];
+    for (name, url) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        let (dh, decisions, eh, episodes) = run_against(&url, dir.path(), 3);
+        // 5 UAVs x 3 steps, plus the meta-controller at step 0 (every 5 steps).
+        assert_eq!(decisions.len(), 16, "{name}: one row per decision");
+        let fell_back = column(&dh, "fell_back");
+        assert!(
+            decisions.iter().all(|r| &r[fell_back] == "true"),
+            "{name}: all fall back"
+        );
+        let action = column(&dh, "action");
+        for r in &decisions {
+            let expected = if &r[column(&dh, "level")] == "meta" {
+                "Idle"
+            } else {
+                "{IDLE, t1}"
+            };
+            assert_eq!(&r[action], expected, "{name}: the safe default is taken");
+        }
+        assert_eq!(&episodes[0][column(&eh, "llm_fallbacks")], "16", "{name}");
+        assert_eq!(
+            &episodes[0][column(&eh, "steps")],
+            "3",
+            "{name}: the run completes"
+        );
+    }
+}
+
+#[test]
+fn real_local_server_decisions_are_parsed_or_counted() {
+    let Ok(url) = std::env::var("SKYLANE_LLM_URL") else {
+        eprintln!(
+            "skipped: SKYLANE_LLM_URL is not set (scripts/test.sh starts the local llama-server and sets it)"
+        );
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (dh, decisions, eh, episodes) =
+        run_against(&format!("{}/v1", url.trim_end_matches('/')), dir.path(), 2);
+    assert_eq!(decisions.len(), 11, "5 UAVs x 2 steps + 1 meta decision");
+    let fell_back = column(&dh, "fell_back");
+    let fallbacks = decisions.iter().filter(|r| &r[fell_back] == "true").count();
+    assert_eq!(
+        episodes[0][column(&eh, "llm_fallbacks")]
+            .parse::<usize>()
+            .unwrap(),
+        fallbacks
+    );
+    for r in decisions.iter().filter(|r| &r[fell_back] == "false") {
+        assert!(
+            r[column(&dh, "prompt_tokens")].parse::<u32>().unwrap() > 0,
+            "the server reported usage"
+        );
+        let action = &r[column(&dh, "action")];
+        let valid = action.starts_with('{')
+            || action == "Idle"
+            || action.starts_with("Offload")
+            || action.starts_with("Recall");
+        assert!(valid, "parsed action: {action}");
+    }
+    eprintln!(
+        "real server: {} decisions, {fallbacks} fallbacks",
+        decisions.len()
+    );
+}
