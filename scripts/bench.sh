@@ -2,9 +2,10 @@
 # Benchmarks, each against its named comparison in the same run; prints ratios.
 #   loop:    skylane's control loop (rule policy) vs bare SUMO stepping (the floor) and vs
 #            a plain Python libsumo loop doing the same reads and commands.
+#   llm:     LLM decisions per second, concurrent client vs the naive sequential loop.
 #   channel: per-step link evaluation (all UAV x station pairs) vs a numpy-vectorised
 #            implementation of the same formulas, with an agreement check.
-# Usage: scripts/bench.sh [loop|channel|all]   (default all)
+# Usage: scripts/bench.sh [loop|channel|llm|all]   (default all); llm needs scripts/setup.sh's server
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -52,4 +53,15 @@ for j in map(json.loads, open(f"{d}/numpy.jsonl")):
     print(f"{j['uavs']:>7} x {j['stations']:<6} {r['links_per_second']:>14.3g} {j['links_per_second']:>14.3g} "
           f"{j['seconds_per_eval'] / r['seconds_per_eval']:>10.1f}x")
 PY
+fi
+
+if [[ "$what" == llm || "$what" == all ]]; then
+    echo "== LLM decisions for one step of 5 and 40 UAVs: concurrent, prefix-cached, schema-constrained"
+    echo "   client vs the naive sequential free-form loop, same local server and model"
+    cargo build --release --quiet -p agents --example llm_bench
+    port="${SKYLANE_LLM_PORT:-8091}"
+    SKYLANE_LLM_PORT="$port" scripts/llm-server.sh with \
+        "$target/release/examples/llm_bench" step --url "http://127.0.0.1:$port/v1" --uavs 5,40
+    echo "== experience memory: nearest good/bad recall at 100k stored experiences"
+    "$target/release/examples/llm_bench" memory --n 100000 --queries 2000
 fi

@@ -239,7 +239,8 @@ struct RunArgs {
     /// uav vType id (`uav` by default).
     #[arg(long)]
     demand: Option<PathBuf>,
-    /// Policy: sumo (SUMO's own models, no commands), random or rule.
+    /// Policy: sumo (SUMO's own models, no commands), random, rule, rule-meta, llm-llm
+    /// (the seed paper's dual-LLM method), llm-rulemeta, rule-llmmeta, ddqn or envelope.
     #[arg(long, default_value = "rule")]
     policy: String,
     /// Number of episodes; episode e uses seed + e.
@@ -317,6 +318,12 @@ struct EvalArgs {
 }
 
 fn main() -> ExitCode {
+    // Rust ignores SIGPIPE, which turns `skylane ... | head` into a panic on the next
+    // print; the default action ends the process quietly, as for any Unix tool.
+    // SAFETY: first statement of main, before any thread or I/O.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     // candle parallelises small matmuls badly: one thread is 2-3x faster for these MLPs,
     // and candle reads the variable on every call. Set before any thread exists.
     let (variable, value) = agents::rl::single_thread_env();
@@ -440,34 +447,68 @@ fn write_run_json(
 
 fn print_summary(policy: &str, rows: &[EpisodeRow], wall_s: f64) {
     let n = rows.len().max(1) as f64;
-    let mean = |f: fn(&EpisodeRow) -> f64| rows.iter().map(f).sum::<f64>() / n;
+    let mean = |f: &dyn Fn(&EpisodeRow) -> f64| rows.iter().map(f).sum::<f64>() / n;
+    let mut table: Vec<(&str, String)> = vec![
+        ("total reward", format!("{:.3}", mean(&|r| r.total_reward))),
+        (
+            "mean speed (m/s)",
+            format!("{:.3}", mean(&|r| r.mean_speed)),
+        ),
+        (
+            "collisions",
+            format!("{:.2}", mean(&|r| r.collisions as f64)),
+        ),
+        (
+            "collision rate",
+            format!("{:.3}", mean(&|r| r.collision_rate)),
+        ),
+        (
+            "lane changes",
+            format!("{:.2}", mean(&|r| f64::from(r.lane_changes))),
+        ),
+        ("steps", format!("{:.2}", mean(&|r| f64::from(r.steps)))),
+        (
+            "handovers",
+            format!(
+                "{:.2}",
+                mean(&|r| f64::from(r.horizontal_handovers + r.vertical_handovers))
+            ),
+        ),
+        ("reset (s)", format!("{:.3}", mean(&|r| r.reset_s))),
+        ("wall time (s)", format!("{:.3}", mean(&|r| r.wall_s))),
+    ];
+    let decisions: usize = rows.iter().map(|r| r.llm_decisions).sum();
+    if decisions > 0 {
+        let fallbacks: usize = rows.iter().map(|r| r.llm_fallbacks).sum();
+        let timed: Vec<&EpisodeRow> = rows.iter().filter(|r| r.llm_p50_ms.is_some()).collect();
+        let latency = |f: fn(&EpisodeRow) -> Option<f64>| {
+            timed.iter().filter_map(|r| f(r)).sum::<f64>() / timed.len().max(1) as f64
+        };
+        table.push((
+            "LLM decisions/s",
+            format!("{:.2}", decisions as f64 / wall_s.max(1e-9)),
+        ));
+        table.push((
+            "LLM p50 latency (ms)",
+            format!("{:.0}", latency(|r| r.llm_p50_ms)),
+        ));
+        table.push((
+            "LLM p95 latency (ms)",
+            format!("{:.0}", latency(|r| r.llm_p95_ms)),
+        ));
+        table.push((
+            "LLM fallback rate",
+            format!("{:.3}", fallbacks as f64 / decisions as f64),
+        ));
+    }
     println!(
         "policy {policy}: {} episode(s) in {wall_s:.2} s",
         rows.len()
     );
-    println!(
-        "{:<18} {:>10}\n{:<18} {:>10.3}\n{:<18} {:>10.3}\n{:<18} {:>10.2}\n{:<18} {:>10.2}\n{:<18} {:>10.3}\n{:<18} {:>10.2}\n{:<18} {:>10.2}\n{:<18} {:>10.3}\n{:<18} {:>10.3}",
-        "metric",
-        "mean/ep",
-        "total reward",
-        mean(|r| r.total_reward),
-        "mean speed (m/s)",
-        mean(|r| r.mean_speed),
-        "collisions",
-        mean(|r| r.collisions as f64),
-        "lane changes",
-        mean(|r| f64::from(r.lane_changes)),
-        "collision rate",
-        mean(|r| r.collision_rate),
-        "steps",
-        mean(|r| f64::from(r.steps)),
-        "handovers",
-        mean(|r| f64::from(r.horizontal_handovers + r.vertical_handovers)),
-        "reset (s)",
-        mean(|r| r.reset_s),
-        "wall time (s)",
-        mean(|r| r.wall_s),
-    );
+    println!("{:<22} {:>10}", "metric (mean/episode)", "value");
+    for (label, value) in table {
+        println!("{label:<22} {value:>10}");
+    }
 }
 
 /// The scenario's stations and a radio engine over them.

@@ -175,3 +175,45 @@ fn real_local_server_decisions_are_parsed_or_counted() {
         decisions.len()
     );
 }
+
+#[test]
+fn the_api_key_never_reaches_run_json_or_traces() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = scenario_copy(dir.path(), &[("steps = 30", "steps = 2")]);
+    let out = dir.path().join("out");
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_skylane"))
+        .args([
+            "run",
+            "--scenario",
+            scenario.to_str().unwrap(),
+            "--policy",
+            "llm-llm",
+            "--llm-base-url",
+            "http://127.0.0.1:9/v1",
+            "--llm-timeout",
+            "0.5",
+            "--llm-log",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .env("OPENAI_API_KEY", "sk-secret-do-not-leak")
+        .output()
+        .unwrap();
+    ok(&output);
+    assert!(!String::from_utf8_lossy(&output.stderr).contains("sk-secret"));
+    for entry in std::fs::read_dir(&out).unwrap() {
+        let path = entry.unwrap().path();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            !text.contains("sk-secret"),
+            "{} leaks the key",
+            path.display()
+        );
+    }
+    let run: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(
+        run["scenario"]["agents"]["llm"]["client"]["base_url"],
+        "http://127.0.0.1:9/v1"
+    );
+}
