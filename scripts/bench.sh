@@ -3,9 +3,10 @@
 #   loop:    skylane's control loop (rule policy) vs bare SUMO stepping (the floor) and vs
 #            a plain Python libsumo loop doing the same reads and commands.
 #   llm:     LLM decisions per second, concurrent client vs the naive sequential loop.
+#   eval:    grid throughput with --jobs 1 vs 2 (separate processes).
 #   channel: per-step link evaluation (all UAV x station pairs) vs a numpy-vectorised
 #            implementation of the same formulas, with an agreement check.
-# Usage: scripts/bench.sh [loop|channel|llm|all]   (default all); llm needs scripts/setup.sh's server
+# Usage: scripts/bench.sh [loop|channel|llm|eval|all]   (default all); llm needs scripts/setup.sh's server
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -64,4 +65,19 @@ if [[ "$what" == llm || "$what" == all ]]; then
         "$target/release/examples/llm_bench" step --url "http://127.0.0.1:$port/v1" --uavs 5,40
     echo "== experience memory: nearest good/bad recall at 100k stored experiences"
     "$target/release/examples/llm_bench" memory --n 100000 --queries 2000
+fi
+
+if [[ "$what" == eval || "$what" == all ]]; then
+    echo "== eval grid throughput: the same 16-cell grid with --jobs 1 and --jobs 2 (one SUMO process per cell)"
+    cargo build --release --quiet
+    work="$(mktemp -d)"
+    grid=(--policies rule,random --uavs 10,40 --stations 5,10 --seeds 2 --episodes 5)
+    for jobs in 1 2; do
+        start=$(date +%s.%N)
+        "$target/release/skylane" eval "${grid[@]}" --jobs "$jobs" --out "$work/jobs$jobs" > /dev/null
+        end=$(date +%s.%N)
+        eval "t$jobs=$("$py" -c "print($end - $start)")"
+    done
+    rm -rf "$work"
+    printf 'jobs 1: %.1f s   jobs 2: %.1f s   speed-up: %sx (ideal 2.00x on 2 cores)\n' "$t1" "$t2" "$(ratio "$t1" "$t2")"
 fi
