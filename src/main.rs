@@ -229,6 +229,8 @@ impl LlmArgs {
 }
 
 #[derive(clap::Args, Debug)]
+// A later flag overrides an earlier one, so scripts/run.sh's defaults can be overridden.
+#[command(args_override_self = true)]
 struct RunArgs {
     #[command(flatten)]
     llm: LlmArgs,
