@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! cargo run --release -p agents --example llm_bench -- step [--url URL] [--uavs 5,40] [--no-naive]
-//!     [--style brief|state] [--neighbours M1] [--in-flight N]
+//!     [--style brief|state] [--neighbours M1] [--in-flight N] [--rounds R]
 //! cargo run --release -p agents --example llm_bench -- memory [--n 100000] [--queries 2000]
 //! cargo run --release -p agents --example llm_bench -- prompt
 //! ```
@@ -283,26 +283,40 @@ fn step_bench(args: &[String]) -> Result<(), Box<dyn std::error::Error>> {
         "pp_share",
         "fallb"
     );
+    // On a shared machine the load changes by the minute: alternate the modes round by
+    // round so each pair sees similar conditions, and compare pairs.
+    let rounds: usize = arg(args, "--rounds").unwrap_or("1").parse()?;
     for &n in &sizes {
-        let seed = SEED + n as u64;
-        let t0 = Instant::now();
-        let res = rt.block_on(concurrent.decide_uavs(step_prompts(&structured, &mem, n, seed)));
-        let a = report("concurrent+cache+schema", n, &res, t0.elapsed(), pp_rate);
-        if naive_too {
-            let prompts = step_prompts(&free, &mem, n, seed);
+        for round in 0..rounds {
+            let seed = SEED + n as u64 + 1000 * round as u64;
             let t0 = Instant::now();
-            let res = rt.block_on(naive.decide_uavs(prompts));
-            let b = report("naive sequential free-form", n, &res, t0.elapsed(), pp_rate);
-            if b.decisions_per_s > 0.0 {
-                println!(
-                    "{:<28} {n:>3} speed-up {:.1}x",
-                    "",
-                    a.decisions_per_s / b.decisions_per_s
-                );
+            let res = rt.block_on(concurrent.decide_uavs(step_prompts(&structured, &mem, n, seed)));
+            let a = report("concurrent+cache+schema", n, &res, t0.elapsed(), pp_rate);
+            if naive_too {
+                let prompts = step_prompts(&free, &mem, n, seed);
+                let t0 = Instant::now();
+                let res = rt.block_on(naive.decide_uavs(prompts));
+                let b = report("naive sequential free-form", n, &res, t0.elapsed(), pp_rate);
+                if b.decisions_per_s > 0.0 {
+                    println!(
+                        "{:<28} {n:>3} speed-up {:.1}x  (load average {})",
+                        "",
+                        a.decisions_per_s / b.decisions_per_s,
+                        load_average()
+                    );
+                }
             }
         }
     }
     Ok(())
+}
+
+/// The 1-minute load average, to judge how noisy a row is (Linux only).
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().map(str::to_owned))
+        .unwrap_or_else(|| "?".into())
 }
 
 /// Recall time per query at `n` stored experiences for several scan strategies.
