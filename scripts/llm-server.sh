@@ -15,6 +15,8 @@
 #                                  instead of spinning: on a shared 2-core machine spinning
 #                                  threads fight other processes, and generation measured
 #                                  2.6-15 tokens/s at the default 50 against ~50 at 0.
+#   SKYLANE_LLM_CACHE_RAM_MIB=512  host-RAM prompt cache (--cache-ram); llama.cpp's default of
+#                                  8 GiB grew the server past 4 GB on a shared machine
 #   SKYLANE_LLM_START_TIMEOUT=90   seconds to wait for /health before giving up
 #   SKYLANE_LLAMA_SERVER, SKYLANE_LLM_MODEL_PATH  override the binary and the GGUF model
 set -euo pipefail
@@ -25,6 +27,7 @@ slots="${SKYLANE_LLM_SLOTS:-4}"
 ctx_per_slot="${SKYLANE_LLM_CTX_PER_SLOT:-2048}"
 threads="${SKYLANE_LLM_THREADS:-2}"
 poll="${SKYLANE_LLM_POLL:-0}"
+cache_ram="${SKYLANE_LLM_CACHE_RAM_MIB:-512}"
 start_timeout="${SKYLANE_LLM_START_TIMEOUT:-90}"
 # Keep in step with the pins in scripts/setup-llm.sh.
 server="${SKYLANE_LLAMA_SERVER:-$cache/llama-server/0.94.0-portable/bin/llama-server}"
@@ -94,7 +97,7 @@ start() {
     setsid "$server" --model "$model" --alias "$alias_name" \
         --host 127.0.0.1 --port "$port" \
         --parallel "$slots" --ctx-size "$((slots * ctx_per_slot))" --threads "$threads" \
-        --poll "$poll" --no-webui > "$logfile" 2>&1 < /dev/null &
+        --poll "$poll" --cache-ram "$cache_ram" --no-webui > "$logfile" 2>&1 < /dev/null &
     local pid=$!
     echo "$pid" > "$pidfile"
     local deadline=$((SECONDS + start_timeout))

@@ -134,6 +134,7 @@ with zipfile.ZipFile(sys.argv[1]) as z:
     mv "$server_dir.tmp" "$server_dir"
     # The source and objects are ~1 GB and only needed to rebuild; the stamp guards reuse.
     rm -rf "$work"
+    rmdir "$cache/llama-build" 2> /dev/null || true
 fi
 
 "$server" --version > /dev/null 2>&1 || { echo "setup-llm: $server does not run" >&2; exit 1; }
