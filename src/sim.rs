@@ -28,6 +28,21 @@ struct Tracked {
     radio: Option<UavRadio>,
 }
 
+/// The UAVs of one episode and the collisions seen so far.
+#[derive(Default)]
+struct Swarm {
+    /// Every UAV that entered, in order of entry (its index is its key).
+    tracked: Vec<Tracked>,
+    /// Index into `tracked` by SUMO id.
+    slot_of: HashMap<String, usize>,
+    /// Collider-victim pairs already counted (SUMO repeats events under `warn`).
+    seen_collisions: HashSet<(String, String)>,
+    /// UAVs that collided during the current step.
+    collided_now: HashSet<String>,
+    /// Collision events in the episode.
+    collisions: usize,
+}
+
 /// Runs one episode and writes its rows; returns the episode summary.
 pub struct EpisodeRunner<'a> {
     scenario: &'a Scenario,
@@ -94,30 +109,16 @@ impl<'a> EpisodeRunner<'a> {
         self.radio.reset(seed);
         policy.begin_episode(episode, seed);
 
-        let mut tracked: Vec<Tracked> = Vec::new();
-        let mut slot_of: HashMap<String, usize> = HashMap::new();
+        let mut swarm = Swarm::default();
         let mut events = StepEvents::default();
-        let mut seen_collisions: HashSet<(String, String)> = HashSet::new();
-        let mut collided_now: HashSet<String> = HashSet::new();
-        let mut collisions = 0usize;
         let mut collided_total = 0usize;
         let mut states: Vec<VehicleState> = Vec::new();
         let mut ids: Vec<String> = Vec::new();
 
         // One SUMO step inserts the vehicles departing at t=0.
         self.advance(1, &mut events)?;
-        self.handle_events(
-            &events,
-            controls,
-            levels,
-            lookahead,
-            &mut tracked,
-            &mut slot_of,
-            &mut seen_collisions,
-            &mut collided_now,
-            &mut collisions,
-        )?;
-        if tracked.is_empty() {
+        self.handle_events(&events, controls, levels, lookahead, &mut swarm)?;
+        if swarm.tracked.is_empty() {
             bail!(
                 "no vehicle of type '{}' entered the network at the start of the episode",
                 scenario.sumo.uav_type
@@ -156,22 +157,29 @@ impl<'a> EpisodeRunner<'a> {
 
         let mut sim_time = self.sim.time()?;
         // Initial association so the first observation carries radio state.
-        self.read(&tracked, lookahead, &mut ids, &mut states)?;
-        self.attach_states(&mut tracked, &slot_of, &states);
-        let initial = self.associate(&tracked, &[], &HapsCommand::Idle);
+        self.read(&swarm.tracked, lookahead, &mut ids, &mut states)?;
+        self.attach_states(&mut swarm.tracked, &swarm.slot_of, &states);
+        let initial = self.associate(&swarm.tracked, &[], &HapsCommand::Idle);
         let mut haps = initial.haps.clone();
-        store_radio(&mut tracked, initial);
+        store_radio(&mut swarm.tracked, initial);
 
         for step in 0..scenario.episode.steps {
-            let alive: Vec<usize> = (0..tracked.len())
-                .filter(|&i| tracked[i].last.is_some())
+            let alive: Vec<usize> = (0..swarm.tracked.len())
+                .filter(|&i| swarm.tracked[i].last.is_some())
                 .collect();
             if alive.is_empty() {
                 row.end_reason = "no_uavs";
                 break;
             }
-            let observation =
-                self.observe(episode, step, sim_time, &tracked, &alive, &slot_of, &haps)?;
+            let observation = self.observe(
+                episode,
+                step,
+                sim_time,
+                &swarm.tracked,
+                &alive,
+                &swarm.slot_of,
+                &haps,
+            )?;
             let command = if step % scenario.agents.meta_every_steps == 0 {
                 policy.meta_decide(&observation)?
             } else {
@@ -195,47 +203,37 @@ impl<'a> EpisodeRunner<'a> {
             let mut invalid = vec![false; alive.len()];
             if controls {
                 for (n, (&slot, action)) in alive.iter().zip(&actions).enumerate() {
-                    invalid[n] = self.apply(&mut tracked[slot], action, levels, interval)?;
+                    invalid[n] = self.apply(&mut swarm.tracked[slot], action, levels, interval)?;
                 }
             }
 
-            collided_now.clear();
+            swarm.collided_now.clear();
             self.advance(scenario.substeps(), &mut events)?;
-            self.handle_events(
-                &events,
-                controls,
-                levels,
-                lookahead,
-                &mut tracked,
-                &mut slot_of,
-                &mut seen_collisions,
-                &mut collided_now,
-                &mut collisions,
-            )?;
+            self.handle_events(&events, controls, levels, lookahead, &mut swarm)?;
             sim_time = self.sim.time()?;
 
             // Post-step state of the UAVs still flying.
-            self.read(&tracked, lookahead, &mut ids, &mut states)?;
+            self.read(&swarm.tracked, lookahead, &mut ids, &mut states)?;
             let before: Vec<Option<VehicleState>> = alive
                 .iter()
-                .map(|&slot| tracked[slot].last.clone())
+                .map(|&slot| swarm.tracked[slot].last.clone())
                 .collect();
-            self.attach_states(&mut tracked, &slot_of, &states);
+            self.attach_states(&mut swarm.tracked, &swarm.slot_of, &states);
             let telecom: Vec<(u32, channel::TelecomAction)> = alive
                 .iter()
                 .zip(&actions)
-                .map(|(&slot, action)| (tracked[slot].key, action.telecom))
+                .map(|(&slot, action)| (swarm.tracked[slot].key, action.telecom))
                 .collect();
-            let radio = self.associate(&tracked, &telecom, &command);
+            let radio = self.associate(&swarm.tracked, &telecom, &command);
             haps = radio.haps.clone();
-            store_radio(&mut tracked, radio);
+            store_radio(&mut swarm.tracked, radio);
 
             let mut feedback = StepFeedback::default();
             let (mut tran_sum, mut tele_sum) = (0.0, 0.0);
             for (n, &slot) in alive.iter().enumerate() {
-                let uav = &mut tracked[slot];
+                let uav = &mut swarm.tracked[slot];
                 uav.steps += 1;
-                let collided = collided_now.contains(&uav.id);
+                let collided = swarm.collided_now.contains(&uav.id);
                 // Every UAV that decided had a state, so feedback stays aligned with the
                 // observation; a collided UAV keeps its last state.
                 let state = uav
@@ -333,11 +331,15 @@ impl<'a> EpisodeRunner<'a> {
             })?;
             self.traces.end_step()?;
             row.steps = step + 1;
-            collided_total += collided_now.len();
+            collided_total += swarm.collided_now.len();
 
-            let flying = tracked.iter().filter(|uav| uav.last.is_some()).count();
+            let flying = swarm
+                .tracked
+                .iter()
+                .filter(|uav| uav.last.is_some())
+                .count();
             let end_reason = match scenario.episode.end_on_collision {
-                EndOnCollision::Any if !collided_now.is_empty() => Some("collision"),
+                EndOnCollision::Any if !swarm.collided_now.is_empty() => Some("collision"),
                 EndOnCollision::All if flying == 0 && collided_total > 0 => Some("all_collided"),
                 _ if flying == 0 => Some("no_uavs"),
                 _ => None,
@@ -351,17 +353,17 @@ impl<'a> EpisodeRunner<'a> {
             }
         }
 
-        row.uavs = tracked.len();
+        row.uavs = swarm.tracked.len();
         row.total_reward = row.transport_reward + row.telecom_reward;
         row.mean_speed = if speed_count > 0 {
             speed_sum / speed_count as f64
         } else {
             0.0
         };
-        row.collisions = collisions;
+        row.collisions = swarm.collisions;
         row.collided_uavs = collided_total;
-        row.collision_rate = collided_total as f64 / tracked.len().max(1) as f64;
-        row.lane_changes = tracked.iter().map(|uav| uav.lane_changes).sum();
+        row.collision_rate = collided_total as f64 / swarm.tracked.len().max(1) as f64;
+        row.lane_changes = swarm.tracked.iter().map(|uav| uav.lane_changes).sum();
         llm_latencies.sort_by(f64::total_cmp);
         row.llm_p50_ms = percentile(&llm_latencies, 0.50);
         row.llm_p95_ms = percentile(&llm_latencies, 0.95);
@@ -381,19 +383,21 @@ impl<'a> EpisodeRunner<'a> {
         Ok(())
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn handle_events(
         &mut self,
         events: &StepEvents,
         controls: bool,
         levels: &[f64],
         lookahead: f64,
-        tracked: &mut Vec<Tracked>,
-        slot_of: &mut HashMap<String, usize>,
-        seen: &mut HashSet<(String, String)>,
-        collided_now: &mut HashSet<String>,
-        collisions: &mut usize,
+        swarm: &mut Swarm,
     ) -> anyhow::Result<()> {
+        let Swarm {
+            tracked,
+            slot_of,
+            seen_collisions: seen,
+            collided_now,
+            collisions,
+        } = swarm;
         for id in &events.departed {
             if self.sim.vehicle_type(id)? != self.scenario.sumo.uav_type {
                 continue;
