@@ -505,7 +505,8 @@ impl TrafficSim for TraciSim {
                 return Ok(());
             }
             let binary_name = if self.gui { "sumo-gui" } else { "sumo" };
-            let binary: String = import_py(py, "sumolib")?
+            let binary: String = py
+                .import("sumolib")?
                 .call_method1("checkBinary", (binary_name,))?
                 .extract()?;
             let mut cmd = vec![binary];
@@ -514,7 +515,7 @@ impl TrafficSim for TraciSim {
                 // Run without waiting for the play button and close with the run.
                 cmd.extend(["--start".into(), "--quit-on-end".into()]);
             }
-            let traci = import_py(py, "traci")?;
+            let traci = py.import("traci")?;
             let kwargs = PyDict::new(py);
             kwargs.set_item("label", &self.label)?;
             traci.call_method("start", (cmd,), Some(&kwargs))?;
@@ -541,10 +542,6 @@ impl TrafficSim for TraciSim {
         }
         self.session.api = None;
     }
-}
-
-fn import_py<'py>(py: Python<'py>, module: &str) -> PyResult<Bound<'py, PyModule>> {
-    py.import(module)
 }
 
 impl Drop for TraciSim {
