@@ -3,6 +3,7 @@
 
 pub mod eval;
 pub mod figures;
+pub mod memory_learner;
 pub mod plot;
 pub mod policies;
 pub mod scenario;

@@ -77,13 +77,16 @@ enum Command {
 
 #[derive(clap::Args, Debug)]
 struct TrainArgs {
+    #[command(flatten)]
+    llm: LlmArgs,
     /// Scenario directory or file.
     #[arg(long, default_value = "sumo-scenarios/aerial-highway")]
     scenario: PathBuf,
     /// Demand file replacing the scenario's.
     #[arg(long)]
     demand: Option<PathBuf>,
-    /// Learning policy: ddqn or envelope.
+    /// Learning policy: ddqn, envelope, llm-ddqn, or llm-llm (which learns by growing its
+    /// experience memory, kept in the checkpoint directory).
     #[arg(long)]
     policy: String,
     /// Episodes to train in total (a resumed run continues up to this count).
@@ -92,6 +95,10 @@ struct TrainArgs {
     /// Base seed; episode e runs with seed + e.
     #[arg(long)]
     seed: Option<u64>,
+    /// Cycle through this many seeds (episode e runs with seed + e mod N), so later
+    /// episodes replay earlier ones' traffic and show what learning changed; 0: never repeat.
+    #[arg(long, default_value_t = 0)]
+    seed_cycle: u64,
     /// Terrestrial base stations; overrides channel.n_tbs.
     #[arg(long)]
     stations: Option<usize>,
@@ -176,6 +183,10 @@ struct LlmArgs {
     /// meta-controller's goes next to it as <stem>-meta.jsonl.
     #[arg(long)]
     memory: Option<PathBuf>,
+    /// Experiences recalled per class into each prompt (the paper's 5 good and 5 bad);
+    /// 0 sends no examples, the no-memory ablation.
+    #[arg(long)]
+    recall: Option<usize>,
     /// Write every raw LLM request and reply to OUT/llm.jsonl.
     #[arg(long)]
     llm_log: bool,
@@ -204,6 +215,9 @@ impl LlmArgs {
             llm.uav_memory = Some(memory.clone());
             llm.meta_memory = Some(memory.with_file_name(format!("{stem}-meta.jsonl")));
         }
+        if let Some(k) = self.recall {
+            llm.memory.k = k;
+        }
         Ok(())
     }
 
@@ -220,6 +234,9 @@ impl LlmArgs {
         }
         if let Some(memory) = &self.memory {
             args.extend(["--memory".to_string(), memory.display().to_string()]);
+        }
+        if let Some(k) = self.recall {
+            args.extend(["--recall".to_string(), k.to_string()]);
         }
         if self.llm_log {
             args.push("--llm-log".into());
@@ -807,8 +824,24 @@ fn train(args: TrainArgs) -> anyhow::Result<()> {
         .checkpoint
         .clone()
         .unwrap_or_else(|| args.out.join("checkpoint"));
-    let mut policy =
-        skylane::policies::for_training(&args.policy, &scenario, &checkpoint, args.resume)?;
+    if args.policy == skylane::policies::LLM_LLM && args.llm.memory.is_some() {
+        bail!(
+            "--memory: train keeps llm-llm's memory in the checkpoint directory ({}); use --checkpoint instead",
+            checkpoint.display()
+        );
+    }
+    let mut scenario = scenario;
+    args.llm.apply(&mut scenario)?;
+    let llm_options = skylane::policies::LlmRunOptions {
+        keep_raw: args.llm.llm_log,
+    };
+    let mut policy = skylane::policies::for_training(
+        &args.policy,
+        &scenario,
+        &checkpoint,
+        args.resume,
+        llm_options,
+    )?;
     let first = policy.episodes_done();
     if first >= args.episodes {
         println!(
@@ -831,6 +864,9 @@ fn train(args: TrainArgs) -> anyhow::Result<()> {
     write_run_json(&args.out, &scenario, policy.name(), &sim)?;
     let mut radio = radio_engine(&scenario, scenario.episode.seed)?;
     let mut traces = Traces::open(&args.out, resumed)?;
+    if args.llm.llm_log {
+        traces = traces.with_llm_log(&args.out, resumed)?;
+    }
     let bar = ProgressBar::new(args.episodes).with_style(
         ProgressStyle::with_template(
             "{spinner} {prefix} episode {pos}/{len} [{elapsed_precise}] eta {eta} {msg}",
@@ -841,7 +877,11 @@ fn train(args: TrainArgs) -> anyhow::Result<()> {
     bar.set_position(first);
     let mut recent: std::collections::VecDeque<f64> = std::collections::VecDeque::new();
     for episode in first..args.episodes {
-        let seed = scenario.episode.seed + episode;
+        let offset = match args.seed_cycle {
+            0 => episode,
+            cycle => episode % cycle,
+        };
+        let seed = scenario.episode.seed + offset;
         let row = EpisodeRunner::new(&scenario, &mut sim, &mut radio, &mut traces).run(
             &mut *policy,
             episode,
@@ -861,6 +901,7 @@ fn train(args: TrainArgs) -> anyhow::Result<()> {
             collision_rate: row.collision_rate,
             epsilon: stats.epsilon,
             updates: stats.updates,
+            transitions: stats.transitions,
             wall_s: row.wall_s,
         })?;
         curve.flush()?;

@@ -194,6 +194,8 @@ pub struct TrainRow {
     pub epsilon: f64,
     /// Gradient updates so far.
     pub updates: u64,
+    /// Experiences collected so far: replay transitions, or memory entries for `llm-llm`.
+    pub transitions: u64,
     /// Wall time of the episode, learning included (s).
     pub wall_s: f64,
 }

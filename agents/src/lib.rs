@@ -14,6 +14,7 @@ mod builtin;
 pub mod features;
 pub mod llm;
 mod llm_agents;
+mod llm_ddqn;
 mod meta;
 mod observation;
 pub mod rl;
@@ -22,6 +23,7 @@ pub use action::{JointAction, TransportAction};
 pub use builtin::{BUILTIN_POLICIES, RandomPolicy, RuleConfig, RulePolicy, SumoPolicy, builtin};
 pub use channel::{HapsCommand, TelecomAction};
 pub use llm_agents::{DecisionRecord, LlmAgentsConfig, LlmMeta, LlmUavPolicy, RawExchange};
+pub use llm_ddqn::LlmDdqnPolicy;
 pub use meta::{Hierarchical, MetaController, RuleMeta, RuleMetaConfig};
 pub use observation::{HapsObservation, Observation, RadioObservation, UavObservation};
 

@@ -190,6 +190,13 @@ fn to_telecom(action: crate::llm::TelecomAction) -> TelecomAction {
         .expect("the LLM's telecom actions are t1, t2, t3")
 }
 
+fn from_telecom(action: TelecomAction) -> crate::llm::TelecomAction {
+    action
+        .to_string()
+        .parse()
+        .expect("t1, t2, t3 are the LLM's telecom actions")
+}
+
 /// One LLM agent per UAV (seed paper §UAV Motion and Telecommunication Action Phase).
 pub struct LlmUavPolicy {
     connection: Connection,
@@ -200,6 +207,9 @@ pub struct LlmUavPolicy {
     last_verdict: HashMap<u32, Verdict>,
     last_z: HashMap<u32, f64>,
     records: Vec<DecisionRecord>,
+    /// Weights of (transport, telecom) reward in an experience's reward: (1, 1) when the
+    /// LLM chooses both actions, (1, 0) when a hybrid takes the telecom action from elsewhere.
+    memory_weights: [f64; 2],
 }
 
 impl LlmUavPolicy {
@@ -223,7 +233,31 @@ impl LlmUavPolicy {
             last_verdict: HashMap::new(),
             last_z: HashMap::new(),
             records: Vec::new(),
+            memory_weights: [1.0, 1.0],
         })
+    }
+
+    /// For a hybrid whose telecom action comes from another learner: experiences are then
+    /// judged by the transport reward alone, the part of the outcome this LLM chose.
+    pub fn judged_on_transport(mut self) -> Self {
+        self.memory_weights = [1.0, 0.0];
+        self
+    }
+
+    /// Records the telecom actions actually executed (one per UAV, in observation order)
+    /// in the pending experiences, so the memory recalls what was done, not what was asked.
+    pub fn executed_telecom(&mut self, observation: &Observation, telecom: &[TelecomAction]) {
+        let step_records = observation.uavs.len().min(self.records.len());
+        let first = self.records.len() - step_records;
+        for (uav, action) in observation.uavs.iter().zip(telecom) {
+            let Some((_, decision)) = self.pending.get_mut(&uav.key) else {
+                continue;
+            };
+            decision.telecom = from_telecom(*action);
+            if let Some(record) = self.records[first..].iter_mut().find(|r| r.uav == uav.id) {
+                record.action = decision.to_string();
+            }
+        }
     }
 
     /// The ego UAV and its nearest neighbours as the paper's (x, y, vx, vy) rows: x the
@@ -324,8 +358,9 @@ impl Policy for LlmUavPolicy {
             let Some((state, action)) = self.pending.remove(&uav.key) else {
                 continue;
             };
-            let reward = feedback.transport_rewards.get(n).copied().unwrap_or(0.0)
-                + feedback.telecom_rewards.get(n).copied().unwrap_or(0.0);
+            let [w_transport, w_telecom] = self.memory_weights;
+            let reward = w_transport * feedback.transport_rewards.get(n).copied().unwrap_or(0.0)
+                + w_telecom * feedback.telecom_rewards.get(n).copied().unwrap_or(0.0);
             let collided = feedback.collided.get(n).copied().unwrap_or(false);
             match self.memory.push(Experience {
                 state,

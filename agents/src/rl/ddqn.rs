@@ -21,6 +21,8 @@ use crate::{JointAction, Observation, Policy, StepFeedback, TelecomAction, Trans
 pub struct DdqnPolicy {
     config: DdqnConfig,
     core: Core,
+    /// Name in traces and checkpoints: `ddqn`, or the hybrid that embeds this network.
+    name: &'static str,
 }
 
 impl DdqnPolicy {
@@ -31,7 +33,18 @@ impl DdqnPolicy {
     pub fn new(config: DdqnConfig) -> Result<DdqnPolicy, RlError> {
         let params = config.params()?;
         let core = Core::new(params, config.action_space.count(), 1, 0)?;
-        Ok(DdqnPolicy { config, core })
+        Ok(DdqnPolicy {
+            config,
+            core,
+            name: Self::NAME,
+        })
+    }
+
+    /// The same learner under another name, for a hybrid that embeds it (`llm-ddqn`):
+    /// its checkpoints then carry that name, so neither kind loads into the other.
+    pub fn renamed(mut self, name: &'static str) -> DdqnPolicy {
+        self.name = name;
+        self
     }
 
     /// A policy built from the config stored in a checkpoint, with its state loaded.
@@ -155,7 +168,7 @@ pub(crate) fn double_dqn_targets(
 
 impl Policy for DdqnPolicy {
     fn name(&self) -> &str {
-        Self::NAME
+        self.name
     }
 
     fn begin_episode(&mut self, _episode: u64, _seed: u64) {
@@ -208,12 +221,12 @@ impl Trainable for DdqnPolicy {
     fn save_checkpoint(&self, dir: &Path) -> Result<(), RlError> {
         let config = serde_json::to_value(&self.config)
             .map_err(|e| RlError::InvalidConfig(format!("config does not serialise: {e}")))?;
-        self.core.save(dir, Self::NAME, config)
+        self.core.save(dir, self.name, config)
     }
 
     fn load_checkpoint(&mut self, dir: &Path) -> Result<(), RlError> {
         let config = serde_json::to_value(&self.config).unwrap_or_default();
-        self.core.load(dir, Self::NAME, &config)
+        self.core.load(dir, self.name, &config)
     }
 }
 

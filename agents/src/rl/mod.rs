@@ -3,8 +3,8 @@
 //! * [`DdqnPolicy`] (`ddqn`): Double DQN over the 15 joint actions.
 //! * [`EnvelopePolicy`] (`envelope`): Envelope multi-objective Q-learning over
 //!   (transport, telecom) reward.
-//! * The LLM+DDQN hybrid reuses [`DdqnPolicy`] with [`ActionSpace::Telecom`] and
-//!   `reward_weights = [0, 1]` as its telecom head, overriding the transport action.
+//! * The LLM+DDQN hybrid ([`crate::LlmDdqnPolicy`], `llm-ddqn`) reuses [`DdqnPolicy`] with
+//!   [`ActionSpace::Telecom`] and `reward_weights = [0, 1]` as its telecom head.
 //!
 //! Both read [`crate::features::state_vector`], the same normalised state the LLM memory
 //! uses, and share one network across all UAVs (the UAVs are homogeneous agents).

@@ -1,0 +1,63 @@
+"""Summarises scripts/memory-growth.sh: one row per arm and round of replayed seeds.
+
+Reads OUT/{no-memory,with-memory}/{train.csv,decisions.csv}; writes OUT/rounds.csv and
+prints it as a table. Usage: memory_rounds.py OUT SEEDS
+"""
+
+import csv
+import sys
+from collections import Counter, defaultdict
+from pathlib import Path
+
+
+def rounds(arm_dir: Path, seeds: int):
+    episodes = list(csv.DictReader(open(arm_dir / "train.csv")))
+    decisions = defaultdict(list)
+    for row in csv.DictReader(open(arm_dir / "decisions.csv")):
+        if row["level"] == "uav":
+            decisions[int(row["episode"])].append(row)
+    by_round = defaultdict(list)
+    for row in episodes:
+        by_round[int(row["episode"]) // seeds].append(row)
+    memory_before = 0
+    for index in sorted(by_round):
+        rows = by_round[index]
+        mean = lambda key: sum(float(r[key]) for r in rows) / len(rows)
+        made = [d for r in rows for d in decisions[int(r["episode"])]]
+        actions = Counter(d["action"].strip("{}").split(",")[0] for d in made)
+        top, top_count = actions.most_common(1)[0] if actions else ("", 0)
+        yield {
+            "round": index,
+            "seeds": " ".join(r["seed"] for r in rows),
+            "memory_before": memory_before,
+            "total_reward": round(mean("total_reward"), 3),
+            "transport_reward": round(mean("transport_reward"), 3),
+            "telecom_reward": round(mean("telecom_reward"), 3),
+            "collision_rate": round(mean("collision_rate"), 4),
+            "uav_decisions": len(made),
+            "fallbacks": sum(d["fell_back"] == "true" for d in made),
+            "top_transport": top,
+            "top_transport_share": round(top_count / len(made), 3) if made else 0.0,
+        }
+        memory_before = int(rows[-1]["transitions"])
+
+
+def main() -> None:
+    out, seeds = Path(sys.argv[1]), int(sys.argv[2])
+    table = []
+    for arm in ("no-memory", "with-memory"):
+        for row in rounds(out / arm, seeds):
+            table.append({"arm": arm, **row})
+    with open(out / "rounds.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(table[0]))
+        writer.writeheader()
+        writer.writerows(table)
+    columns = list(table[0])
+    widths = [max(len(c), *(len(str(r[c])) for r in table)) for c in columns]
+    print("  ".join(c.ljust(w) for c, w in zip(columns, widths)))
+    for r in table:
+        print("  ".join(str(r[c]).ljust(w) for c, w in zip(columns, widths)))
+
+
+if __name__ == "__main__":
+    main()
