@@ -24,7 +24,7 @@ def rounds(arm_dir: Path, seeds: int):
         rows = by_round[index]
         mean = lambda key: sum(float(r[key]) for r in rows) / len(rows)
         made = [d for r in rows for d in decisions[int(r["episode"])]]
-        actions = Counter(d["action"].strip("{}").split(",")[0] for d in made)
+        actions = Counter(d["action"].split()[0] for d in made)
         top, top_count = actions.most_common(1)[0] if actions else ("", 0)
         yield {
             "round": index,

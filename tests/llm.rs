@@ -125,7 +125,7 @@ fn every_fault_completes_the_run_and_counts_every_fallback() {
             let expected = if &r[column(&dh, "level")] == "meta" {
                 "Idle"
             } else {
-                "{IDLE, t1}"
+                "IDLE t1"
             };
             assert_eq!(&r[action], expected, "{name}: the safe default is taken");
         }

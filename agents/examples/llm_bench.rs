@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! cargo run --release -p agents --example llm_bench -- step [--url URL] [--uavs 5,40] [--no-naive]
-//!     [--style brief|state] [--neighbours M1] [--in-flight N] [--rounds R]
+//!     [--style brief|state] [--neighbours M1] [--in-flight N] [--rounds R] [--reply compact|object]
 //! cargo run --release -p agents --example llm_bench -- memory [--n 100000] [--queries 2000]
 //! cargo run --release -p agents --example llm_bench -- prompt
 //! ```
@@ -17,6 +17,7 @@
 use std::time::{Duration, Instant};
 
 use agents::llm::memory::{Experience, ExperienceMemory, MemoryConfig};
+use agents::llm::parse::UavReplyFormat;
 use agents::llm::prompt::{
     ExampleStyle, ObservationConfig, PromptConfig, UavPromptBuilder, UavView,
 };
@@ -109,8 +110,11 @@ fn step_prompts(
 }
 
 fn print_prompt() -> Result<(), Box<dyn std::error::Error>> {
-    let builder =
-        UavPromptBuilder::load(&PromptConfig::default(), ObservationConfig::default(), true)?;
+    let builder = UavPromptBuilder::load(
+        &PromptConfig::default(),
+        ObservationConfig::default(),
+        UavReplyFormat::Compact,
+    )?;
     let mut rng = ChaCha8Rng::seed_from_u64(SEED);
     let mem = bench_memory(&builder, &mut rng);
     let prompt = step_prompts(&builder, &mem, 1, SEED + 1).remove(0);
@@ -227,12 +231,17 @@ fn step_bench(args: &[String]) -> Result<(), Box<dyn std::error::Error>> {
     if let Some(m1) = arg(args, "--neighbours") {
         obs.neighbours = m1.parse()?;
     }
+    base.uav_reply = match arg(args, "--reply") {
+        Some("object") => UavReplyFormat::Object,
+        Some("compact") | None => UavReplyFormat::Compact,
+        Some(other) => return Err(format!("unknown --reply {other:?}").into()),
+    };
     println!(
-        "prompts: {:?} examples, {} neighbours",
-        prompts.examples, obs.neighbours
+        "prompts: {:?} examples, {} neighbours, {:?} replies",
+        prompts.examples, obs.neighbours, base.uav_reply
     );
-    let structured = UavPromptBuilder::load(&prompts, obs.clone(), true)?;
-    let free = UavPromptBuilder::load(&prompts, obs, false)?;
+    let structured = UavPromptBuilder::load(&prompts, obs.clone(), base.uav_reply)?;
+    let free = UavPromptBuilder::load(&prompts, obs, UavReplyFormat::Tags)?;
     let mut rng = ChaCha8Rng::seed_from_u64(SEED);
     let mem = bench_memory(&structured, &mut rng);
 

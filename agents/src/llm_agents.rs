@@ -222,7 +222,7 @@ impl LlmUavPolicy {
         let prompts = UavPromptBuilder::load(
             &config.prompts,
             config.observation.clone(),
-            config.client.structured_output,
+            config.client.uav_reply_format(),
         )
         .context("agents.llm.prompts")?;
         Ok(Self {

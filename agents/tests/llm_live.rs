@@ -4,6 +4,7 @@
 use std::io::Write;
 use std::time::Instant;
 
+use agents::llm::parse::UavReplyFormat;
 use agents::llm::prompt::{Link, MetaUavRow};
 use agents::llm::{
     BatchSummary, Experience, ExperienceMemory, LlmClient, LlmConfig, MemoryConfig,
@@ -49,9 +50,12 @@ fn view(i: usize) -> UavView {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn uav_decisions_from_the_real_server_parse_or_are_counted() {
     let Some(cfg) = live_config() else { return };
-    let builder =
-        UavPromptBuilder::load(&PromptConfig::default(), ObservationConfig::default(), true)
-            .unwrap();
+    let builder = UavPromptBuilder::load(
+        &PromptConfig::default(),
+        ObservationConfig::default(),
+        cfg.uav_reply_format(),
+    )
+    .unwrap();
     let mut memory = ExperienceMemory::in_memory(MemoryConfig::default());
     for i in 0..20 {
         memory
@@ -156,7 +160,7 @@ async fn free_form_reply_is_parsed_or_counted() {
     let builder = UavPromptBuilder::load(
         &PromptConfig::default(),
         ObservationConfig::default(),
-        false,
+        UavReplyFormat::Tags,
     )
     .unwrap();
     let memory = ExperienceMemory::in_memory(MemoryConfig::default());

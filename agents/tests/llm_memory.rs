@@ -3,6 +3,7 @@
 use std::io::Write;
 
 use agents::llm::memory::{Experience, ExperienceMemory, MemoryConfig, Verdict};
+use agents::llm::parse::UavReplyFormat;
 use agents::llm::prompt::{
     ExampleStyle, Link, MetaPromptBuilder, MetaUavRow, MetaView, ObservationConfig, PromptConfig,
     UavPromptBuilder, UavView, default_prompts_dir,
@@ -139,8 +140,14 @@ fn recalled_experiences_appear_in_the_uav_prompt() {
         dir: default_prompts_dir(),
         examples,
     };
-    let builder = UavPromptBuilder::load(&cfg(ExampleStyle::State), obs_cfg.clone(), true).unwrap();
-    let brief = UavPromptBuilder::load(&cfg(ExampleStyle::Brief), obs_cfg, true).unwrap();
+    let builder = UavPromptBuilder::load(
+        &cfg(ExampleStyle::State),
+        obs_cfg.clone(),
+        UavReplyFormat::Compact,
+    )
+    .unwrap();
+    let brief = UavPromptBuilder::load(&cfg(ExampleStyle::Brief), obs_cfg, UavReplyFormat::Compact)
+        .unwrap();
     // Distinct rewards make each experience identifiable in the prompt text.
     let mut mem = ExperienceMemory::in_memory(MemoryConfig::default());
     let mut rng = ChaCha8Rng::seed_from_u64(7);
@@ -202,11 +209,11 @@ fn recalled_experiences_appear_in_the_uav_prompt() {
         .find(&format!("Reward: {:+.2}", recalled.bad[0].reward))
         .unwrap();
     assert!(good_at < first_good && first_good < bad_at && bad_at < first_bad);
-    assert!(prompt.user.contains("ego: [1 0 3 0]"), "{}", prompt.user);
-    assert!(prompt.user.contains("gbs_cnt=2, haps_cnt=1"));
+    assert!(prompt.user.contains("ego: 1 0 3 0"), "{}", prompt.user);
+    assert!(prompt.user.contains("gbs_cnt=2 haps_cnt=1"));
     // The constant part carries no observation, so it is identical for every UAV.
     assert!(!prompt.system.contains("ego:"));
-    assert!(prompt.system.contains("\"tran_action\""));
+    assert!(prompt.system.contains("JSON string"));
     // The brief style shows the same experiences, without their states, nearest first.
     let short = brief
         .build_with_memory(&obs, &mem, Some(Verdict::Good))
@@ -214,7 +221,7 @@ fn recalled_experiences_appear_in_the_uav_prompt() {
     assert_eq!(short.system, prompt.system);
     let mut last = 0;
     for n in &recalled.good {
-        let line = format!("- {}, reward {:+.2}", n.action, n.reward);
+        let line = format!("- {} {:+.2}", n.action, n.reward);
         let at = short
             .user
             .find(&line)
@@ -279,15 +286,11 @@ fn recalled_meta_experiences_appear_in_the_meta_prompt() {
     .unwrap();
     let prompt = builder.build_with_memory(&obs, &mem, None).unwrap();
     assert!(
-        prompt.user.contains("- Offload{4}, reward +1.20"),
+        prompt.user.contains("- Offload{4} +1.20"),
         "{}",
         prompt.user
     );
-    assert!(
-        prompt.user.contains("- Idle, reward -1.50"),
-        "{}",
-        prompt.user
-    );
+    assert!(prompt.user.contains("- Idle -1.50"), "{}", prompt.user);
     assert!(
         prompt.user.contains("4 | HAPS | 22.0 | 4 | no"),
         "{}",

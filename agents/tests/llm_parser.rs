@@ -52,6 +52,10 @@ fn good_uav_replies_parse() {
             "```json\n{\"tran_action\":\"IDLE\",\"tele_action\":\"t1\"}\n```",
             uav(Idle, T1),
         ),
+        // The compact reply: one JSON string, the default under structured output.
+        (r#""SLOWER t2""#, uav(Slower, T2)),
+        (r#" "lane_left  T3" "#, uav(LaneLeft, T3)),
+        ("```json\n\"FASTER t1\"\n```", uav(Faster, T1)),
         // Unicode in the justification is fine; only the tagged values matter.
         (
             "Vitesse élevée 🚀 <tran_action>SLOWER</tran_action><tele_action>t2</tele_action>",
@@ -111,6 +115,16 @@ fn malicious_uav_replies_are_rejected() {
         // Tags inside JSON: the JSON is what counts, and its values are not actions.
         r#"{"tran_action":"<tran_action>FASTER</tran_action>","tele_action":"t1"}"#,
         r#"{"text":"<tran_action>FASTER</tran_action><tele_action>t1</tele_action>"}"#,
+        // Compact strings that are not exactly one transport and one telecom action.
+        r#""""#,
+        r#""FASTER""#,
+        r#""FASTER t1 t2""#,
+        r#""FASTER,t1""#,
+        r#""JUMP t1""#,
+        r#""FASTER t4""#,
+        r#""t1 FASTER""#,
+        "\"FASTER\u{200b} t1\"",
+        r#""FASTER t1""SLOWER t2""#,
         // Truncated JSON without tags.
         r#"{"tran_action":"FASTER","tele_act"#,
         &huge,

@@ -160,7 +160,7 @@ impl UavDecision {
 
 impl fmt::Display for UavDecision {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{{{}, {}}}", self.transport, self.telecom)
+        write!(f, "{} {}", self.transport, self.telecom)
     }
 }
 

@@ -20,7 +20,6 @@ use super::actions::{MetaAction, UavDecision};
 use super::config::LlmConfig;
 use super::parse::{
     MetaEligibility, ParseError, meta_response_format, parse_meta_reply, parse_uav_reply,
-    uav_response_format,
 };
 use super::prompt::Prompt;
 
@@ -292,11 +291,11 @@ impl LlmClient {
         &self.cfg
     }
 
-    /// A request for `prompt`, with the UAV decision schema if structured output is on.
+    /// A request for `prompt`, with the schema of the configured UAV reply format.
     pub fn uav_request(&self, prompt: Prompt) -> ChatRequest {
         ChatRequest {
             prompt,
-            response_format: self.cfg.structured_output.then(uav_response_format),
+            response_format: self.cfg.uav_reply_format().response_format(),
         }
     }
 

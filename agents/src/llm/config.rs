@@ -5,6 +5,8 @@ use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
 
+use super::parse::UavReplyFormat;
+
 /// Base URL used when neither the scenario nor `OPENAI_BASE_URL` names one: the server that
 /// `scripts/llm-server.sh` starts.
 pub const DEFAULT_BASE_URL: &str = "http://127.0.0.1:8089/v1";
@@ -40,6 +42,9 @@ pub struct LlmConfig {
     pub batch_deadline_s: f64,
     /// Ask for a JSON-schema reply (`response_format`); otherwise parse tags from free text.
     pub structured_output: bool,
+    /// The UAV agents' reply under structured output: `compact` (one string, the fewest
+    /// tokens), `object` or `tags`.
+    pub uav_reply: UavReplyFormat,
     /// Replies (and response bodies, with a margin) above this many bytes are rejected.
     pub max_reply_bytes: usize,
     /// llama.cpp's `cache_prompt` request field; `None` leaves the server's default (on) and
@@ -62,6 +67,7 @@ impl Default for LlmConfig {
             max_in_flight: 4,
             batch_deadline_s: 30.0,
             structured_output: true,
+            uav_reply: UavReplyFormat::Compact,
             max_reply_bytes: 4096,
             cache_prompt: None,
         }
@@ -69,6 +75,15 @@ impl Default for LlmConfig {
 }
 
 impl LlmConfig {
+    /// The reply format UAV agents are asked for: tags whenever structured output is off.
+    pub fn uav_reply_format(&self) -> UavReplyFormat {
+        if self.structured_output {
+            self.uav_reply
+        } else {
+            UavReplyFormat::Tags
+        }
+    }
+
     /// Per-attempt timeout as a `Duration` (negative or NaN values count as zero).
     pub fn timeout(&self) -> Duration {
         secs(self.timeout_s)
@@ -100,6 +115,7 @@ impl fmt::Debug for LlmConfig {
             .field("max_in_flight", &self.max_in_flight)
             .field("batch_deadline_s", &self.batch_deadline_s)
             .field("structured_output", &self.structured_output)
+            .field("uav_reply", &self.uav_reply)
             .field("max_reply_bytes", &self.max_reply_bytes)
             .field("cache_prompt", &self.cache_prompt)
             .finish()

@@ -81,6 +81,36 @@ pub struct MetaEligibility {
     pub offloaded: BTreeSet<UavId>,
 }
 
+/// How a UAV agent is asked to write its decision.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum UavReplyFormat {
+    /// One JSON string `"TRANSPORT tN"` under a schema of the 15 joint actions: about 12
+    /// reply tokens, against about 34 for the object, which llama.cpp pretty-prints.
+    #[default]
+    Compact,
+    /// A JSON object `{"tran_action": ..., "tele_action": ...}` under its schema.
+    Object,
+    /// Free text with the paper's `<tran_action>` and `<tele_action>` tags, no schema.
+    Tags,
+}
+
+impl UavReplyFormat {
+    /// The `response_format` a server is sent for this format (none for tags).
+    pub fn response_format(self) -> Option<Value> {
+        match self {
+            UavReplyFormat::Compact => Some(uav_compact_response_format()),
+            UavReplyFormat::Object => Some(uav_response_format()),
+            UavReplyFormat::Tags => None,
+        }
+    }
+}
+
+/// The compact reply text of a decision, `"SLOWER t2"`'s content.
+pub fn compact_decision(decision: &UavDecision) -> String {
+    decision.to_string()
+}
+
 /// Parses a UAV agent's reply into its joint decision.
 pub fn parse_uav_reply(reply: &str, max_bytes: usize) -> Result<UavDecision, ParseError> {
     let text = screen(reply, max_bytes)?;
@@ -139,6 +169,20 @@ pub fn uav_response_format() -> Value {
             "additionalProperties": false,
         }),
     )
+}
+
+/// The `response_format` that makes a server emit the UAV decision as one JSON string
+/// naming the transport and telecom action, from the 15 allowed pairs.
+pub fn uav_compact_response_format() -> Value {
+    let pairs: Vec<String> = TransportAction::ALL
+        .iter()
+        .flat_map(|&transport| {
+            TelecomAction::ALL
+                .iter()
+                .map(move |&telecom| compact_decision(&UavDecision { transport, telecom }))
+        })
+        .collect();
+    response_format("uav_decision", json!({"type": "string", "enum": pairs}))
 }
 
 /// The `response_format` for the meta-action; the schema admits only eligible ids, so a
@@ -215,7 +259,7 @@ fn as_json(text: &str) -> Option<Value> {
         .or_else(|| text.strip_prefix("```"))
         .and_then(|t| t.strip_suffix("```"))
         .map_or(text, str::trim);
-    if !(inner.starts_with('{') || inner.starts_with('[')) {
+    if !(inner.starts_with('{') || inner.starts_with('[') || inner.starts_with('"')) {
         return None;
     }
     serde_json::from_str(inner).ok()
@@ -261,6 +305,19 @@ fn string_field<'a>(obj: &'a Map<String, Value>, key: &str) -> Result<&'a str, P
 }
 
 fn uav_from_json(value: &Value) -> Result<UavDecision, ParseError> {
+    if let Value::String(pair) = value {
+        let mut words = pair.split_whitespace();
+        return match (words.next(), words.next(), words.next()) {
+            (Some(transport), Some(telecom), None) => Ok(UavDecision {
+                transport: transport.parse()?,
+                telecom: telecom.parse()?,
+            }),
+            _ => Err(ParseError::JsonShape(format!(
+                "string {:?} is not \"TRANSPORT TELECOM\"",
+                truncate(pair)
+            ))),
+        };
+    }
     let obj = exact_object(value, &[TRAN_TAG, TELE_TAG])?;
     Ok(UavDecision {
         transport: string_field(obj, TRAN_TAG)?.trim().parse()?,
@@ -399,6 +456,18 @@ mod tests {
         .unwrap();
         assert_eq!(d.transport, TransportAction::Slower);
         assert_eq!(d.telecom, TelecomAction::T2);
+    }
+
+    #[test]
+    fn compact_schema_lists_every_joint_action_once_and_parses_back() {
+        let format = uav_compact_response_format();
+        let pairs = format["json_schema"]["schema"]["enum"].as_array().unwrap();
+        assert_eq!(pairs.len(), 15);
+        for pair in pairs {
+            let text = pair.to_string();
+            let decision = parse_uav_reply(&text, 1024).unwrap();
+            assert_eq!(format!("\"{}\"", compact_decision(&decision)), text);
+        }
     }
 
     #[test]

@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use super::actions::{MetaAction, UavDecision, UavId};
 use super::memory::{ExperienceMemory, Neighbour, Verdict};
-use super::parse::MetaEligibility;
+use super::parse::{MetaEligibility, UavReplyFormat};
 
 /// File name of the UAV agent's template inside the prompts directory.
 pub const UAV_TEMPLATE: &str = "uav.txt";
@@ -98,7 +98,7 @@ pub enum PromptError {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ExampleStyle {
-    /// Action and reward only, nearest first. The state vector costs 30-100 prompt tokens
+    /// Action and reward only (`- SLOWER t1 +0.80`), nearest first. The state vector costs 30-100 prompt tokens
     /// per example, which the server must process anew for every UAV and step (the variable
     /// part is never in the prefix cache); on 2 CPU cores that is about 1 s per decision.
     #[default]
@@ -445,6 +445,13 @@ const META_REQUIRED: &[&str] = &[
 ];
 
 const SECTIONS: &[&str] = &["system", "user", "reply_json", "reply_tags"];
+const UAV_SECTIONS: &[&str] = &[
+    "system",
+    "user",
+    "reply_compact",
+    "reply_json",
+    "reply_tags",
+];
 
 /// Renders `[system]` with constants only; a variable there would defeat the prefix cache.
 fn render_constant(
@@ -459,6 +466,15 @@ fn render_constant(
         },
         e => e,
     })
+}
+
+fn uav_reply_rules(t: &Template, format: UavReplyFormat) -> Result<String, PromptError> {
+    let section = match format {
+        UavReplyFormat::Compact => "reply_compact",
+        UavReplyFormat::Object => "reply_json",
+        UavReplyFormat::Tags => "reply_tags",
+    };
+    t.render(section, &BTreeMap::new())
 }
 
 fn reply_rules(t: &Template, structured: bool) -> Result<String, PromptError> {
@@ -483,14 +499,14 @@ pub struct UavPromptBuilder {
 }
 
 impl UavPromptBuilder {
-    /// Loads `uav.txt` from the prompts directory; `structured` picks the reply rules.
+    /// Loads `uav.txt` from the prompts directory; `reply` picks the reply rules.
     pub fn load(
         cfg: &PromptConfig,
         obs: ObservationConfig,
-        structured: bool,
+        reply: UavReplyFormat,
     ) -> Result<Self, PromptError> {
         let template = Template::load(&cfg.dir.join(UAV_TEMPLATE), UAV_PLACEHOLDERS, UAV_REQUIRED)?;
-        Self::from_template(template, obs, cfg.examples, structured)
+        Self::from_template(template, obs, cfg.examples, reply)
     }
 
     /// Builds from an already parsed template.
@@ -498,11 +514,11 @@ impl UavPromptBuilder {
         template: Template,
         obs: ObservationConfig,
         style: ExampleStyle,
-        structured: bool,
+        reply: UavReplyFormat,
     ) -> Result<Self, PromptError> {
-        template.require_sections(SECTIONS)?;
+        template.require_sections(UAV_SECTIONS)?;
         let mut vars = BTreeMap::new();
-        vars.insert("reply_rules", reply_rules(&template, structured)?);
+        vars.insert("reply_rules", uav_reply_rules(&template, reply)?);
         for (name, bound) in ["bound_x", "bound_y", "bound_vx", "bound_vy"]
             .into_iter()
             .zip(obs.bounds)
@@ -551,7 +567,7 @@ impl UavPromptBuilder {
             };
             let _ = writeln!(
                 observation,
-                "{label}: [{}]",
+                "{label}: {}",
                 numbers(row.iter().map(|&x| x as f32))
             );
         }
@@ -788,9 +804,9 @@ impl MetaPromptBuilder {
 
 fn last_step_text(v: Option<Verdict>) -> &'static str {
     match v {
-        Some(Verdict::Good) => "The previous step was good.",
-        Some(Verdict::Bad) => "The previous step was bad.",
-        None => "There is no previous step yet.",
+        Some(Verdict::Good) => "good",
+        Some(Verdict::Bad) => "bad",
+        None => "none yet",
     }
 }
 
@@ -843,7 +859,7 @@ fn examples<A: std::fmt::Display>(
                 n.action,
                 n.reward
             ),
-            ExampleStyle::Brief => writeln!(out, "- {}, reward {:+.2}{crash}", n.action, n.reward),
+            ExampleStyle::Brief => writeln!(out, "- {} {:+.2}{crash}", n.action, n.reward),
         };
     }
     out.trim_end().to_string()
@@ -900,13 +916,13 @@ mod tests {
 
     #[test]
     fn variable_in_constant_part_is_refused() {
-        let text = "[system]\n{observation}\n[user]\n{reply_rules}{gbs_cnt}{haps_cnt}{good_examples}{bad_examples}\n[reply_json]\nj\n[reply_tags]\nt\n";
+        let text = "[system]\n{observation}\n[user]\n{reply_rules}{gbs_cnt}{haps_cnt}{good_examples}{bad_examples}\n[reply_compact]\nc\n[reply_json]\nj\n[reply_tags]\nt\n";
         let t = Template::parse("u", text, UAV_PLACEHOLDERS, UAV_REQUIRED).unwrap();
         let err = UavPromptBuilder::from_template(
             t,
             ObservationConfig::default(),
             ExampleStyle::Brief,
-            true,
+            UavReplyFormat::Compact,
         )
         .unwrap_err();
         assert!(err.to_string().contains("must stay constant"), "{err}");
@@ -918,8 +934,14 @@ mod tests {
             dir: default_prompts_dir(),
             examples: ExampleStyle::State,
         };
+        for reply in [
+            UavReplyFormat::Compact,
+            UavReplyFormat::Object,
+            UavReplyFormat::Tags,
+        ] {
+            UavPromptBuilder::load(&cfg, ObservationConfig::default(), reply).unwrap();
+        }
         for structured in [true, false] {
-            UavPromptBuilder::load(&cfg, ObservationConfig::default(), structured).unwrap();
             MetaPromptBuilder::load(&cfg, structured).unwrap();
         }
     }
