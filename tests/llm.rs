@@ -164,7 +164,14 @@ fn real_local_server_decisions_are_parsed_or_counted() {
             "the server reported usage"
         );
         let action = &r[column(&dh, "action")];
-        let valid = action.starts_with('{')
+        let words: Vec<&str> = action.split(' ').collect();
+        let uav_action = matches!(
+            words.as_slice(),
+            [transport, telecom]
+                if ["FASTER", "SLOWER", "LANE_LEFT", "LANE_RIGHT", "IDLE"].contains(transport)
+                    && ["t1", "t2", "t3"].contains(telecom)
+        );
+        let valid = uav_action
             || action == "Idle"
             || action.starts_with("Offload")
             || action.starts_with("Recall");
@@ -215,5 +222,166 @@ fn the_api_key_never_reaches_run_json_or_traces() {
     assert_eq!(
         run["scenario"]["agents"]["llm"]["client"]["base_url"],
         "http://127.0.0.1:9/v1"
+    );
+}
+
+/// `skylane train` for an LLM policy on a 2-step scenario against `url`.
+fn train_llm(
+    scenario: &std::path::Path,
+    policy: &str,
+    url: &str,
+    out: &std::path::Path,
+    episodes: u32,
+    extra: &[&str],
+) -> std::process::Output {
+    let episodes = episodes.to_string();
+    let mut args = vec![
+        "train",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--policy",
+        policy,
+        "--episodes",
+        &episodes,
+        "--checkpoint-every",
+        "1",
+        "--llm-base-url",
+        url,
+        "--llm-timeout",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    skylane(&args)
+}
+
+fn lines(path: &std::path::Path) -> usize {
+    std::fs::read_to_string(path).unwrap().lines().count()
+}
+
+#[test]
+fn llm_llm_training_grows_its_memory_and_a_resumed_run_continues_its_counter() {
+    // A garbage server makes every decision a fast fallback; the mechanics are the same.
+    let url = serve(Misbehaviour::Garbage);
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = scenario_copy(dir.path(), &[("steps = 30", "steps = 2")]);
+    let out = dir.path().join("train");
+    ok(&train_llm(&scenario, "llm-llm", &url, &out, 1, &[]));
+    let memory = out.join("checkpoint/memory.jsonl");
+    assert_eq!(lines(&memory), 10, "5 UAVs x 2 steps of experience");
+    assert_eq!(lines(&out.join("checkpoint/memory-meta.jsonl")), 1);
+
+    let refused = user_error(&train_llm(&scenario, "llm-llm", &url, &out, 2, &[]));
+    assert!(refused.contains("--resume"), "{refused}");
+    let refused = user_error(&train_llm(
+        &scenario,
+        "llm-llm",
+        &url,
+        &out,
+        2,
+        &["--resume", "--memory", "elsewhere.jsonl"],
+    ));
+    assert!(refused.contains("--memory"), "{refused}");
+
+    ok(&train_llm(
+        &scenario,
+        "llm-llm",
+        &url,
+        &out,
+        2,
+        &["--resume"],
+    ));
+    assert_eq!(lines(&memory), 20, "the memory persisted and grew");
+    let (h, curve) = read_csv(&out.join("train.csv"));
+    let episodes: Vec<&str> = curve.iter().map(|r| &r[column(&h, "episode")]).collect();
+    assert_eq!(episodes, ["0", "1"]);
+    let transitions: Vec<&str> = curve
+        .iter()
+        .map(|r| &r[column(&h, "transitions")])
+        .collect();
+    assert_eq!(transitions, ["10", "20"]);
+    let done = ok(&train_llm(
+        &scenario,
+        "llm-llm",
+        &url,
+        &out,
+        2,
+        &["--resume"],
+    ));
+    assert!(done.contains("already trained 2 episodes"), "{done}");
+}
+
+#[test]
+fn llm_ddqn_executes_its_ddqn_telecom_choice_and_refuses_a_ddqn_checkpoint() {
+    let url = serve(Misbehaviour::Garbage);
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = scenario_copy(dir.path(), &[("steps = 30", "steps = 2")]);
+    let out = dir.path().join("train");
+    ok(&train_llm(&scenario, "llm-ddqn", &url, &out, 1, &[]));
+    let manifest: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("checkpoint/rl-manifest.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(manifest["policy"], "llm-ddqn");
+    assert_eq!(
+        manifest["action_count"], 3,
+        "the DDQN head chooses telecom only"
+    );
+
+    // Every UAV decision is the LLM's transport (IDLE, its fallback here) with the
+    // telecom action the DDQN chose, and that is what the step trace executed.
+    let (dh, decisions) = read_csv(&out.join("decisions.csv"));
+    let (sh, steps) = read_csv(&out.join("steps.csv"));
+    assert_eq!(decisions.len(), 10);
+    for step in &steps {
+        let decision = decisions
+            .iter()
+            .find(|d| {
+                d[column(&dh, "step")] == step[column(&sh, "step")]
+                    && d[column(&dh, "uav")] == step[column(&sh, "uav")]
+            })
+            .expect("a decision per UAV step");
+        assert_eq!(
+            &decision[column(&dh, "action")],
+            &format!("IDLE {}", &step[column(&sh, "telecom")])
+        );
+        assert_eq!(&step[column(&sh, "action")], "IDLE");
+    }
+
+    let run = |checkpoint: &std::path::Path, out: &str| {
+        skylane(&[
+            "run",
+            "--scenario",
+            scenario.to_str().unwrap(),
+            "--policy",
+            "llm-ddqn",
+            "--checkpoint",
+            checkpoint.to_str().unwrap(),
+            "--llm-base-url",
+            &url,
+            "--llm-timeout",
+            "1",
+            "--out",
+            dir.path().join(out).to_str().unwrap(),
+        ])
+    };
+    ok(&run(&out.join("checkpoint"), "run"));
+    let ddqn = dir.path().join("ddqn");
+    ok(&skylane(&[
+        "train",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--policy",
+        "ddqn",
+        "--episodes",
+        "1",
+        "--out",
+        ddqn.to_str().unwrap(),
+    ]));
+    let refused = user_error(&run(&ddqn.join("checkpoint"), "refused"));
+    assert!(
+        refused.contains("'ddqn' policy, not 'llm-ddqn'"),
+        "{refused}"
     );
 }

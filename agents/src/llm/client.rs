@@ -110,6 +110,9 @@ pub struct ChatRequest {
     pub prompt: Prompt,
     /// `response_format` to send, if any.
     pub response_format: Option<Value>,
+    /// Reply token cap below the configured `max_tokens`, for formats whose longest valid
+    /// reply is known.
+    pub max_tokens: Option<u32>,
 }
 
 /// The useful part of a chat-completions response.
@@ -293,9 +296,11 @@ impl LlmClient {
 
     /// A request for `prompt`, with the schema of the configured UAV reply format.
     pub fn uav_request(&self, prompt: Prompt) -> ChatRequest {
+        let format = self.cfg.uav_reply_format();
         ChatRequest {
             prompt,
-            response_format: self.cfg.uav_reply_format().response_format(),
+            response_format: format.response_format(),
+            max_tokens: format.max_reply_tokens(),
         }
     }
 
@@ -307,6 +312,7 @@ impl LlmClient {
                 .cfg
                 .structured_output
                 .then(|| meta_response_format(eligible)),
+            max_tokens: None,
         }
     }
 
@@ -453,7 +459,9 @@ impl LlmClient {
             "model": self.cfg.model,
             "messages": messages,
             "temperature": self.cfg.temperature,
-            "max_tokens": self.cfg.max_tokens,
+            "max_tokens": request
+                .max_tokens
+                .map_or(self.cfg.max_tokens, |cap| cap.min(self.cfg.max_tokens)),
             "stream": false,
         });
         if let Some(seed) = self.cfg.seed {

@@ -104,6 +104,17 @@ impl UavReplyFormat {
             UavReplyFormat::Tags => None,
         }
     }
+
+    /// Reply tokens that always suffice for this format, if it has a bound. A grammar lets
+    /// the model pad a complete compact reply with whitespace until `max_tokens` (seen
+    /// with SmolLM2: 30 tokens for `"SLOWER t1"`); the longest pair, `"LANE_RIGHT t3"`,
+    /// is 15 characters, so 20 tokens hold it even at one token per character.
+    pub fn max_reply_tokens(self) -> Option<u32> {
+        match self {
+            UavReplyFormat::Compact => Some(20),
+            UavReplyFormat::Object | UavReplyFormat::Tags => None,
+        }
+    }
 }
 
 /// The compact reply text of a decision, `"SLOWER t2"`'s content.
@@ -463,8 +474,13 @@ mod tests {
         let format = uav_compact_response_format();
         let pairs = format["json_schema"]["schema"]["enum"].as_array().unwrap();
         assert_eq!(pairs.len(), 15);
+        let cap = UavReplyFormat::Compact.max_reply_tokens().unwrap() as usize;
         for pair in pairs {
             let text = pair.to_string();
+            assert!(
+                text.chars().count() < cap,
+                "{text} fits even one token per character"
+            );
             let decision = parse_uav_reply(&text, 1024).unwrap();
             assert_eq!(format!("\"{}\"", compact_decision(&decision)), text);
         }
