@@ -187,6 +187,10 @@ struct LlmArgs {
     /// 0 sends no examples, the no-memory ablation.
     #[arg(long)]
     recall: Option<usize>,
+    /// An experience is good when it did not collide and its reward (r_tran + r_tele of
+    /// the step) is at least this; the scenario's default is 0.
+    #[arg(long, allow_negative_numbers = true)]
+    good_reward: Option<f64>,
     /// Write every raw LLM request and reply to OUT/llm.jsonl.
     #[arg(long)]
     llm_log: bool,
@@ -218,6 +222,12 @@ impl LlmArgs {
         if let Some(k) = self.recall {
             llm.memory.k = k;
         }
+        if let Some(threshold) = self.good_reward {
+            if !threshold.is_finite() {
+                bail!("--good-reward must be a finite number, got {threshold}");
+            }
+            llm.memory.good_min_reward = threshold;
+        }
         Ok(())
     }
 
@@ -237,6 +247,9 @@ impl LlmArgs {
         }
         if let Some(k) = self.recall {
             args.extend(["--recall".to_string(), k.to_string()]);
+        }
+        if let Some(threshold) = self.good_reward {
+            args.extend(["--good-reward".to_string(), threshold.to_string()]);
         }
         if self.llm_log {
             args.push("--llm-log".into());

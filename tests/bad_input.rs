@@ -104,3 +104,25 @@ fn bad_flag_is_reported_by_the_parser() {
     assert!(stderr.contains("--episodes"), "{stderr}");
     assert!(!stderr.contains("panicked"));
 }
+
+#[test]
+fn non_finite_llm_settings_are_refused_before_anything_runs() {
+    for (flag, value) in [("--llm-timeout", "0"), ("--good-reward", "nan")] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let line = user_error(&skylane(&[
+            "run",
+            "--policy",
+            "llm-llm",
+            flag,
+            value,
+            "--out",
+            out.to_str().unwrap(),
+        ]));
+        assert!(line.contains(flag), "{line}");
+        assert!(
+            !out.exists(),
+            "{flag}: nothing is written for a refused run"
+        );
+    }
+}
