@@ -1,6 +1,6 @@
 """Summarises scripts/memory-growth.sh: one row per arm and round of replayed seeds.
 
-Reads OUT/{no-memory,with-memory}/{train.csv,decisions.csv}; writes OUT/rounds.csv and
+Reads OUT/{no-memory,with-memory,strict-memory}/{train.csv,decisions.csv}; writes OUT/rounds.csv and
 prints it as a table. Usage: memory_rounds.py OUT SEEDS
 """
 
@@ -45,7 +45,10 @@ def rounds(arm_dir: Path, seeds: int):
 def main() -> None:
     out, seeds = Path(sys.argv[1]), int(sys.argv[2])
     table = []
-    for arm in ("no-memory", "with-memory"):
+    for arm in ("no-memory", "with-memory", "strict-memory"):
+        if not (out / arm / "train.csv").is_file():
+            print(f"memory_rounds: no {out / arm / 'train.csv'}; arm skipped", file=sys.stderr)
+            continue
         for row in rounds(out / arm, seeds):
             table.append({"arm": arm, **row})
     with open(out / "rounds.csv", "w", newline="") as f:

@@ -32,7 +32,7 @@ SKYLANE_LLM_PORT="$port" scripts/llm-server.sh with bash -c '
         --stations 10 --episodes 1 --seeds 1 --llm-base-url "$url" --out "$out/eval-llm"
 ' reproduce "$bin" "$out" "http://127.0.0.1:$port/v1" "$llm_ddqn_episodes"
 mkdir -p "$out/curves"
-for policy in ddqn envelope; do
+for policy in ddqn envelope llm-ddqn; do
     mkdir -p "$out/curves/$policy"
     cp "$out/train-$policy/train.csv" "$out/curves/$policy/train.csv"
 done
@@ -40,4 +40,4 @@ done
 "$bin" plot "$out/eval"
 # Keep the committed copy small: tables and figures, not the per-step traces.
 rm -rf "$out/eval/cells" "$out/eval-llm/cells/"*/steps.csv "$out/checkpoints" \
-    "$out/train-ddqn" "$out/train-envelope" "$out/train-llm-ddqn/steps.csv"
+    "$out/train-ddqn" "$out/train-envelope" "$out/train-llm-ddqn"
