@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Regenerates the small committed results in results/small/ (README "Results"):
 # trains the RL baselines, evaluates every method on the same grid and seeds, runs the
-# dual-LLM method for one episode on the local model, and draws the figures.
-# Takes about 30 minutes on 2 cores, most of it the LLM episodes. Usage: scripts/reproduce-small.sh [OUT]
+# two LLM methods (llm-llm, llm-ddqn) for one episode on the local model, and draws the figures.
+# Takes about 20 minutes on 2 cores, most of it the LLM episodes. Usage: scripts/reproduce-small.sh [OUT]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
