@@ -272,7 +272,8 @@ struct RunArgs {
     #[arg(long)]
     demand: Option<PathBuf>,
     /// Policy: sumo (SUMO's own models, no commands), random, rule, rule-meta, llm-llm
-    /// (the seed paper's dual-LLM method), llm-rulemeta, rule-llmmeta, ddqn or envelope.
+    /// (the seed paper's dual-LLM method), llm-rulemeta, rule-llmmeta, ddqn, envelope or
+    /// llm-ddqn (the last three need --checkpoint).
     #[arg(long, default_value = "rule")]
     policy: String,
     /// Number of episodes; episode e uses seed + e.

@@ -159,7 +159,7 @@ fn fresh(
             config.seed = seeded(config.seed);
             Box::new(
                 agents::LlmDdqnPolicy::new(&scenario.agents.llm, config, llm.keep_raw)
-                    .context("agents.ddqn")?,
+                    .context("llm-ddqn")?,
             )
         }
         _ => return Err(unknown(name)),

@@ -85,8 +85,8 @@ pub struct MetaEligibility {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum UavReplyFormat {
-    /// One JSON string `"TRANSPORT tN"` under a schema of the 15 joint actions: about 12
-    /// reply tokens, against about 34 for the object, which llama.cpp pretty-prints.
+    /// One JSON string `"TRANSPORT tN"` under a schema of the 15 joint actions: 14-16
+    /// reply tokens with SmolLM2, against 34 for the object, which llama.cpp pretty-prints.
     #[default]
     Compact,
     /// A JSON object `{"tran_action": ..., "tele_action": ...}` under its schema.

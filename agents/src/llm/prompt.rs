@@ -98,9 +98,10 @@ pub enum PromptError {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ExampleStyle {
-    /// Action and reward only (`- SLOWER t1 +0.80`), nearest first. The state vector costs 30-100 prompt tokens
-    /// per example, which the server must process anew for every UAV and step (the variable
-    /// part is never in the prefix cache); on 2 CPU cores that is about 1 s per decision.
+    /// Action and reward only (`- SLOWER t1 +0.80`), nearest first. The state vector costs
+    /// 30-100 prompt tokens per example, which the server must process anew for every UAV
+    /// and step (the variable part is never in the prefix cache); on 2 CPU cores that is
+    /// about 1 s per decision.
     #[default]
     Brief,
     /// The paper's form: state vector, action, reward.
