@@ -3,10 +3,12 @@
 #   loop:    skylane's control loop (rule policy) vs bare SUMO stepping (the floor) and vs
 #            a plain Python libsumo loop doing the same reads and commands.
 #   llm:     LLM decisions per second, concurrent client vs the naive sequential loop.
+#   train:   `skylane train --policy ddqn` at 5 UAVs (episodes/s, decision steps/s) vs
+#            `skylane run --policy rule` on the same seeds: the cost of learning per step.
 #   eval:    grid throughput with --jobs 1 vs 2 (separate processes).
 #   channel: per-step link evaluation (all UAV x station pairs) vs a numpy-vectorised
 #            implementation of the same formulas, with an agreement check.
-# Usage: scripts/bench.sh [loop|channel|llm|eval|all]   (default all); llm needs scripts/setup.sh's server
+# Usage: scripts/bench.sh [loop|channel|llm|train|eval|all]   (default all); llm needs scripts/setup.sh's server
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -65,6 +67,37 @@ if [[ "$what" == llm || "$what" == all ]]; then
         "$target/release/examples/llm_bench" step --url "http://127.0.0.1:$port/v1" --uavs 5,40
     echo "== experience memory: nearest good/bad recall at 100k stored experiences"
     "$target/release/examples/llm_bench" memory --n 100000 --queries 2000
+fi
+
+if [[ "$what" == train || "$what" == all ]]; then
+    echo "== ddqn training at 5 UAVs: skylane train vs skylane run --policy rule, same seeds, one process each"
+    cargo build --release --quiet
+    work="$(mktemp -d)"
+    episodes=100
+    for mode in train rule; do
+        start=$(date +%s.%N)
+        if [[ "$mode" == train ]]; then
+            "$target/release/skylane" train --policy ddqn --episodes "$episodes" --seed 1 \
+                --out "$work/train" > /dev/null
+        else
+            "$target/release/skylane" run --policy rule --episodes "$episodes" --seed 1 \
+                --out "$work/rule" > /dev/null
+        fi
+        end=$(date +%s.%N)
+        eval "t_$mode=$("$py" -c "print($end - $start)")"
+    done
+    "$py" - "$work" "$t_train" "$t_rule" "$episodes" <<'PY'
+import csv, sys
+work, t_train, t_rule, episodes = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), int(sys.argv[4])
+steps_train = sum(int(r["steps"]) for r in csv.DictReader(open(f"{work}/train/train.csv")))
+steps_rule = sum(int(r["steps"]) for r in csv.DictReader(open(f"{work}/rule/episodes.csv")))
+print(f"{'':<26} {'episodes':>9} {'wall_s':>8} {'episodes/s':>11} {'steps':>7} {'steps/s':>9}")
+for name, t, steps in (("ddqn train", t_train, steps_train), ("rule run (no learning)", t_rule, steps_rule)):
+    print(f"{name:<26} {episodes:>9} {t:>8.1f} {episodes / t:>11.1f} {steps:>7} {steps / t:>9.0f}")
+cost = (t_train / steps_train) / (t_rule / steps_rule)
+print(f"time per decision step, ddqn train / rule run: {cost:.2f}x")
+PY
+    rm -rf "$work"
 fi
 
 if [[ "$what" == eval || "$what" == all ]]; then
