@@ -4,9 +4,11 @@ use std::fmt;
 use std::str::FromStr;
 
 use channel::TelecomAction;
+use serde::{Deserialize, Serialize};
 
 /// highway-env's meta-actions, as the seed paper uses them for motion.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "SCREAMING_SNAKE_CASE")]
 pub enum TransportAction {
     /// Move to the lane on the left (SUMO lane index + 1), which is also one level up.
     LaneLeft,
@@ -31,8 +33,8 @@ impl TransportAction {
         TransportAction::Slower,
     ];
 
-    /// The name used in prompts and traces.
-    pub fn as_str(self) -> &'static str {
+    /// The name used in prompts, replies, JSON schemas and traces.
+    pub const fn as_str(self) -> &'static str {
         match self {
             TransportAction::LaneLeft => "LANE_LEFT",
             TransportAction::Idle => "IDLE",

@@ -15,9 +15,7 @@ use crate::llm::prompt::{
 };
 use crate::llm::{Decided, LlmClient, LlmConfig, MetaAction, UavDecision};
 use crate::meta::MetaController;
-use crate::{
-    HapsCommand, JointAction, Observation, Policy, StepFeedback, TelecomAction, TransportAction,
-};
+use crate::{HapsCommand, JointAction, Observation, Policy, StepFeedback, TelecomAction};
 use channel::StationKind;
 
 /// Scenario section `[agents.llm]`: server, prompts, observation encoding and memory.
@@ -176,27 +174,6 @@ where
     Ok(memory)
 }
 
-fn to_transport(action: crate::llm::TransportAction) -> TransportAction {
-    action
-        .to_string()
-        .parse()
-        .expect("the LLM's transport actions are the paper's five")
-}
-
-fn to_telecom(action: crate::llm::TelecomAction) -> TelecomAction {
-    action
-        .to_string()
-        .parse()
-        .expect("the LLM's telecom actions are t1, t2, t3")
-}
-
-fn from_telecom(action: TelecomAction) -> crate::llm::TelecomAction {
-    action
-        .to_string()
-        .parse()
-        .expect("t1, t2, t3 are the LLM's telecom actions")
-}
-
 /// One LLM agent per UAV (seed paper §UAV Motion and Telecommunication Action Phase).
 pub struct LlmUavPolicy {
     connection: Connection,
@@ -253,7 +230,7 @@ impl LlmUavPolicy {
             let Some((_, decision)) = self.pending.get_mut(&uav.key) else {
                 continue;
             };
-            decision.telecom = from_telecom(*action);
+            decision.telecom = *action;
             if let Some(record) = self.records[first..].iter_mut().find(|r| r.uav == uav.id) {
                 record.action = decision.to_string();
             }
@@ -345,8 +322,8 @@ impl Policy for LlmUavPolicy {
             ));
             self.pending.insert(uav.key, (state, decision));
             actions.push(JointAction {
-                transport: to_transport(decision.transport),
-                telecom: to_telecom(decision.telecom),
+                transport: decision.transport,
+                telecom: decision.telecom,
             });
         }
         self.last_z = observation.uavs.iter().map(|u| (u.key, u.z)).collect();

@@ -23,15 +23,20 @@ pub enum TelecomAction {
 impl TelecomAction {
     /// All actions in index order, for action spaces.
     pub const ALL: [TelecomAction; 3] = [Self::T1, Self::T2, Self::T3];
+
+    /// The name used in prompts, replies and traces.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Self::T1 => "t1",
+            Self::T2 => "t2",
+            Self::T3 => "t3",
+        }
+    }
 }
 
 impl fmt::Display for TelecomAction {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Self::T1 => "t1",
-            Self::T2 => "t2",
-            Self::T3 => "t3",
-        })
+        f.write_str(self.as_str())
     }
 }
 

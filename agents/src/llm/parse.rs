@@ -132,8 +132,8 @@ pub fn parse_uav_reply(reply: &str, max_bytes: usize) -> Result<UavDecision, Par
             let tele = single_tag(text, TELE_TAG)?;
             match (tran, tele) {
                 (Some(tran), Some(tele)) => Ok(UavDecision {
-                    transport: tran.trim().parse()?,
-                    telecom: tele.trim().parse()?,
+                    transport: transport_action(tran)?,
+                    telecom: telecom_action(tele)?,
                 }),
                 _ => Err(ParseError::Garbled(format!(
                     "no valid JSON and no <{TRAN_TAG}>/<{TELE_TAG}> pair"
@@ -320,8 +320,8 @@ fn uav_from_json(value: &Value) -> Result<UavDecision, ParseError> {
         let mut words = pair.split_whitespace();
         return match (words.next(), words.next(), words.next()) {
             (Some(transport), Some(telecom), None) => Ok(UavDecision {
-                transport: transport.parse()?,
-                telecom: telecom.parse()?,
+                transport: transport_action(transport)?,
+                telecom: telecom_action(telecom)?,
             }),
             _ => Err(ParseError::JsonShape(format!(
                 "string {:?} is not \"TRANSPORT TELECOM\"",
@@ -331,8 +331,8 @@ fn uav_from_json(value: &Value) -> Result<UavDecision, ParseError> {
     }
     let obj = exact_object(value, &[TRAN_TAG, TELE_TAG])?;
     Ok(UavDecision {
-        transport: string_field(obj, TRAN_TAG)?.trim().parse()?,
-        telecom: string_field(obj, TELE_TAG)?.trim().parse()?,
+        transport: transport_action(string_field(obj, TRAN_TAG)?)?,
+        telecom: telecom_action(string_field(obj, TELE_TAG)?)?,
     })
 }
 
@@ -446,6 +446,18 @@ fn build_meta(
         MetaKind::Offload => MetaAction::Offload(set),
         _ => MetaAction::Recall(set),
     })
+}
+
+/// A transport action by its wire name in any ASCII case, surrounding whitespace ignored.
+fn transport_action(text: &str) -> Result<TransportAction, ParseError> {
+    text.parse()
+        .map_err(|_| UnknownAction::new("transport action", text.trim()).into())
+}
+
+/// A telecom action by its wire name in any ASCII case, surrounding whitespace ignored.
+fn telecom_action(text: &str) -> Result<TelecomAction, ParseError> {
+    text.parse()
+        .map_err(|_| UnknownAction::new("telecom action", text.trim()).into())
 }
 
 /// Bounds the echo of untrusted text inside error messages and logs.
