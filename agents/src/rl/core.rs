@@ -321,8 +321,16 @@ impl Core {
         }
     }
 
-    /// Writes the whole learner state to `dir` (see [`checkpoint`] for atomicity).
-    pub fn save(&self, dir: &Path, policy: &str, config: serde_json::Value) -> Result<(), RlError> {
+    /// Writes the whole learner state and the policy's `config` to `dir` (see [`checkpoint`]
+    /// for atomicity).
+    pub fn save(
+        &self,
+        dir: &Path,
+        policy: &str,
+        config: &impl serde::Serialize,
+    ) -> Result<(), RlError> {
+        let config = serde_json::to_value(config)
+            .map_err(|e| RlError::InvalidConfig(format!("config does not serialise: {e}")))?;
         let online = self.online.export()?;
         let target = self.target.export()?;
         let names = self.online.param_names();
@@ -378,12 +386,14 @@ impl Core {
 
     /// Replaces the learner state with the checkpoint in `dir`. Everything is read and
     /// checked before anything changes, so a failed load leaves the policy as it was.
+    /// Settings in which `config` differs from the checkpoint's are named in a warning.
     pub fn load(
         &mut self,
         dir: &Path,
         policy: &str,
-        config: &serde_json::Value,
+        config: &impl serde::Serialize,
     ) -> Result<(), RlError> {
+        let config = serde_json::to_value(config).unwrap_or_default();
         let m = checkpoint::read_manifest(dir)?;
         let mismatch = |what: &'static str, expected: String, found: String| RlError::Mismatch {
             path: dir.to_path_buf(),
@@ -470,7 +480,7 @@ impl Core {
         } else {
             replay.resized(self.p.replay_capacity)
         };
-        let changed = checkpoint::config_differences(&m.config, config);
+        let changed = checkpoint::config_differences(&m.config, &config);
         if !changed.is_empty() {
             tracing::warn!(
                 ?changed,

@@ -219,14 +219,11 @@ impl Trainable for DdqnPolicy {
     }
 
     fn save_checkpoint(&self, dir: &Path) -> Result<(), RlError> {
-        let config = serde_json::to_value(&self.config)
-            .map_err(|e| RlError::InvalidConfig(format!("config does not serialise: {e}")))?;
-        self.core.save(dir, self.name, config)
+        self.core.save(dir, self.name, &self.config)
     }
 
     fn load_checkpoint(&mut self, dir: &Path) -> Result<(), RlError> {
-        let config = serde_json::to_value(&self.config).unwrap_or_default();
-        self.core.load(dir, self.name, &config)
+        self.core.load(dir, self.name, &self.config)
     }
 }
 

@@ -306,13 +306,10 @@ impl Trainable for EnvelopePolicy {
     }
 
     fn save_checkpoint(&self, dir: &Path) -> Result<(), RlError> {
-        let config = serde_json::to_value(&self.config)
-            .map_err(|e| RlError::InvalidConfig(format!("config does not serialise: {e}")))?;
-        self.core.save(dir, Self::NAME, config)
+        self.core.save(dir, Self::NAME, &self.config)
     }
 
     fn load_checkpoint(&mut self, dir: &Path) -> Result<(), RlError> {
-        let config = serde_json::to_value(&self.config).unwrap_or_default();
-        self.core.load(dir, Self::NAME, &config)
+        self.core.load(dir, Self::NAME, &self.config)
     }
 }
