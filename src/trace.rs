@@ -136,35 +136,14 @@ pub struct EpisodeRow {
     pub wall_s: f64,
 }
 
-/// One LLM decision (`decisions.csv`).
+/// Where an LLM decision was made; `decisions.csv` is this followed by the
+/// [`agents::DecisionRecord`] fields.
 #[derive(Debug, Serialize)]
-pub struct DecisionRow<'a> {
+struct DecisionAt {
     /// Episode index.
-    pub episode: u64,
+    episode: u64,
     /// Decision step.
-    pub step: u32,
-    /// `uav` or `meta`.
-    pub level: &'a str,
-    /// UAV id (empty for the meta-controller).
-    pub uav: &'a str,
-    /// Action taken.
-    pub action: &'a str,
-    /// The reply was unusable and the safe default was taken.
-    pub fell_back: bool,
-    /// Why it fell back.
-    pub reason: &'a str,
-    /// Latency (ms).
-    pub latency_ms: f64,
-    /// Wait for a request slot (ms).
-    pub queued_ms: f64,
-    /// HTTP attempts.
-    pub attempts: u32,
-    /// Prompt tokens.
-    pub prompt_tokens: Option<u32>,
-    /// Completion tokens.
-    pub completion_tokens: Option<u32>,
-    /// Prompt tokens from the server's cache.
-    pub cached_tokens: Option<u32>,
+    step: u32,
 }
 
 /// One training episode (`train.csv`): the learning curve.
@@ -283,21 +262,7 @@ impl Traces {
         record: &agents::DecisionRecord,
     ) -> anyhow::Result<()> {
         self.decisions
-            .serialize(DecisionRow {
-                episode,
-                step,
-                level: record.level,
-                uav: &record.uav,
-                action: &record.action,
-                fell_back: record.fell_back,
-                reason: &record.reason,
-                latency_ms: record.latency_ms,
-                queued_ms: record.queued_ms,
-                attempts: record.attempts,
-                prompt_tokens: record.prompt_tokens,
-                completion_tokens: record.completion_tokens,
-                cached_tokens: record.cached_tokens,
-            })
+            .serialize((DecisionAt { episode, step }, record))
             .context("cannot write decisions.csv")?;
         if let (Some(log), Some(raw)) = (self.llm_log.as_mut(), record.raw.as_ref()) {
             use std::io::Write;
