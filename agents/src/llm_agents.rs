@@ -222,16 +222,15 @@ impl LlmUavPolicy {
     }
 
     /// Records the telecom actions actually executed (one per UAV, in observation order)
-    /// in the pending experiences, so the memory recalls what was done, not what was asked.
+    /// in the pending experiences and the step's decision records, so the memory recalls what
+    /// was done, not what was asked. Call it right after `decide` on the same observation.
     pub fn executed_telecom(&mut self, observation: &Observation, telecom: &[TelecomAction]) {
-        let step_records = observation.uavs.len().min(self.records.len());
-        let first = self.records.len() - step_records;
-        for (uav, action) in observation.uavs.iter().zip(telecom) {
-            let Some((_, decision)) = self.pending.get_mut(&uav.key) else {
-                continue;
-            };
-            decision.telecom = *action;
-            if let Some(record) = self.records[first..].iter_mut().find(|r| r.uav == uav.id) {
+        // `decide` just pushed one record per UAV, in observation order.
+        let first = self.records.len().saturating_sub(observation.uavs.len());
+        let records = &mut self.records[first..];
+        for ((uav, &action), record) in observation.uavs.iter().zip(telecom).zip(records) {
+            if let Some((_, decision)) = self.pending.get_mut(&uav.key) {
+                decision.telecom = action;
                 record.action = decision.to_string();
             }
         }
