@@ -38,11 +38,6 @@ pub fn all_names() -> Vec<&'static str> {
     names
 }
 
-/// Whether a policy talks to an LLM server.
-pub fn uses_llm(name: &str) -> bool {
-    name == agents::LlmDdqnPolicy::NAME || LLM_POLICIES.iter().any(|(n, _, _)| *n == name)
-}
-
 /// Options for LLM policies that come from the command line, not the scenario.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct LlmRunOptions {

@@ -48,6 +48,7 @@ impl UavDecision {
 }
 
 impl fmt::Display for UavDecision {
+    /// `SLOWER t2`: the compact reply's content, and the form prompts and traces show.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{} {}", self.transport, self.telecom)
     }

@@ -117,11 +117,6 @@ impl UavReplyFormat {
     }
 }
 
-/// The compact reply text of a decision, `"SLOWER t2"`'s content.
-pub fn compact_decision(decision: &UavDecision) -> String {
-    decision.to_string()
-}
-
 /// Parses a UAV agent's reply into its joint decision.
 pub fn parse_uav_reply(reply: &str, max_bytes: usize) -> Result<UavDecision, ParseError> {
     let text = screen(reply, max_bytes)?;
@@ -190,7 +185,7 @@ pub fn uav_compact_response_format() -> Value {
         .flat_map(|&transport| {
             TelecomAction::ALL
                 .iter()
-                .map(move |&telecom| compact_decision(&UavDecision { transport, telecom }))
+                .map(move |&telecom| UavDecision { transport, telecom }.to_string())
         })
         .collect();
     response_format("uav_decision", json!({"type": "string", "enum": pairs}))
@@ -494,7 +489,7 @@ mod tests {
                 "{text} fits even one token per character"
             );
             let decision = parse_uav_reply(&text, 1024).unwrap();
-            assert_eq!(format!("\"{}\"", compact_decision(&decision)), text);
+            assert_eq!(format!("\"{decision}\""), text);
         }
     }
 
