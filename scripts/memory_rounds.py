@@ -5,6 +5,7 @@ prints it as a table. Usage: memory_rounds.py OUT SEEDS
 """
 
 import csv
+import json
 import sys
 from collections import Counter, defaultdict
 from pathlib import Path
@@ -42,6 +43,18 @@ def rounds(arm_dir: Path, seeds: int):
         memory_before = int(rows[-1]["transitions"])
 
 
+def memory_verdicts(arm_dir: Path):
+    """(stored, good, threshold) for the arm's UAV memory, judged as skylane judges it."""
+    run = json.load(open(arm_dir / "run.json"))
+    threshold = run["scenario"]["agents"]["llm"]["memory"]["good_min_reward"]
+    stored = good = 0
+    for line in open(arm_dir / "checkpoint" / "memory.jsonl"):
+        experience = json.loads(line)
+        stored += 1
+        good += experience["reward"] >= threshold and not experience["collided"]
+    return stored, good, threshold
+
+
 def main() -> None:
     out, seeds = Path(sys.argv[1]), int(sys.argv[2])
     table = []
@@ -60,6 +73,9 @@ def main() -> None:
     print("  ".join(c.ljust(w) for c, w in zip(columns, widths)))
     for r in table:
         print("  ".join(str(r[c]).ljust(w) for c, w in zip(columns, widths)))
+    for arm in sorted({r["arm"] for r in table}):
+        stored, good, threshold = memory_verdicts(out / arm)
+        print(f"{arm}: {good} of {stored} stored UAV experiences are good (reward >= {threshold}, no collision)")
 
 
 if __name__ == "__main__":
