@@ -50,12 +50,12 @@ fn main() -> anyhow::Result<()> {
     let mut radio = channel::RadioEngine::new(scenario.channel.clone(), stations, 1)?;
     let out = tempfile::tempdir()?;
     let mut traces = Traces::create(out.path())?;
-    let mut policy = agents::builtin("rule", &scenario.agents.rule).expect("rule exists");
+    let mut policy = agents::RulePolicy::new(scenario.agents.rule.clone());
     let loop_started = Instant::now();
     let mut steps_run = 0u64;
     for episode in 0..episodes {
         let row = EpisodeRunner::new(&scenario, &mut sim, &mut radio, &mut traces).run(
-            &mut *policy,
+            &mut policy,
             episode,
             scenario.episode.seed + episode,
         )?;

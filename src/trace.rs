@@ -4,8 +4,28 @@
 use std::fs::File;
 use std::path::{Path, PathBuf};
 
+use agents::{HapsCommand, TelecomAction, TransportAction};
 use anyhow::Context;
-use serde::Serialize;
+use channel::{HandoverKind, StationKind};
+use serde::{Serialize, Serializer};
+
+use crate::sim::EndReason;
+
+/// Writes a value as its `Display` text, the form the traces have always used.
+fn display<T: std::fmt::Display, S: Serializer>(value: &T, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_str(value)
+}
+
+/// Writes `Some` as its `Display` text and `None` as an empty field.
+fn display_or_empty<T: std::fmt::Display, S: Serializer>(
+    value: &Option<T>,
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    match value {
+        Some(value) => s.collect_str(value),
+        None => s.serialize_str(""),
+    }
+}
 
 /// One UAV over one decision step (`steps.csv`): state after the step, the action that
 /// led there, and the radio and rewards of the step.
@@ -32,9 +52,11 @@ pub struct StepRow<'a> {
     /// Target speed after the action (m/s).
     pub target_speed: f64,
     /// Transport action.
-    pub action: &'a str,
+    #[serde(serialize_with = "display")]
+    pub action: TransportAction,
     /// Telecom action.
-    pub telecom: &'a str,
+    #[serde(serialize_with = "display")]
+    pub telecom: TelecomAction,
     /// The transport action could not take effect (lane change at the outermost lane,
     /// FASTER at the top level, SLOWER at the bottom).
     pub invalid: bool,
@@ -42,8 +64,9 @@ pub struct StepRow<'a> {
     pub collided: bool,
     /// Serving station id, empty in outage.
     pub serving: Option<usize>,
-    /// Kind of the serving station.
-    pub serving_kind: &'a str,
+    /// Kind of the serving station, empty in outage.
+    #[serde(serialize_with = "display_or_empty")]
+    pub serving_kind: Option<StationKind>,
     /// SINR (dB) on the serving link.
     pub sinr_db: f64,
     /// Rate (Mbps).
@@ -51,7 +74,8 @@ pub struct StepRow<'a> {
     /// Weighted rate WR (Mbps), seed paper eq. 12.
     pub wr_mbps: f64,
     /// Handover this step: none, horizontal or vertical.
-    pub handover: &'a str,
+    #[serde(serialize_with = "display")]
+    pub handover: HandoverKind,
     /// Transport reward, eq. 14.
     pub r_tran: f64,
     /// Telecom reward, eq. 15.
@@ -76,7 +100,8 @@ pub struct HapsRow<'a> {
     /// UAVs attached to the HAPS.
     pub attached: usize,
     /// Meta action applied this step.
-    pub meta_action: &'a str,
+    #[serde(serialize_with = "display")]
+    pub meta_action: &'a HapsCommand,
     /// Handovers the meta action enforced.
     pub enforced_handovers: u32,
     /// HAPS reward, eq. 13.
@@ -97,7 +122,7 @@ pub struct EpisodeRow {
     /// Decision steps run.
     pub steps: u32,
     /// Why the episode ended: step_limit, collision, all_collided or no_uavs.
-    pub end_reason: &'static str,
+    pub end_reason: EndReason,
     /// Sum over steps of the mean over UAVs of r_tran + r_tele.
     pub total_reward: f64,
     /// Same sum for r_tran alone.
@@ -114,7 +139,8 @@ pub struct EpisodeRow {
     pub collided_uavs: usize,
     /// collided_uavs / uavs.
     pub collision_rate: f64,
-    /// Lane changes carried out.
+    /// Lane changes requested inside the road (LANE_LEFT/LANE_RIGHT that had a lane to
+    /// go to); with the controlled UAVs' lane-change safety off, SUMO carries each out.
     pub lane_changes: u32,
     /// Actions that could not take effect.
     pub invalid_actions: u32,

@@ -1,0 +1,650 @@
+//! The co-simulation loop, as the seed paper's Fig. 1 draws it. An episode is a reset,
+//! then, every decision step:
+//!
+//! observe → decide → actuate → advance → score → record → terminate
+//!
+//! Each stage is one method below over the episode's state ([`Episode`]); the UAV
+//! bookkeeping lives in [`swarm`], the running sums in [`stats`].
+
+pub mod stats;
+pub mod swarm;
+
+use std::collections::HashMap;
+use std::time::Instant;
+
+use agents::{
+    HapsCommand, HapsObservation, JointAction, Observation, Policy, RadioObservation, StepFeedback,
+    TransportAction, UavObservation,
+};
+use anyhow::{Context, bail};
+use bridge::{LaneChangeMode, SimError, SpeedMode, StepEvents, TrafficSim, VehicleState};
+use channel::{HapsState, RadioEngine, UavRadio, UavRadioInput};
+use nalgebra::Point3;
+
+use crate::scenario::{CollisionAction, EndOnCollision, Scenario};
+use crate::trace::{EpisodeRow, HapsRow, StepRow, Traces};
+pub use stats::EndReason;
+use stats::{EpisodeStats, UavTally};
+use swarm::{Swarm, UavKey};
+
+/// SUMO's own message, prefixed with the config it rejected.
+pub fn sumo_context(err: SimError, scenario: &Scenario) -> anyhow::Error {
+    match err {
+        SimError::Sumo(message) => anyhow::anyhow!(
+            "SUMO rejected '{}': {message}",
+            scenario.sumo.config.display()
+        ),
+        other => other.into(),
+    }
+}
+
+/// Nearest-rank percentile of sorted values.
+pub fn percentile(sorted: &[f64], q: f64) -> Option<f64> {
+    if sorted.is_empty() {
+        return None;
+    }
+    let rank = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
+    Some(sorted[rank - 1])
+}
+
+/// The state of one episode in progress: the step context every stage works on.
+struct Episode {
+    /// Episode index.
+    index: u64,
+    /// Whether the policy commands the UAVs (false for the SUMO reference).
+    controls: bool,
+    /// The UAVs.
+    swarm: Swarm,
+    /// Departures, arrivals and collisions of the latest advance.
+    events: StepEvents,
+    /// The HAPS after the latest association.
+    haps: HapsState,
+    /// SUMO time after the latest advance (s).
+    sim_time: f64,
+    /// Running sums for `episodes.csv`.
+    stats: EpisodeStats,
+}
+
+/// What the policy decided for one step.
+struct Decision {
+    /// The HAPS command (Idle off the meta-controller's cadence).
+    command: HapsCommand,
+    /// One joint action per deciding UAV, in observation order.
+    actions: Vec<JointAction>,
+}
+
+/// One UAV's outcome of a step, as scored and recorded.
+struct UavOutcome {
+    key: UavKey,
+    /// State after the step (a collided UAV keeps its last state).
+    state: VehicleState,
+    /// Radio after the step; `None` once it left.
+    radio: Option<UavRadio>,
+    collided: bool,
+    tally: UavTally,
+}
+
+/// What a step produced: per-UAV outcomes in observation order, and the HAPS reward.
+struct StepOutcome {
+    uavs: Vec<UavOutcome>,
+    r_meta: f64,
+}
+
+/// Runs one episode and writes its rows; returns the episode summary.
+pub struct EpisodeRunner<'a> {
+    scenario: &'a Scenario,
+    sim: &'a mut dyn TrafficSim,
+    radio: &'a mut RadioEngine,
+    traces: &'a mut Traces,
+}
+
+impl<'a> EpisodeRunner<'a> {
+    /// Borrows everything one episode needs.
+    pub fn new(
+        scenario: &'a Scenario,
+        sim: &'a mut dyn TrafficSim,
+        radio: &'a mut RadioEngine,
+        traces: &'a mut Traces,
+    ) -> Self {
+        Self {
+            scenario,
+            sim,
+            radio,
+            traces,
+        }
+    }
+
+    /// Plays episode `episode` with seed `seed`.
+    pub fn run(
+        &mut self,
+        policy: &mut dyn Policy,
+        episode: u64,
+        seed: u64,
+    ) -> anyhow::Result<EpisodeRow> {
+        let started = Instant::now();
+        let mut ep = self.reset(policy, episode, seed, &started)?;
+        for step in 0..self.scenario.episode.steps {
+            let Some(observation) = self.observe(&mut ep, step)? else {
+                ep.stats.end(EndReason::NoUavs);
+                break;
+            };
+            let decision = self.decide(policy, &observation, &mut ep)?;
+            let invalid = self.actuate(&observation, &decision, &mut ep)?;
+            self.advance(&mut ep, self.scenario.substeps())?;
+            self.associate(&mut ep, &observation, &decision)?;
+            let outcome = self.score(&observation, &invalid, &mut ep)?;
+            self.record(&observation, &decision, &outcome, &mut ep)?;
+            let end = self.terminate(&mut ep);
+            let done = end.is_some() || step + 1 == self.scenario.episode.steps;
+            policy.feedback(&observation, &feedback(&outcome, done));
+            if let Some(reason) = end {
+                ep.stats.end(reason);
+                break;
+            }
+        }
+        let row = ep.stats.finish(&ep.swarm, started.elapsed().as_secs_f64());
+        self.traces.episode(&row)?;
+        Ok(row)
+    }
+
+    /// Starts SUMO and the radio for the episode, lets the t = 0 departures in and
+    /// associates them, so the first observation carries radio state.
+    fn reset(
+        &mut self,
+        policy: &mut dyn Policy,
+        index: u64,
+        seed: u64,
+        started: &Instant,
+    ) -> anyhow::Result<Episode> {
+        let scenario = self.scenario;
+        self.sim
+            .start(&scenario.sumo_args(seed))
+            .map_err(|err| sumo_context(err, scenario))?;
+        let reset_s = started.elapsed().as_secs_f64();
+        self.radio.reset(seed);
+        policy.begin_episode(index, seed);
+        let controls = policy.controls_motion();
+        let mut swarm = Swarm::default();
+        let mut events = StepEvents::default();
+        // One SUMO step inserts the vehicles departing at t = 0.
+        let sim_time = self.advance_traffic(&mut swarm, &mut events, controls, 1)?;
+        if swarm.is_empty() {
+            bail!(
+                "no vehicle of type '{}' entered the network at the start of the episode",
+                scenario.sumo.uav_type
+            );
+        }
+        let initial = self.radio.step(
+            &radio_inputs(scenario, &swarm, &HashMap::new()),
+            &HapsCommand::Idle,
+        );
+        swarm.attach_radio(initial.uavs);
+        Ok(Episode {
+            index,
+            controls,
+            swarm,
+            events,
+            haps: initial.haps,
+            sim_time,
+            stats: EpisodeStats::new(index, seed, policy.name(), reset_s),
+        })
+    }
+
+    /// What every flying UAV and the HAPS look like now; `None` when no UAV flies.
+    fn observe(&mut self, ep: &mut Episode, step: u32) -> anyhow::Result<Option<Observation>> {
+        let flying = ep.swarm.flying();
+        if flying.is_empty() {
+            return Ok(None);
+        }
+        let mut uavs = Vec::with_capacity(flying.len());
+        for key in flying {
+            uavs.push(self.observe_uav(&ep.swarm, key)?);
+        }
+        let scenario = self.scenario;
+        let [v_min, v_max] = scenario.motion.speed_range_mps;
+        Ok(Some(Observation {
+            episode: ep.index,
+            step,
+            sim_time: ep.sim_time,
+            decision_interval_s: scenario.sumo.decision_interval_s,
+            speed_levels: scenario.motion.target_speeds_mps.clone(),
+            speed_range: (v_min, v_max),
+            uavs,
+            haps: HapsObservation {
+                load_mbps: ep.haps.load_mbps,
+                capacity_mbps: ep.haps.capacity_mbps,
+                saturated: ep.haps.saturated,
+                attached: ep.haps.attached.clone(),
+            },
+        }))
+    }
+
+    /// One UAV as its policy sees it; its lane count is that of its current edge in SUMO.
+    fn observe_uav(&mut self, swarm: &Swarm, key: UavKey) -> anyhow::Result<UavObservation> {
+        let uav = swarm.get(key);
+        let state = uav.state.as_ref().context("a flying UAV without state")?;
+        let leader_speed = state
+            .leader
+            .as_ref()
+            .and_then(|leader| swarm.key_of(&leader.id))
+            .and_then(|leader| swarm.get(leader).state.as_ref())
+            .map(|leader| leader.speed);
+        Ok(UavObservation {
+            key: key.0,
+            id: uav.id.clone(),
+            x: state.x,
+            y: state.y,
+            z: self.scenario.altitude(state.lane_index),
+            speed: state.speed,
+            heading_deg: state.angle_deg,
+            lane_index: state.lane_index,
+            lane_count: self.sim.lane_count(&state.lane_id)?,
+            leader_gap_m: state.leader.as_ref().map(|leader| leader.gap_m),
+            leader_speed,
+            target_speed: self.scenario.motion.target_speeds_mps[uav.level],
+            radio: uav
+                .radio
+                .as_ref()
+                .map_or_else(RadioObservation::default, radio_observation),
+        })
+    }
+
+    /// The meta-controller on its slower cadence, then one joint action per UAV; LLM
+    /// decision records go to `decisions.csv` as they come.
+    fn decide(
+        &mut self,
+        policy: &mut dyn Policy,
+        observation: &Observation,
+        ep: &mut Episode,
+    ) -> anyhow::Result<Decision> {
+        let command = if observation
+            .step
+            .is_multiple_of(self.scenario.agents.meta_every_steps)
+        {
+            policy.meta_decide(observation)?
+        } else {
+            HapsCommand::Idle
+        };
+        let actions = policy.decide(observation)?;
+        for record in policy.take_decisions() {
+            self.traces.decision(ep.index, observation.step, &record)?;
+            ep.stats
+                .add_llm_decision(record.latency_ms, record.fell_back);
+        }
+        if actions.len() != observation.uavs.len() {
+            bail!(
+                "policy '{}' returned {} actions for {} UAVs",
+                policy.name(),
+                actions.len(),
+                observation.uavs.len()
+            );
+        }
+        Ok(Decision { command, actions })
+    }
+
+    /// Sends each UAV's transport action to SUMO; returns, per UAV, whether the action
+    /// could not take effect. The SUMO reference sends nothing.
+    fn actuate(
+        &mut self,
+        observation: &Observation,
+        decision: &Decision,
+        ep: &mut Episode,
+    ) -> anyhow::Result<Vec<bool>> {
+        if !ep.controls {
+            return Ok(vec![false; decision.actions.len()]);
+        }
+        observation
+            .uavs
+            .iter()
+            .zip(&decision.actions)
+            .map(|(seen, action)| self.apply(seen, action.transport, &mut ep.swarm))
+            .collect()
+    }
+
+    /// Applies one transport action; returns whether it was invalid (could not act).
+    fn apply(
+        &mut self,
+        seen: &UavObservation,
+        action: TransportAction,
+        swarm: &mut Swarm,
+    ) -> anyhow::Result<bool> {
+        let levels = &self.scenario.motion.target_speeds_mps;
+        let uav = swarm.get_mut(UavKey(seen.key));
+        match action {
+            TransportAction::Idle => Ok(false),
+            TransportAction::Faster | TransportAction::Slower => {
+                let next = if action == TransportAction::Faster {
+                    (uav.level + 1).min(levels.len() - 1)
+                } else {
+                    uav.level.saturating_sub(1)
+                };
+                let moved = next != uav.level;
+                uav.level = next;
+                self.sim.set_speed(&uav.id, levels[next])?;
+                Ok(!moved)
+            }
+            TransportAction::LaneLeft | TransportAction::LaneRight => {
+                // SUMO numbers lanes from the right: left is the next index up.
+                let up = if action == TransportAction::LaneLeft {
+                    1
+                } else {
+                    -1
+                };
+                let target = seen.lane_index + up;
+                if !(0..seen.lane_count).contains(&target) {
+                    return Ok(true);
+                }
+                let interval = self.scenario.sumo.decision_interval_s;
+                self.sim.change_lane(&uav.id, target, interval)?;
+                uav.lane_change_requests += 1;
+                Ok(false)
+            }
+        }
+    }
+
+    /// Advances the episode's traffic by one decision interval.
+    fn advance(&mut self, ep: &mut Episode, substeps: u32) -> anyhow::Result<()> {
+        ep.sim_time = self.advance_traffic(&mut ep.swarm, &mut ep.events, ep.controls, substeps)?;
+        Ok(())
+    }
+
+    /// Runs `substeps` SUMO steps, takes in the departures, arrivals and collisions they
+    /// brought, and reads the state of every UAV still in the network; returns SUMO's time.
+    fn advance_traffic(
+        &mut self,
+        swarm: &mut Swarm,
+        events: &mut StepEvents,
+        controls: bool,
+        substeps: u32,
+    ) -> anyhow::Result<f64> {
+        swarm.begin_step();
+        events.clear();
+        for _ in 0..substeps {
+            self.sim
+                .step(events)
+                .map_err(|err| sumo_context(err, self.scenario))?;
+        }
+        self.sim.refresh_vehicles(events)?;
+        for id in &events.departed {
+            self.admit(id, swarm, controls)?;
+        }
+        for id in &events.arrived {
+            swarm.arrived(id);
+        }
+        for collision in &events.collisions {
+            for (id, in_network) in swarm.collided(collision) {
+                if in_network && self.scenario.sumo.collision_action == CollisionAction::Warn {
+                    self.sim.remove(&id)?;
+                }
+            }
+        }
+        let sim_time = self.sim.time()?;
+        let ids: Vec<String> = swarm.ids_in_network().map(str::to_string).collect();
+        let mut states = Vec::with_capacity(ids.len());
+        self.sim
+            .read_states(&ids, self.scenario.sumo.leader_lookahead_m, &mut states)?;
+        swarm.attach_states(states);
+        Ok(sim_time)
+    }
+
+    /// Takes a departed vehicle under control if it is a UAV: safety checks off, physics
+    /// on, so commanded speeds respect accel/decel but nothing stops a UAV from running
+    /// into another; its target speed starts at the level nearest its speed.
+    fn admit(&mut self, id: &str, swarm: &mut Swarm, controls: bool) -> anyhow::Result<()> {
+        let scenario = self.scenario;
+        if self.sim.vehicle_type(id)? != scenario.sumo.uav_type {
+            return Ok(());
+        }
+        let lookahead = scenario.sumo.leader_lookahead_m;
+        self.sim.track(id, lookahead)?;
+        let levels = &scenario.motion.target_speeds_mps;
+        let mut level = levels.len() - 1;
+        if controls {
+            self.sim.set_speed_mode(id, SpeedMode::PHYSICS_ONLY)?;
+            self.sim
+                .set_lane_change_mode(id, LaneChangeMode::CONTROLLER_ONLY)?;
+            let mut probe = Vec::with_capacity(1);
+            self.sim
+                .read_states(&[id.to_string()], lookahead, &mut probe)?;
+            level = nearest_level(levels, probe[0].speed);
+            self.sim.set_speed(id, levels[level])?;
+        }
+        swarm.admit(id, level);
+        Ok(())
+    }
+
+    /// Associates every flying UAV under its telecom action and the HAPS command.
+    fn associate(
+        &mut self,
+        ep: &mut Episode,
+        observation: &Observation,
+        decision: &Decision,
+    ) -> anyhow::Result<()> {
+        let telecom: HashMap<u32, channel::TelecomAction> = observation
+            .uavs
+            .iter()
+            .zip(&decision.actions)
+            .map(|(uav, action)| (uav.key, action.telecom))
+            .collect();
+        let inputs = radio_inputs(self.scenario, &ep.swarm, &telecom);
+        let radio = self.radio.step(&inputs, &decision.command);
+        ep.haps = radio.haps;
+        ep.swarm.attach_radio(radio.uavs);
+        Ok(())
+    }
+
+    /// The seed paper's rewards for every UAV that decided (eqs. 14-15) and for the HAPS
+    /// (eq. 13).
+    fn score(
+        &self,
+        observation: &Observation,
+        invalid: &[bool],
+        ep: &mut Episode,
+    ) -> anyhow::Result<StepOutcome> {
+        let mut uavs = Vec::with_capacity(observation.uavs.len());
+        for (n, seen) in observation.uavs.iter().enumerate() {
+            uavs.push(self.score_uav(seen, invalid[n], ep)?);
+        }
+        let haps = &ep.haps;
+        let r_meta = channel::meta_reward(
+            &self.scenario.channel.rewards,
+            haps.sum_wr_mbps,
+            haps.capacity_mbps,
+            haps.saturated,
+            haps.enforced_handovers,
+        );
+        Ok(StepOutcome { uavs, r_meta })
+    }
+
+    /// One UAV's rewards. A UAV that collided keeps its state from before the step, so
+    /// every UAV that decided gets an outcome, in observation order.
+    fn score_uav(
+        &self,
+        seen: &UavObservation,
+        invalid: bool,
+        ep: &mut Episode,
+    ) -> anyhow::Result<UavOutcome> {
+        let rewards = &self.scenario.channel.rewards;
+        let [v_min, v_max] = self.scenario.motion.speed_range_mps;
+        let key = UavKey(seen.key);
+        let collided = ep.swarm.collided_this_step(&seen.id);
+        let capacity = ep.haps.capacity_mbps;
+        let uav = ep.swarm.get_mut(key);
+        uav.steps += 1;
+        let flying = uav.state.is_some();
+        let state = uav
+            .state
+            .as_ref()
+            .or(uav.previous_state.as_ref())
+            .cloned()
+            .context("a UAV that decided has no state")?;
+        let radio = if flying { uav.radio.clone() } else { None };
+        let lane_change_ratio = f64::from(uav.lane_change_requests) / f64::from(uav.steps);
+        let r_tran = channel::transport_reward(
+            rewards,
+            state.speed,
+            v_min,
+            v_max,
+            collided,
+            lane_change_ratio,
+        );
+        let r_tele = radio.as_ref().map_or(0.0, |r| {
+            channel::telecom_reward(rewards, r.wr_mbps, capacity, r.xi)
+        });
+        let handover = radio
+            .as_ref()
+            .map_or(channel::HandoverKind::None, |r| r.handover);
+        Ok(UavOutcome {
+            key,
+            state: state.clone(),
+            radio,
+            collided,
+            tally: UavTally {
+                speed: state.speed,
+                r_tran,
+                r_tele,
+                invalid,
+                handover,
+            },
+        })
+    }
+
+    /// Writes the step's rows (one per UAV that decided, one for the HAPS) and flushes
+    /// them, so a killed run leaves only whole steps.
+    fn record(
+        &mut self,
+        observation: &Observation,
+        decision: &Decision,
+        outcome: &StepOutcome,
+        ep: &mut Episode,
+    ) -> anyhow::Result<()> {
+        let step = observation.step;
+        for (uav, action) in outcome.uavs.iter().zip(&decision.actions) {
+            self.traces.step(&self.step_row(ep, step, uav, action))?;
+        }
+        let haps = &ep.haps;
+        self.traces.haps(&HapsRow {
+            episode: ep.index,
+            step,
+            sim_time: ep.sim_time,
+            load_mbps: haps.load_mbps,
+            capacity_mbps: haps.capacity_mbps,
+            saturated: haps.saturated,
+            attached: haps.attached.len(),
+            meta_action: &haps.command,
+            enforced_handovers: haps.enforced_handovers,
+            r_meta: outcome.r_meta,
+        })?;
+        self.traces.end_step()?;
+        let tallies: Vec<UavTally> = outcome.uavs.iter().map(|uav| uav.tally).collect();
+        ep.stats.add_step(step, &tallies, outcome.r_meta);
+        Ok(())
+    }
+
+    fn step_row<'r>(
+        &self,
+        ep: &'r Episode,
+        step: u32,
+        uav: &'r UavOutcome,
+        action: &'r JointAction,
+    ) -> StepRow<'r> {
+        let state = &uav.state;
+        let radio = uav.radio.as_ref();
+        StepRow {
+            episode: ep.index,
+            step,
+            sim_time: ep.sim_time,
+            uav: &ep.swarm.get(uav.key).id,
+            x: state.x,
+            y: state.y,
+            z: self.scenario.altitude(state.lane_index),
+            lane: state.lane_index,
+            speed: state.speed,
+            target_speed: self.scenario.motion.target_speeds_mps[ep.swarm.get(uav.key).level],
+            action: action.transport,
+            telecom: action.telecom,
+            invalid: uav.tally.invalid,
+            collided: uav.collided,
+            serving: radio.and_then(|r| r.serving),
+            serving_kind: radio.and_then(|r| r.serving_kind),
+            sinr_db: radio.map_or(f64::NAN, |r| r.sinr_db),
+            rate_mbps: radio.map_or(0.0, |r| r.rate_mbps),
+            wr_mbps: radio.map_or(0.0, |r| r.wr_mbps),
+            handover: uav.tally.handover,
+            r_tran: uav.tally.r_tran,
+            r_tele: uav.tally.r_tele,
+        }
+    }
+
+    /// Whether the step ended the episode, under the scenario's `end_on_collision`.
+    fn terminate(&self, ep: &mut Episode) -> Option<EndReason> {
+        ep.swarm.count_step_collisions();
+        let flying = ep
+            .swarm
+            .all()
+            .iter()
+            .filter(|uav| uav.state.is_some())
+            .count();
+        match self.scenario.episode.end_on_collision {
+            EndOnCollision::Any if ep.swarm.any_collided_this_step() => Some(EndReason::Collision),
+            EndOnCollision::All if flying == 0 && ep.swarm.collided_total() > 0 => {
+                Some(EndReason::AllCollided)
+            }
+            _ if flying == 0 => Some(EndReason::NoUavs),
+            _ => None,
+        }
+    }
+}
+
+/// The step's rewards and collisions in observation order, for the policy to learn from.
+fn feedback(outcome: &StepOutcome, done: bool) -> StepFeedback {
+    StepFeedback {
+        transport_rewards: outcome.uavs.iter().map(|u| u.tally.r_tran).collect(),
+        telecom_rewards: outcome.uavs.iter().map(|u| u.tally.r_tele).collect(),
+        collided: outcome.uavs.iter().map(|u| u.collided).collect(),
+        meta_reward: outcome.r_meta,
+        done,
+    }
+}
+
+/// The radio engine's input: every UAV with a state, at its lane's altitude, with the
+/// telecom action it chose (the default for a UAV that did not decide).
+fn radio_inputs(
+    scenario: &Scenario,
+    swarm: &Swarm,
+    telecom: &HashMap<u32, channel::TelecomAction>,
+) -> Vec<UavRadioInput> {
+    swarm
+        .all()
+        .iter()
+        .filter_map(|uav| {
+            let state = uav.state.as_ref()?;
+            Some(UavRadioInput {
+                key: uav.key.0,
+                position: Point3::new(state.x, state.y, scenario.altitude(state.lane_index)),
+                telecom: telecom.get(&uav.key.0).copied().unwrap_or_default(),
+            })
+        })
+        .collect()
+}
+
+fn radio_observation(r: &UavRadio) -> RadioObservation {
+    RadioObservation {
+        serving: r.serving,
+        serving_kind: r.serving_kind,
+        wr_mbps: r.wr_mbps,
+        rate_mbps: r.rate_mbps,
+        n_r: r.n_r,
+        n_h: r.n_h,
+        offloaded: r.offloaded,
+        xi: r.xi,
+    }
+}
+
+fn nearest_level(levels: &[f64], speed: f64) -> usize {
+    levels
+        .iter()
+        .enumerate()
+        .min_by(|a, b| (a.1 - speed).abs().total_cmp(&(b.1 - speed).abs()))
+        .map_or(0, |(i, _)| i)
+}
