@@ -412,11 +412,11 @@ fn run(args: RunArgs) -> anyhow::Result<()> {
     }
     let mut policy = skylane::policies::for_run(
         &args.policy,
-        &scenario,
-        args.checkpoint.as_deref(),
-        skylane::policies::LlmRunOptions {
-            keep_raw: args.llm.llm_log,
+        &skylane::policies::BuildContext {
+            scenario: &scenario,
+            keep_raw_llm: args.llm.llm_log,
         },
+        args.checkpoint.as_deref(),
     )?;
     prepare_out_dir(&args.out)?;
 
@@ -702,8 +702,7 @@ fn coverage(args: CoverageArgs) -> anyhow::Result<()> {
 fn eval(args: EvalArgs) -> anyhow::Result<()> {
     let scenario = Scenario::load(&args.scenario)?;
     for name in &args.policies {
-        skylane::policies::check_name(name)?;
-        if skylane::policies::TRAINABLE.contains(&name.as_str()) && args.checkpoint.is_none() {
+        if skylane::policies::lookup(name)?.needs_checkpoint() && args.checkpoint.is_none() {
             bail!(
                 "policy '{name}' needs --checkpoint-root DIR holding DIR/{name}/ from `skylane train`"
             );
@@ -838,7 +837,7 @@ fn train(args: TrainArgs) -> anyhow::Result<()> {
         .checkpoint
         .clone()
         .unwrap_or_else(|| args.out.join("checkpoint"));
-    if args.policy == skylane::policies::LLM_LLM && args.llm.memory.is_some() {
+    if skylane::policies::lookup(&args.policy)?.learns_by_memory() && args.llm.memory.is_some() {
         bail!(
             "--memory: train keeps llm-llm's memory in the checkpoint directory ({}); use --checkpoint instead",
             checkpoint.display()
@@ -846,15 +845,14 @@ fn train(args: TrainArgs) -> anyhow::Result<()> {
     }
     let mut scenario = scenario;
     args.llm.apply(&mut scenario)?;
-    let llm_options = skylane::policies::LlmRunOptions {
-        keep_raw: args.llm.llm_log,
-    };
     let mut policy = skylane::policies::for_training(
         &args.policy,
-        &scenario,
+        &skylane::policies::BuildContext {
+            scenario: &scenario,
+            keep_raw_llm: args.llm.llm_log,
+        },
         &checkpoint,
         args.resume,
-        llm_options,
     )?;
     let first = policy.episodes_done();
     if first >= args.episodes {

@@ -2,6 +2,7 @@
 //! and the channel and agent sections. Relative paths resolve against the scenario
 //! file's directory, so a copied scenario directory just works.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
@@ -132,9 +133,13 @@ impl Default for MotionSection {
     }
 }
 
-/// `[agents]`: parameters of the policies.
+/// `[agents]`: parameters of the policies. The component sections below are shared by
+/// several policies (`rule` drives `rule`, `rule-meta` and `rule-llmmeta`, ...); a policy
+/// with settings of its own has an `[agents.<name>]` section that its registry entry
+/// checks (see [`crate::policies`]).
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+// Unknown keys are refused by `Scenario::load`, which tells them from policy sections.
+#[serde(default)]
 pub struct AgentsSection {
     /// The HAPS meta-controller decides every this many decision steps (its slower
     /// timescale); its command applies before the UAVs decide.
@@ -149,6 +154,9 @@ pub struct AgentsSection {
     pub ddqn: agents::rl::DdqnConfig,
     /// Envelope multi-objective Q-learning baseline.
     pub envelope: agents::rl::EnvelopeConfig,
+    /// Sections of registered policies, by policy name, with their defaults filled in.
+    #[serde(flatten, skip_deserializing)]
+    pub policies: BTreeMap<String, toml::Value>,
 }
 
 impl Default for AgentsSection {
@@ -160,8 +168,66 @@ impl Default for AgentsSection {
             llm: agents::LlmAgentsConfig::default(),
             ddqn: agents::rl::DdqnConfig::default(),
             envelope: agents::rl::EnvelopeConfig::default(),
+            policies: BTreeMap::new(),
         }
     }
+}
+
+impl AgentsSection {
+    /// The `[agents.<name>]` section of a registered policy, if the scenario has one.
+    pub fn policy_section(&self, name: &str) -> Option<&toml::Value> {
+        self.policies.get(name)
+    }
+
+    /// The keys of the component sections and settings above.
+    fn component_keys() -> Vec<String> {
+        match toml::Value::try_from(AgentsSection::default()) {
+            Ok(toml::Value::Table(table)) => table.keys().cloned().collect(),
+            _ => Vec::new(),
+        }
+    }
+}
+
+/// Checks every key of `[agents]` that is not a component section as the section of a
+/// registered policy; returns them with their defaults filled in.
+fn policy_sections(file: &Path, text: &str) -> anyhow::Result<BTreeMap<String, toml::Value>> {
+    let raw: toml::Table = toml::from_str(text)
+        .map_err(|err| anyhow::anyhow!("{}", toml_error_line(file, text, &err)))?;
+    let Some(agents) = raw.get("agents").and_then(toml::Value::as_table) else {
+        return Ok(BTreeMap::new());
+    };
+    let components = AgentsSection::component_keys();
+    let mut sections = BTreeMap::new();
+    for (key, value) in agents {
+        if components.contains(key) {
+            continue;
+        }
+        let Some(section) = crate::policies::lookup(key)
+            .ok()
+            .and_then(|entry| entry.section)
+        else {
+            let policies: Vec<&str> = crate::policies::REGISTRY
+                .iter()
+                .filter(|entry| entry.section.is_some())
+                .map(|entry| entry.name)
+                .collect();
+            bail!(
+                "{}: unknown key 'agents.{key}' (settings: {}; policy sections: {})",
+                file.display(),
+                components.join(", "),
+                policies.join(", ")
+            );
+        };
+        let header = format!("[agents.{key}]");
+        let line = text
+            .lines()
+            .position(|l| l.trim() == header)
+            .map_or(String::new(), |n| format!("{}:", n + 1));
+        let checked = (section.check)(value)
+            .map_err(|err| anyhow::anyhow!("{}:{line} {header}: {err}", file.display()))?;
+        sections.insert(key.clone(), checked);
+    }
+    Ok(sections)
 }
 
 /// A whole scenario file.
@@ -196,6 +262,7 @@ impl Scenario {
             .with_context(|| format!("cannot read scenario file '{}'", file.display()))?;
         let mut scenario: Scenario = toml::from_str(&text)
             .map_err(|err| anyhow::anyhow!("{}", toml_error_line(&file, &text, &err)))?;
+        scenario.agents.policies = policy_sections(&file, &text)?;
         let base = file.parent().unwrap_or(Path::new(".")).to_path_buf();
         scenario.sumo.config = base.join(&scenario.sumo.config);
         scenario.sumo.demand = scenario.sumo.demand.map(|demand| base.join(demand));
