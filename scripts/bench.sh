@@ -2,13 +2,15 @@
 # Benchmarks, each against its named comparison in the same run; prints ratios.
 #   loop:    skylane's control loop (rule policy) vs bare SUMO stepping (the floor) and vs
 #            a plain Python libsumo loop doing the same reads and commands.
+#   loop-vs REV: this tree's control loop vs the one of git revision REV (e.g. HEAD~1),
+#            both built here and run in alternating rounds on the same episodes.
 #   llm:     LLM decisions per second, concurrent client vs the naive sequential loop.
 #   train:   `skylane train --policy ddqn` at 5 UAVs (episodes/s, decision steps/s) vs
 #            `skylane run --policy rule` on the same seeds: the cost of learning per step.
 #   eval:    grid throughput with --jobs 1 vs 2 (separate processes).
 #   channel: per-step link evaluation (all UAV x station pairs) vs a numpy-vectorised
 #            implementation of the same formulas, with an agreement check.
-# Usage: scripts/bench.sh [loop|channel|llm|train|eval|all]   (default all); llm needs scripts/setup.sh's server
+# Usage: scripts/bench.sh [loop|loop-vs REV|channel|llm|train|eval|all]   (default all)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -32,6 +34,31 @@ if [[ "$what" == loop || "$what" == all ]]; then
         ploop=$(field "$python" python_decision_steps_per_s)
         printf '%-6s %12.0f %12.0f %12.0f %16.2f %14s %10.2f\n' "$uavs" "$bare" "$rloop" "$ploop" \
             "$(field "$rust" loop_over_bare_cost)" "$(ratio "$rloop" "$ploop")" "$(field "$rust" reset_ms)"
+    done
+fi
+
+if [[ "$what" == loop-vs ]]; then
+    rev="${2:?usage: scripts/bench.sh loop-vs REV}"
+    work="$(mktemp -d)"
+    trap 'git -C "$root" worktree remove --force "$work/tree" 2>/dev/null; rm -rf "$work"' EXIT
+    cp "$target/release/examples/bench_loop" "$work/current"
+    # REV builds in a throwaway worktree with the same target directory, so only the
+    # workspace's own crates compile again; the shared example binary is put back after.
+    git -C "$root" worktree add --quiet --detach "$work/tree" "$rev"
+    ln -s "$root/.venv" "$work/tree/.venv"
+    (cd "$work/tree" && cargo build --release --quiet --example bench_loop)
+    cp "$target/release/examples/bench_loop" "$work/baseline"
+    cp "$work/current" "$target/release/examples/bench_loop"
+    rounds="${BENCH_ROUNDS:-3}"
+    echo "== control loop: this tree vs $rev ($(git -C "$root" rev-parse --short "$rev")), rule policy, $rounds alternating rounds"
+    printf '%-6s %-6s %14s %14s %10s\n' uavs round "$rev" this-tree this/rev
+    for uavs in 5 40; do
+        episodes=$(( uavs == 5 ? 60 : 20 ))
+        for round in $(seq "$rounds"); do
+            base="$(field "$("$work/baseline" "$uavs" "$episodes")" loop_decision_steps_per_s)"
+            mine="$(field "$("$work/current" "$uavs" "$episodes")" loop_decision_steps_per_s)"
+            printf '%-6s %-6s %14.0f %14.0f %10s\n' "$uavs" "$round" "$base" "$mine" "$(ratio "$mine" "$base")"
+        done
     done
 fi
 
