@@ -1,5 +1,6 @@
 //! The LLM policies end to end: against dead and deliberately misbehaving local servers
-//! (fault injection) and, when `SKYLANE_LLM_URL` names one, the real local llama-server.
+//! (fault injection) and against the real local llama-server, which `SKYLANE_LLM_URL`
+//! must name (scripts/test.sh starts it and sets the variable).
 //! Every decision must be a parsed LLM decision or a counted fallback, and the run must
 //! complete with complete traces.
 
@@ -140,12 +141,10 @@ fn every_fault_completes_the_run_and_counts_every_fallback() {
 
 #[test]
 fn real_local_server_decisions_are_parsed_or_counted() {
-    let Ok(url) = std::env::var("SKYLANE_LLM_URL") else {
-        eprintln!(
-            "skipped: SKYLANE_LLM_URL is not set (scripts/test.sh starts the local llama-server and sets it)"
-        );
-        return;
-    };
+    let url = std::env::var("SKYLANE_LLM_URL").expect(
+        "SKYLANE_LLM_URL is not set: this test needs the real local llama-server; run it through \
+         scripts/test.sh, or `scripts/llm-server.sh with cargo test --test llm`",
+    );
     let dir = tempfile::tempdir().unwrap();
     let (dh, decisions, eh, episodes) =
         run_against(&format!("{}/v1", url.trim_end_matches('/')), dir.path(), 2);
