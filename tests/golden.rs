@@ -84,7 +84,10 @@ fn check_against_golden(case: &str, out: &Path, traces: &[&str]) {
             actual.lines().count(),
             "{case}/{name}: row count differs from the golden trace"
         );
-        assert_eq!(expected, actual, "{case}/{name} differs from the golden trace");
+        assert_eq!(
+            expected, actual,
+            "{case}/{name} differs from the golden trace"
+        );
     }
 }
 
