@@ -126,3 +126,42 @@ fn non_finite_llm_settings_are_refused_before_anything_runs() {
         );
     }
 }
+
+#[test]
+fn policy_sections_are_checked_when_the_scenario_loads() {
+    let dir = tempfile::tempdir().unwrap();
+    let typo = scenario_copy(
+        dir.path(),
+        &[(
+            "[agents.rule]",
+            "[agents.keep-lane]\ntime_gap = 1.0\n\n[agents.rule]",
+        )],
+    );
+    let line = user_error(&skylane(&["run", "--scenario", typo.to_str().unwrap()]));
+    assert!(
+        line.contains("[agents.keep-lane]") && line.contains("time_gap"),
+        "{line}"
+    );
+
+    let unknown = scenario_copy(
+        dir.path(),
+        &[("[agents.rule]", "[agents.teleport]\nx = 1\n\n[agents.rule]")],
+    );
+    let line = user_error(&skylane(&["run", "--scenario", unknown.to_str().unwrap()]));
+    assert!(
+        line.contains("agents.teleport") && line.contains("keep-lane"),
+        "{line}"
+    );
+}
+
+#[test]
+fn checkpoint_for_a_policy_without_weights_is_refused() {
+    let line = user_error(&skylane(&[
+        "run",
+        "--policy",
+        "rule",
+        "--checkpoint",
+        "runs/x",
+    ]));
+    assert!(line.contains("no weights"), "{line}");
+}

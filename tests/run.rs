@@ -266,3 +266,41 @@ fn a_killed_run_leaves_only_complete_rows() {
     assert!(!rows.is_empty());
     assert!(rows.iter().all(|r| r.len() == header.len()));
 }
+
+#[test]
+fn keep_lane_reads_its_own_section_and_never_changes_lane() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = scenario_copy(
+        dir.path(),
+        &[(
+            "[agents.rule]",
+            "[agents.keep-lane]\ntelecom = \"t3\"\n\n[agents.rule]",
+        )],
+    );
+    let out = dir.path().join("out");
+    ok(&skylane(&[
+        "run",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--policy",
+        "keep-lane",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    let (header, rows) = read_csv(&out.join("steps.csv"));
+    assert!(!rows.is_empty());
+    let (action, telecom) = (column(&header, "action"), column(&header, "telecom"));
+    assert!(rows.iter().all(|r| !r[action].starts_with("LANE_")));
+    assert!(
+        rows.iter().all(|r| &r[telecom] == "t3"),
+        "the section's telecom policy"
+    );
+    assert!(
+        rows.iter().any(|r| &r[action] != "IDLE"),
+        "it does act on speed"
+    );
+    // run.json shows the section with its defaults filled in.
+    let run: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(run["scenario"]["agents"]["keep-lane"]["time_gap_s"], 2.0);
+}
