@@ -42,13 +42,17 @@ if [[ "$what" == loop-vs ]]; then
     work="$(mktemp -d)"
     trap 'git -C "$root" worktree remove --force "$work/tree" 2>/dev/null; rm -rf "$work"' EXIT
     cp "$target/release/examples/bench_loop" "$work/current"
-    # REV builds in a throwaway worktree with the same target directory, so only the
-    # workspace's own crates compile again; the shared example binary is put back after.
+    # REV builds in a throwaway worktree with a copy of the release directory, its own
+    # crates cleaned first: cargo's hashes do not depend on the checkout's path, so in a
+    # shared directory it would take this tree's artifacts for REV's and build nothing.
     git -C "$root" worktree add --quiet --detach "$work/tree" "$rev"
     ln -s "$root/.venv" "$work/tree/.venv"
-    (cd "$work/tree" && cargo build --release --quiet --example bench_loop)
-    cp "$target/release/examples/bench_loop" "$work/baseline"
-    cp "$work/current" "$target/release/examples/bench_loop"
+    mkdir -p "$work/target" && cp -a "$target/release" "$work/target/"
+    (cd "$work/tree" && export CARGO_TARGET_DIR="$work/target" &&
+        cargo clean --release --quiet -p skylane -p agents -p channel -p bridge &&
+        cargo build --release --quiet --example bench_loop)
+    cp "$work/target/release/examples/bench_loop" "$work/baseline"
+    rm -rf "$work/target"
     rounds="${BENCH_ROUNDS:-3}"
     echo "== control loop: this tree vs $rev ($(git -C "$root" rev-parse --short "$rev")), rule policy, $rounds alternating rounds"
     printf '%-6s %-6s %14s %14s %10s\n' uavs round "$rev" this-tree this/rev
