@@ -7,8 +7,8 @@ use serde::{Deserialize, Serialize};
 
 use super::parse::UavReplyFormat;
 
-/// Base URL used when neither the scenario nor `OPENAI_BASE_URL` names one: the server that
-/// `scripts/llm-server.sh` starts.
+/// Default base URL: the server that `scripts/llm-server.sh` starts. (The `skylane` CLI
+/// falls back to `OPENAI_BASE_URL` first when the scenario names none.)
 pub const DEFAULT_BASE_URL: &str = "http://127.0.0.1:8089/v1";
 /// Model name sent when none is configured; the alias `scripts/llm-server.sh` gives SmolLM2.
 pub const DEFAULT_MODEL: &str = "smollm2-135m-instruct";
@@ -17,11 +17,12 @@ pub const DEFAULT_MODEL: &str = "smollm2-135m-instruct";
 #[derive(Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LlmConfig {
-    /// Base URL up to and including `/v1`; `OPENAI_BASE_URL` when unset.
+    /// Base URL up to and including `/v1`.
     pub base_url: String,
     /// Model name the server should use.
     pub model: String,
-    /// Bearer token; `OPENAI_API_KEY` when unset. Never serialised, never printed.
+    /// Bearer token, if the server needs one (the `skylane` CLI reads `OPENAI_API_KEY` when
+    /// the scenario has none). Never serialised, never printed.
     #[serde(skip_serializing)]
     pub api_key: Option<String>,
     /// Sampling temperature; low, because decisions should be repeatable on fixed seeds.
@@ -52,12 +53,14 @@ pub struct LlmConfig {
     pub cache_prompt: Option<bool>,
 }
 
+/// Built-in values only: no environment variable is read here (callers such as the
+/// `skylane` CLI apply `OPENAI_BASE_URL` / `OPENAI_API_KEY` themselves).
 impl Default for LlmConfig {
     fn default() -> Self {
         Self {
-            base_url: env_nonempty("OPENAI_BASE_URL").unwrap_or_else(|| DEFAULT_BASE_URL.into()),
+            base_url: DEFAULT_BASE_URL.into(),
             model: DEFAULT_MODEL.into(),
-            api_key: env_nonempty("OPENAI_API_KEY"),
+            api_key: None,
             temperature: 0.0,
             seed: Some(0),
             max_tokens: 64,
@@ -120,10 +123,6 @@ impl fmt::Debug for LlmConfig {
             .field("cache_prompt", &self.cache_prompt)
             .finish()
     }
-}
-
-fn env_nonempty(name: &str) -> Option<String> {
-    std::env::var(name).ok().filter(|v| !v.trim().is_empty())
 }
 
 fn secs(s: f64) -> Duration {

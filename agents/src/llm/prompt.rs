@@ -112,20 +112,18 @@ pub enum ExampleStyle {
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PromptConfig {
-    /// Directory holding `uav.txt` and `meta.txt`; `SKYLANE_PROMPTS_DIR` or the crate's
-    /// `prompts/` directory when unset.
+    /// Directory holding `uav.txt` and `meta.txt`; the crate's `prompts/` directory by
+    /// default (the `skylane` CLI uses `SKYLANE_PROMPTS_DIR` when the scenario names none).
     pub dir: PathBuf,
     /// How experiences are shown.
     pub examples: ExampleStyle,
 }
 
+/// Built-in values only: no environment variable is read here.
 impl Default for PromptConfig {
     fn default() -> Self {
-        let dir = std::env::var_os("SKYLANE_PROMPTS_DIR")
-            .filter(|d| !d.is_empty())
-            .map_or_else(default_prompts_dir, PathBuf::from);
         Self {
-            dir,
+            dir: default_prompts_dir(),
             examples: ExampleStyle::default(),
         }
     }
