@@ -5,6 +5,7 @@
 //! stopped.
 
 use std::collections::BTreeMap;
+use std::fmt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
@@ -35,11 +36,29 @@ impl Cell {
     }
 }
 
+/// An API key for the cells, handed over in their environment (`OPENAI_API_KEY`), never
+/// on their command line or in a file; `Debug` does not show it.
+#[derive(Clone, Default)]
+pub struct CellApiKey(pub Option<String>);
+
+impl fmt::Debug for CellApiKey {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(if self.0.is_some() {
+            "<redacted>"
+        } else {
+            "None"
+        })
+    }
+}
+
 /// The grid to run.
 #[derive(Clone, Debug)]
 pub struct Grid {
-    /// Scenario directory or file.
+    /// Scenario file every cell loads: the resolved one eval writes to its output
+    /// directory, so each setting reaches the cells without naming its flag again.
     pub scenario: PathBuf,
+    /// Directory holding the `uavs-N.rou.xml` demand files.
+    pub demand_dir: PathBuf,
     /// Policies.
     pub policies: Vec<String>,
     /// UAV counts.
@@ -54,11 +73,24 @@ pub struct Grid {
     pub seed_base: u64,
     /// Directory with one checkpoint per learning policy (`ROOT/<policy>`).
     pub checkpoint_root: Option<PathBuf>,
-    /// Further `skylane run` arguments for every cell (the LLM server settings).
+    /// Further `skylane run` arguments for every cell (run options such as `--llm-log`,
+    /// which are not scenario settings).
     pub extra_args: Vec<String>,
+    /// The resolved scenario's API key, if any.
+    pub api_key: CellApiKey,
 }
 
 impl Grid {
+    /// The directory of a scenario given as a directory or a file, where its
+    /// `uavs-N.rou.xml` live.
+    pub fn demand_dir_of(scenario: &Path) -> PathBuf {
+        if scenario.is_dir() {
+            scenario.to_path_buf()
+        } else {
+            scenario.parent().unwrap_or(Path::new(".")).to_path_buf()
+        }
+    }
+
     /// All cells, checking the grid is not empty.
     pub fn cells(&self) -> anyhow::Result<Vec<Cell>> {
         for (name, empty) in [
@@ -95,15 +127,7 @@ fn spawn(exe: &Path, grid: &Grid, cell: &Cell, dir: &Path) -> anyhow::Result<Chi
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create '{}'", dir.display()))?;
     let log = std::fs::File::create(dir.join("run.log"))
         .with_context(|| format!("cannot create '{}'", dir.join("run.log").display()))?;
-    let scenario_dir = if grid.scenario.is_dir() {
-        grid.scenario.clone()
-    } else {
-        grid.scenario
-            .parent()
-            .unwrap_or(Path::new("."))
-            .to_path_buf()
-    };
-    let demand = scenario_dir.join(format!("uavs-{}.rou.xml", cell.uavs));
+    let demand = grid.demand_dir.join(format!("uavs-{}.rou.xml", cell.uavs));
     if !demand.is_file() {
         bail!(
             "--uavs {}: the scenario has no demand file '{}'",
@@ -112,7 +136,11 @@ fn spawn(exe: &Path, grid: &Grid, cell: &Cell, dir: &Path) -> anyhow::Result<Chi
         );
     }
     let seed = grid.seed_base + 1000 * cell.seed;
-    Command::new(exe)
+    let mut command = Command::new(exe);
+    if let Some(key) = &grid.api_key.0 {
+        command.env(crate::cli::config::API_KEY_VAR, key);
+    }
+    command
         .arg("run")
         .arg("--scenario")
         .arg(&grid.scenario)
@@ -373,6 +401,7 @@ mod tests {
     fn empty_grids_are_rejected() {
         let grid = Grid {
             scenario: PathBuf::from("."),
+            demand_dir: PathBuf::from("."),
             policies: vec!["rule".into()],
             uavs: vec![],
             stations: vec![5],
@@ -381,6 +410,7 @@ mod tests {
             seed_base: 0,
             checkpoint_root: None,
             extra_args: vec![],
+            api_key: CellApiKey::default(),
         };
         let err = grid.cells().unwrap_err().to_string();
         assert!(err.contains("--uavs"), "{err}");

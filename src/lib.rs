@@ -1,6 +1,8 @@
 //! The skylane co-simulator as a library: scenario files, the SUMO-stepped control loop
-//! and the CSV traces. The `skylane` binary is a thin CLI over it.
+//! and the CSV traces, and the command line ([`cli`]); the `skylane` binary only parses and
+//! dispatches.
 
+pub mod cli;
 pub mod eval;
 pub mod figures;
 pub mod memory_learner;

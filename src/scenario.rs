@@ -187,6 +187,20 @@ impl Scenario {
     /// Loads `path` (a `scenario.toml` or a directory holding one), resolves relative
     /// paths and validates every section.
     pub fn load(path: &Path) -> anyhow::Result<Scenario> {
+        let scenario = Scenario::read(path)?;
+        scenario.validate()?;
+        Ok(scenario)
+    }
+
+    /// Reads `path` like [`Scenario::load`] but validates nothing, so that overrides can
+    /// be applied before the one validation.
+    pub fn read(path: &Path) -> anyhow::Result<Scenario> {
+        Scenario::read_with(path, &Fallbacks::default())
+    }
+
+    /// [`Scenario::read`], taking the keys the file leaves out from `fallbacks` where
+    /// they are set (the CLI fills them from the environment).
+    pub fn read_with(path: &Path, fallbacks: &Fallbacks) -> anyhow::Result<Scenario> {
         let file = if path.is_dir() {
             path.join(SCENARIO_FILE)
         } else {
@@ -200,7 +214,7 @@ impl Scenario {
         scenario.sumo.config = base.join(&scenario.sumo.config);
         scenario.sumo.demand = scenario.sumo.demand.map(|demand| base.join(demand));
         scenario.path = file;
-        scenario.validate()?;
+        fallbacks.fill(&mut scenario, &text);
         Ok(scenario)
     }
 
@@ -211,6 +225,15 @@ impl Scenario {
 
     /// Checks values that would otherwise fail mid-run.
     pub fn validate(&self) -> anyhow::Result<()> {
+        self.validate_all_but_channel()?;
+        self.channel
+            .validate()
+            .map_err(|err| anyhow::anyhow!("{}: {err}", self.path.display()))
+    }
+
+    /// [`Scenario::validate`] without the `[channel]` section, for callers that override
+    /// the channel first and validate it themselves.
+    pub fn validate_all_but_channel(&self) -> anyhow::Result<()> {
         let where_ = self.path.display();
         let sumo = &self.sumo;
         if !sumo.config.is_file() {
@@ -274,9 +297,6 @@ impl Scenario {
         {
             bail!("{where_}: motion.lane_altitudes_m must list a non-negative altitude per lane");
         }
-        self.channel
-            .validate()
-            .map_err(|err| anyhow::anyhow!("{where_}: {err}"))?;
         Ok(())
     }
 
@@ -291,12 +311,8 @@ impl Scenario {
         table[(lane_index.max(0) as usize).min(table.len() - 1)]
     }
 
-    /// The demand file the run uses: `--demand`, else the scenario's, else the route
-    /// files named in the SUMO config.
-    pub fn demand_files(&self) -> anyhow::Result<Vec<PathBuf>> {
-        if let Some(demand) = &self.sumo.demand {
-            return Ok(vec![demand.clone()]);
-        }
+    /// Reads the SUMO config, once: the network and route files it names.
+    pub fn sumo_files(&self) -> anyhow::Result<SumoFiles> {
         let config = &self.sumo.config;
         let text = std::fs::read_to_string(config)
             .with_context(|| format!("cannot read SUMO config '{}'", config.display()))?;
@@ -304,64 +320,30 @@ impl Scenario {
             anyhow::anyhow!("SUMO config '{}' is not valid XML: {err}", config.display())
         })?;
         let base = config.parent().unwrap_or(Path::new("."));
-        Ok(doc
-            .descendants()
-            .filter(|node| node.has_tag_name("route-files"))
-            .filter_map(|node| node.attribute("value"))
-            .flat_map(|value| value.split(',').map(|part| base.join(part.trim())))
-            .collect())
-    }
-
-    /// The network file named by the SUMO config.
-    pub fn net_file(&self) -> anyhow::Result<PathBuf> {
-        let config = &self.sumo.config;
-        let doc_text = std::fs::read_to_string(config)
-            .with_context(|| format!("cannot read SUMO config '{}'", config.display()))?;
-        let doc = roxmltree::Document::parse(&doc_text).map_err(|err| {
-            anyhow::anyhow!("SUMO config '{}' is not valid XML: {err}", config.display())
-        })?;
-        let value = doc
+        let net = doc
             .descendants()
             .find(|node| node.has_tag_name("net-file"))
             .and_then(|node| node.attribute("value"))
             .with_context(|| format!("SUMO config '{}' names no net-file", config.display()))?;
-        Ok(config.parent().unwrap_or(Path::new(".")).join(value))
+        let routes = doc
+            .descendants()
+            .filter(|node| node.has_tag_name("route-files"))
+            .filter_map(|node| node.attribute("value"))
+            .flat_map(|value| value.split(',').map(|part| base.join(part.trim())))
+            .collect();
+        Ok(SumoFiles {
+            net: base.join(net),
+            routes,
+        })
     }
 
-    /// The corridor the stations are laid along: the x extent of the network's lanes at
-    /// the middle of their y extent, read from the `.net.xml`, so no SUMO is needed.
-    pub fn corridor(&self) -> anyhow::Result<channel::Corridor> {
-        let net = self.net_file()?;
-        let text = std::fs::read_to_string(&net)
-            .with_context(|| format!("cannot read network '{}'", net.display()))?;
-        let doc = roxmltree::Document::parse(&text).map_err(|err| {
-            anyhow::anyhow!("network '{}' is not valid XML: {err}", net.display())
-        })?;
-        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for shape in doc
-            .descendants()
-            .filter(|node| node.has_tag_name("lane"))
-            .filter_map(|node| node.attribute("shape"))
-        {
-            for point in shape.split_whitespace() {
-                let mut xy = point.split(',').map(|v| v.parse::<f64>());
-                if let (Some(Ok(x)), Some(Ok(y))) = (xy.next(), xy.next()) {
-                    lo = [lo[0].min(x), lo[1].min(y)];
-                    hi = [hi[0].max(x), hi[1].max(y)];
-                }
-            }
+    /// The demand files the run uses: `--demand`, else the scenario's, else the route
+    /// files named in the SUMO config.
+    pub fn demand_files(&self, files: &SumoFiles) -> Vec<PathBuf> {
+        match &self.sumo.demand {
+            Some(demand) => vec![demand.clone()],
+            None => files.routes.clone(),
         }
-        if !(lo[0].is_finite() && hi[0] > lo[0]) {
-            bail!(
-                "network '{}' has no lanes with a usable shape",
-                net.display()
-            );
-        }
-        let y_mid = 0.5 * (lo[1] + hi[1]);
-        Ok(channel::Corridor {
-            start: [lo[0], y_mid],
-            end: [hi[0], y_mid],
-        })
     }
 
     /// SUMO arguments for an episode with this seed.
@@ -391,6 +373,99 @@ impl Scenario {
         }
         args.extend(sumo.extra_args.iter().cloned());
         args
+    }
+}
+
+/// Values for scenario keys that a file leaves out, supplied from outside the file (the
+/// CLI reads them from environment variables); `None` keeps the built-in default.
+#[derive(Clone, Debug, Default)]
+pub struct Fallbacks {
+    /// `agents.llm.client.base_url`.
+    pub llm_base_url: Option<String>,
+    /// `agents.llm.client.api_key`.
+    pub llm_api_key: Option<String>,
+    /// `agents.llm.prompts.dir`.
+    pub prompts_dir: Option<PathBuf>,
+}
+
+impl Fallbacks {
+    /// Sets each key that `text`, the scenario file `scenario` was parsed from, leaves out.
+    fn fill(&self, scenario: &mut Scenario, text: &str) {
+        // Parsing the (small) file again as a table is the one way to tell a key that is
+        // absent from one set to its default value; `text` parsed once already.
+        let table: toml::Table = text.parse().unwrap_or_default();
+        let has = |path: &[&str]| {
+            let mut node = &table;
+            for (depth, key) in path.iter().enumerate() {
+                match node.get(*key) {
+                    Some(toml::Value::Table(next)) if depth + 1 < path.len() => node = next,
+                    Some(_) => return depth + 1 == path.len(),
+                    None => return false,
+                }
+            }
+            false
+        };
+        let llm = &mut scenario.agents.llm;
+        if let Some(url) = &self.llm_base_url
+            && !has(&["agents", "llm", "client", "base_url"])
+        {
+            llm.client.base_url = url.clone();
+        }
+        if llm.client.api_key.is_none() {
+            llm.client.api_key = self.llm_api_key.clone();
+        }
+        if let Some(dir) = &self.prompts_dir
+            && !has(&["agents", "llm", "prompts", "dir"])
+        {
+            llm.prompts.dir = dir.clone();
+        }
+    }
+}
+
+/// The files a SUMO config names, read by [`Scenario::sumo_files`].
+#[derive(Clone, Debug)]
+pub struct SumoFiles {
+    /// The network (`net-file`).
+    pub net: PathBuf,
+    /// The route files (`route-files`), possibly none.
+    pub routes: Vec<PathBuf>,
+}
+
+impl SumoFiles {
+    /// The corridor the stations are laid along: the x extent of the network's lanes at
+    /// the middle of their y extent, read from the `.net.xml`, so no SUMO is needed.
+    pub fn corridor(&self) -> anyhow::Result<channel::Corridor> {
+        let net = &self.net;
+        let text = std::fs::read_to_string(net)
+            .with_context(|| format!("cannot read network '{}'", net.display()))?;
+        let doc = roxmltree::Document::parse(&text).map_err(|err| {
+            anyhow::anyhow!("network '{}' is not valid XML: {err}", net.display())
+        })?;
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for shape in doc
+            .descendants()
+            .filter(|node| node.has_tag_name("lane"))
+            .filter_map(|node| node.attribute("shape"))
+        {
+            for point in shape.split_whitespace() {
+                let mut xy = point.split(',').map(|v| v.parse::<f64>());
+                if let (Some(Ok(x)), Some(Ok(y))) = (xy.next(), xy.next()) {
+                    lo = [lo[0].min(x), lo[1].min(y)];
+                    hi = [hi[0].max(x), hi[1].max(y)];
+                }
+            }
+        }
+        if !(lo[0].is_finite() && hi[0] > lo[0]) {
+            bail!(
+                "network '{}' has no lanes with a usable shape",
+                net.display()
+            );
+        }
+        let y_mid = 0.5 * (lo[1] + hi[1]);
+        Ok(channel::Corridor {
+            start: [lo[0], y_mid],
+            end: [hi[0], y_mid],
+        })
     }
 }
 

@@ -179,7 +179,8 @@ pub struct TrainRow {
     pub wall_s: f64,
 }
 
-/// The three CSV files of a run directory.
+/// The CSV traces of a run directory (`steps.csv`, `haps.csv`, `episodes.csv`,
+/// `decisions.csv`) and the optional raw LLM log `llm.jsonl`.
 pub struct Traces {
     steps: csv::Writer<File>,
     haps: csv::Writer<File>,
@@ -224,12 +225,13 @@ fn open(dir: &Path, name: &str, append: bool) -> anyhow::Result<csv::Writer<File
 }
 
 impl Traces {
-    /// Opens `steps.csv`, `haps.csv` and `episodes.csv` in `dir`, replacing old ones.
+    /// Opens `steps.csv`, `haps.csv`, `episodes.csv` and `decisions.csv` in `dir`,
+    /// replacing old ones.
     pub fn create(dir: &Path) -> anyhow::Result<Traces> {
         Self::open(dir, false)
     }
 
-    /// Opens the three traces, appending to existing ones when `append` (resumed training).
+    /// Opens the four traces, appending to existing ones when `append` (resumed training).
     pub fn open(dir: &Path, append: bool) -> anyhow::Result<Traces> {
         Ok(Traces {
             steps: open(dir, "steps.csv", append)?,

@@ -1,0 +1,151 @@
+//! Argument groups shared by several commands, and help texts built from the policy
+//! registry so they cannot fall out of date.
+
+use std::path::PathBuf;
+
+use anyhow::bail;
+
+use crate::policies::{LLM_LLM, TRAINABLE, all_names};
+use crate::scenario::Scenario;
+
+/// The scenario and its per-run overrides, shared by `run` and `train`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ScenarioArgs {
+    /// Scenario directory (holding scenario.toml) or scenario file.
+    #[arg(long, default_value = "sumo-scenarios/aerial-highway")]
+    pub scenario: PathBuf,
+    /// Demand file (.rou.xml) replacing the scenario's; its UAVs must use the scenario's
+    /// uav vType id (`uav` by default).
+    #[arg(long)]
+    pub demand: Option<PathBuf>,
+    /// Base seed; overrides the scenario's episode.seed. Episode e runs with seed + e.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Number of terrestrial base stations, laid out from the seed; overrides the
+    /// scenario's channel.n_tbs.
+    #[arg(long)]
+    pub stations: Option<usize>,
+}
+
+/// LLM server and memory settings shared by run, train and eval; they override the
+/// scenario's `[agents.llm]`, which falls back to OPENAI_BASE_URL / OPENAI_API_KEY /
+/// SKYLANE_PROMPTS_DIR for the keys it leaves out.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct LlmArgs {
+    /// Base URL of an OpenAI-compatible server, up to /v1 (Ollama: http://localhost:11434/v1).
+    #[arg(long)]
+    pub llm_base_url: Option<String>,
+    /// Model name the server serves.
+    #[arg(long)]
+    pub llm_model: Option<String>,
+    /// Per-request timeout in seconds; a late reply falls back to IDLE+t1 / Idle.
+    #[arg(long)]
+    pub llm_timeout: Option<f64>,
+    /// UAV experience memory (JSON Lines), loaded at start and appended to; the
+    /// meta-controller's goes next to it as <stem>-meta.jsonl.
+    #[arg(long)]
+    pub memory: Option<PathBuf>,
+    /// Experiences recalled per class into each prompt (the paper's 5 good and 5 bad);
+    /// 0 sends no examples, the no-memory ablation.
+    #[arg(long)]
+    pub recall: Option<usize>,
+    /// An experience is good when it did not collide and its reward (r_tran + r_tele of
+    /// the step) is at least this; the scenario's default is 0.
+    #[arg(long, allow_negative_numbers = true)]
+    pub good_reward: Option<f64>,
+    /// Write every raw LLM request and reply to OUT/llm.jsonl.
+    #[arg(long)]
+    pub llm_log: bool,
+}
+
+impl LlmArgs {
+    /// Writes the given flags into the scenario's `[agents.llm]` (`--llm-log` is a run
+    /// option, not configuration, and is left out).
+    pub fn apply(&self, scenario: &mut Scenario) -> anyhow::Result<()> {
+        let llm = &mut scenario.agents.llm;
+        if let Some(url) = &self.llm_base_url {
+            llm.client.base_url = url.clone();
+        }
+        if let Some(model) = &self.llm_model {
+            llm.client.model = model.clone();
+        }
+        if let Some(timeout) = self.llm_timeout {
+            if !(timeout.is_finite() && timeout > 0.0) {
+                bail!("--llm-timeout must be a positive number of seconds, got {timeout}");
+            }
+            llm.client.timeout_s = timeout;
+        }
+        if let Some(memory) = &self.memory {
+            let stem = memory
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            llm.uav_memory = Some(memory.clone());
+            llm.meta_memory = Some(memory.with_file_name(format!("{stem}-meta.jsonl")));
+        }
+        if let Some(k) = self.recall {
+            llm.memory.k = k;
+        }
+        if let Some(threshold) = self.good_reward {
+            if !threshold.is_finite() {
+                bail!("--good-reward must be a finite number, got {threshold}");
+            }
+            llm.memory.good_min_reward = threshold;
+        }
+        Ok(())
+    }
+}
+
+/// Help of `run --policy`: every policy the registry knows.
+pub fn run_policy_help() -> String {
+    format!(
+        "Policy: {} ({} need --checkpoint)",
+        all_names().join(", "),
+        TRAINABLE.join(", ")
+    )
+}
+
+/// Help of `train --policy`: the policies that learn.
+pub fn train_policy_help() -> String {
+    format!(
+        "Learning policy: {}, or {LLM_LLM} (which learns by growing its experience memory, kept in the checkpoint directory)",
+        TRAINABLE.join(", ")
+    )
+}
+
+/// Help of `run --checkpoint`.
+pub fn checkpoint_help() -> String {
+    format!(
+        "Checkpoint of a learning policy ({}), written by `skylane train`; the policy then acts greedily",
+        TRAINABLE.join(", ")
+    )
+}
+
+/// Help of `eval --checkpoint-root`.
+pub fn checkpoint_root_help() -> String {
+    let dirs: Vec<String> = TRAINABLE
+        .iter()
+        .map(|name| format!("ROOT/{name}"))
+        .collect();
+    format!(
+        "Directory holding one checkpoint per learning policy, as {}",
+        dirs.join(", ")
+    )
+}
+
+/// A comma-separated list of counts; an empty list is left for the grid to reject.
+#[derive(Clone, Debug)]
+pub struct CountList(pub Vec<usize>);
+
+/// Parses a [`CountList`].
+pub fn count_list(text: &str) -> Result<CountList, String> {
+    text.split(',')
+        .map(str::trim)
+        .filter(|part| !part.is_empty())
+        .map(|part| {
+            part.parse::<usize>()
+                .map_err(|_| format!("'{part}' is not a whole number"))
+        })
+        .collect::<Result<_, _>>()
+        .map(CountList)
+}

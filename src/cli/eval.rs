@@ -1,0 +1,190 @@
+//! `skylane eval`: the evaluation grid. The scenario is resolved here once (environment
+//! and LLM flags applied) and written to OUT/scenario.toml, which every cell loads.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use super::args::{CountList, LlmArgs, checkpoint_root_help, count_list};
+use super::config::env_fallbacks;
+use crate::eval::{CellApiKey, Grid};
+use crate::policies::{TRAINABLE, check_name};
+use crate::scenario::Scenario;
+use crate::trace::prepare_out_dir;
+
+/// File name of the resolved scenario in eval's output directory.
+pub const RESOLVED_SCENARIO: &str = "scenario.toml";
+
+/// Arguments of `skylane eval`.
+#[derive(clap::Args, Debug)]
+pub struct EvalArgs {
+    /// LLM server and memory settings, for every cell.
+    #[command(flatten)]
+    pub llm: LlmArgs,
+    /// Scenario directory (must hold uavs-N.rou.xml for every --uavs value).
+    #[arg(long, default_value = "sumo-scenarios/aerial-highway")]
+    pub scenario: PathBuf,
+    /// Policies to compare, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "sumo,rule,random")]
+    pub policies: Vec<String>,
+    /// UAV counts, comma-separated.
+    #[arg(long, value_parser = count_list, default_value = "5,10,20,30,40")]
+    pub uavs: CountList,
+    /// Terrestrial base-station counts, comma-separated.
+    #[arg(long, value_parser = count_list, default_value = "5,10,15,20")]
+    pub stations: CountList,
+    /// Episodes per cell.
+    #[arg(long, default_value_t = 5)]
+    pub episodes: u64,
+    /// Seeds per policy x UAVs x stations; seed k runs from base seed + 1000 k.
+    #[arg(long, default_value_t = 2)]
+    pub seeds: u64,
+    /// Base seed; overrides the scenario's episode.seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Cells run at once, each its own process with its own SUMO.
+    #[arg(long, default_value_t = 1)]
+    pub jobs: usize,
+    /// Output directory: eval.csv, summary.csv, scenario.toml and cells/.
+    #[arg(long, default_value = "runs/eval")]
+    pub out: PathBuf,
+    /// Checkpoint root (help generated from the registry).
+    #[arg(long = "checkpoint-root", help = checkpoint_root_help())]
+    pub checkpoint: Option<PathBuf>,
+}
+
+impl EvalArgs {
+    /// The scenario with the environment's fallbacks and the LLM flags, validated.
+    fn resolve(&self) -> anyhow::Result<Scenario> {
+        let mut scenario = Scenario::read_with(&self.scenario, &env_fallbacks())?;
+        self.llm.apply(&mut scenario)?;
+        scenario.validate()?;
+        Ok(scenario)
+    }
+
+    /// Refuses unknown policies, learning policies without checkpoints and --jobs 0.
+    fn check(&self) -> anyhow::Result<()> {
+        for name in &self.policies {
+            check_name(name)?;
+            if TRAINABLE.contains(&name.as_str()) && self.checkpoint.is_none() {
+                bail!(
+                    "policy '{name}' needs --checkpoint-root DIR holding DIR/{name}/ from `skylane train`"
+                );
+            }
+        }
+        if self.jobs == 0 {
+            bail!("--jobs must be at least 1");
+        }
+        Ok(())
+    }
+
+    /// The grid the cells run, loading the resolved scenario.
+    fn grid(&self, scenario: &Scenario) -> Grid {
+        Grid {
+            scenario: self.out.join(RESOLVED_SCENARIO),
+            demand_dir: Grid::demand_dir_of(&self.scenario),
+            policies: self.policies.clone(),
+            uavs: self.uavs.0.clone(),
+            stations: self.stations.0.clone(),
+            episodes: self.episodes,
+            seeds: self.seeds,
+            seed_base: self.seed.unwrap_or(scenario.episode.seed),
+            checkpoint_root: self.checkpoint.clone(),
+            // A run option, not a scenario setting: the one flag forwarded by name.
+            extra_args: if self.llm.llm_log {
+                vec!["--llm-log".into()]
+            } else {
+                Vec::new()
+            },
+            api_key: CellApiKey(scenario.agents.llm.client.api_key.clone()),
+        }
+    }
+}
+
+/// Writes `scenario` as a scenario file at `path` that loads back to the same scenario:
+/// its SUMO paths are made absolute, as they no longer sit next to the file.
+pub fn write_resolved(scenario: &Scenario, path: &Path) -> anyhow::Result<()> {
+    let mut scenario = scenario.clone();
+    scenario.sumo.config = absolute(&scenario.sumo.config);
+    scenario.sumo.demand = scenario.sumo.demand.as_deref().map(absolute);
+    let text = toml::to_string(&scenario).context("cannot write the resolved scenario")?;
+    std::fs::write(path, text).with_context(|| format!("cannot write '{}'", path.display()))
+}
+
+/// `path` made absolute against the working directory (unchanged if that fails).
+fn absolute(path: &Path) -> PathBuf {
+    std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf())
+}
+
+/// Runs `skylane eval`.
+pub fn eval(args: EvalArgs) -> anyhow::Result<()> {
+    let scenario = args.resolve()?;
+    args.check()?;
+    let grid = args.grid(&scenario);
+    let cells = grid.cells()?;
+    prepare_out_dir(&args.out)?;
+    write_resolved(&scenario, &grid.scenario)?;
+    let bar = ProgressBar::new(cells.len() as u64).with_style(
+        ProgressStyle::with_template(
+            "{spinner} cell {pos}/{len} [{elapsed_precise}] eta {eta} {msg}",
+        )
+        .expect("static template"),
+    );
+    let started = Instant::now();
+    let ran = crate::eval::run_grid(&grid, &args.out, args.jobs, |cell, skipped| {
+        bar.set_message(format!(
+            "{} {} uavs {} stations seed {}{}",
+            cell.policy,
+            cell.uavs,
+            cell.stations,
+            cell.seed,
+            if skipped { " (done before)" } else { "" }
+        ));
+        bar.inc(1);
+    })?;
+    bar.finish_and_clear();
+    let rows = crate::eval::aggregate(&grid, &args.out)?;
+    println!(
+        "{} cells ({ran} run now, {} done before) in {:.1} s with {} job(s); {rows} episode rows",
+        cells.len(),
+        cells.len() - ran,
+        started.elapsed().as_secs_f64(),
+        args.jobs
+    );
+    println!(
+        "wrote {} and {}",
+        args.out.join("eval.csv").display(),
+        args.out.join("summary.csv").display()
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_resolved_scenario_loads_back_unchanged() {
+        let dir = tempfile::tempdir().unwrap();
+        let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("sumo-scenarios/aerial-highway");
+        let mut scenario = Scenario::load(&source).unwrap();
+        let flags = LlmArgs {
+            llm_base_url: Some("http://flag:1/v1".into()),
+            llm_timeout: Some(2.5),
+            recall: Some(3),
+            memory: Some(PathBuf::from("runs/m.jsonl")),
+            good_reward: Some(-0.25),
+            ..LlmArgs::default()
+        };
+        flags.apply(&mut scenario).unwrap();
+        scenario.set_demand(source.join("uavs-5.rou.xml"));
+        let file = dir.path().join(RESOLVED_SCENARIO);
+        write_resolved(&scenario, &file).unwrap();
+        let loaded = Scenario::load(&file).unwrap();
+        let json = |s: &Scenario| serde_json::to_value(s).unwrap();
+        assert_eq!(json(&loaded), json(&scenario));
+        assert_eq!(loaded.agents.llm.client.base_url, "http://flag:1/v1");
+    }
+}

@@ -1,0 +1,130 @@
+//! The `skylane` command line: argument types, configuration resolution and one module
+//! per command. `main` only parses and calls [`dispatch`].
+
+pub mod args;
+pub mod config;
+pub mod eval;
+pub mod probe;
+pub mod run;
+pub mod session;
+pub mod summary;
+pub mod train;
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+
+/// Co-simulator for joint motion and radio control of UAV swarms on a 3D aerial highway.
+///
+/// SUMO moves the UAVs along a multi-lane aerial corridor (each lane is an altitude);
+/// a policy picks each UAV's motion and base-station policy every decision step; a 3GPP
+/// TR 36.777 radio model associates every UAV with a terrestrial base station or the HAPS.
+#[derive(Parser, Debug)]
+#[command(name = "skylane", version, propagate_version = true)]
+pub struct Cli {
+    /// The command to run.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Run episodes of a scenario with one policy and write CSV traces.
+    ///
+    /// Example: skylane run --scenario sumo-scenarios/aerial-highway --policy rule --episodes 3
+    Run(run::RunArgs),
+    /// Link-budget probe: every given UAV position against every station.
+    ///
+    /// Reads a CSV with columns uav,x,y,z and prints, per UAV x station, distance,
+    /// elevation, antenna gain, LoS probability, path loss, received power, SINR and rate.
+    /// HAPS rows use the whole HAPS bandwidth (b = 1) and full power (p = 1).
+    ///
+    /// Example: skylane channel --positions uavs.csv --no-fading --format csv
+    Channel(probe::ChannelArgs),
+    /// Coverage map over the corridor at one altitude: best terrestrial SINR and HAPS SNR
+    /// (PNG of the terrestrial layer, CSV of both and of the best station).
+    ///
+    /// Example: skylane coverage --altitude 100 --out runs/coverage
+    Coverage(probe::CoverageArgs),
+    /// Run a grid of policies x UAV counts x station counts x seeds and summarise it.
+    ///
+    /// Every cell is a separate `skylane run` process; --jobs of them run in parallel.
+    /// Cells already done are skipped, so an interrupted grid resumes. Writes eval.csv
+    /// (one row per cell x episode) and summary.csv (means with 95% confidence intervals).
+    ///
+    /// Example: skylane eval --policies sumo,rule --uavs 5,20 --stations 5,10 --jobs 2
+    Eval(eval::EvalArgs),
+    /// Train a learning policy (see --policy) and write its learning curve, train.csv.
+    ///
+    /// Checkpoints (weights, optimiser state, replay buffer, RNG state, episode counter)
+    /// go to --checkpoint every --checkpoint-every episodes; --resume continues a killed or
+    /// finished run from its last checkpoint up to --episodes in total, on the same curve.
+    ///
+    /// Example: skylane train --policy ddqn --episodes 200 --out runs/ddqn
+    Train(train::TrainArgs),
+    /// Draw the seed paper's figures as PNGs from a directory of results.
+    ///
+    /// Learning curves (total, transport, telecom reward, steps; moving average with a
+    /// ±1 sd band) from DIR/train.csv and DIR/*/train.csv, one line per policy; and, from
+    /// DIR/eval.csv, total reward, telecom reward, collision rate and steps against UAV
+    /// density and against station count (mean with 95% CI).
+    ///
+    /// Example: skylane plot runs/eval
+    Plot {
+        /// Directory with train.csv files and/or eval.csv.
+        dir: PathBuf,
+    },
+}
+
+/// Runs one parsed command.
+pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Run(args) => run::run(args),
+        Command::Channel(args) => probe::channel(args),
+        Command::Coverage(args) => probe::coverage(args),
+        Command::Eval(args) => eval::eval(args),
+        Command::Train(args) => train::train(args),
+        Command::Plot { dir } => crate::figures::plot_dir(&dir).map(|files| {
+            for file in files {
+                println!("wrote {}", file.display());
+            }
+        }),
+    }
+}
+
+/// The whole error chain on one line.
+pub fn one_line(err: &anyhow::Error) -> String {
+    format!("{err:#}").replace('\n', " ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn the_command_line_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn policy_help_lists_every_policy() {
+        let help = Cli::command()
+            .find_subcommand_mut("run")
+            .unwrap()
+            .render_long_help()
+            .to_string();
+        for name in crate::policies::all_names() {
+            assert!(help.contains(name), "run --help lacks {name}: {help}");
+        }
+        let help = Cli::command()
+            .find_subcommand_mut("train")
+            .unwrap()
+            .render_long_help()
+            .to_string();
+        for name in crate::policies::TRAINABLE {
+            assert!(help.contains(name), "train --help lacks {name}: {help}");
+        }
+    }
+}

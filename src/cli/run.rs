@@ -1,0 +1,82 @@
+//! `skylane run`: episodes of one policy, with CSV traces and a summary table.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::bail;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use super::args::{LlmArgs, ScenarioArgs, checkpoint_help, run_policy_help};
+use super::session::{Session, SessionOptions};
+use crate::policies::{self, LlmRunOptions};
+
+/// Arguments of `skylane run`.
+#[derive(clap::Args, Debug)]
+// A later flag overrides an earlier one, so scripts/run.sh's defaults can be overridden.
+#[command(args_override_self = true)]
+pub struct RunArgs {
+    /// The scenario and its overrides.
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// LLM server and memory settings.
+    #[command(flatten)]
+    pub llm: LlmArgs,
+    /// The policy (help generated from the registry).
+    #[arg(long, default_value = "rule", help = run_policy_help())]
+    pub policy: String,
+    /// Number of episodes; episode e uses seed + e.
+    #[arg(long, default_value_t = 1)]
+    pub episodes: u64,
+    /// Output directory for steps.csv, haps.csv, episodes.csv, decisions.csv and run.json.
+    #[arg(long, default_value = "runs/latest")]
+    pub out: PathBuf,
+    /// Checkpoint of a learning policy (help generated from the registry).
+    #[arg(long, help = checkpoint_help())]
+    pub checkpoint: Option<PathBuf>,
+    /// Watch the run in sumo-gui (TraCI over TCP instead of in-process libsumo).
+    #[arg(long)]
+    pub gui: bool,
+}
+
+/// Runs `skylane run`.
+pub fn run(args: RunArgs) -> anyhow::Result<()> {
+    let resolved = args.scenario.resolve(&args.llm)?;
+    let scenario = &resolved.scenario;
+    policies::check_name(&args.policy)?;
+    if args.episodes == 0 {
+        bail!("--episodes must be at least 1");
+    }
+    let mut policy = policies::for_run(
+        &args.policy,
+        scenario,
+        args.checkpoint.as_deref(),
+        LlmRunOptions {
+            keep_raw: args.llm.llm_log,
+        },
+    )?;
+    let options = SessionOptions {
+        out: &args.out,
+        gui: args.gui,
+        append: false,
+        llm_log: args.llm.llm_log,
+    };
+    let mut session = Session::open(&resolved, policy.name(), options)?;
+    let bar = ProgressBar::new(args.episodes).with_style(
+        ProgressStyle::with_template("{spinner} episode {pos}/{len} [{elapsed_precise}] {msg}")
+            .expect("static template"),
+    );
+    let started = Instant::now();
+    let mut rows = Vec::new();
+    for episode in 0..args.episodes {
+        let seed = scenario.episode.seed + episode;
+        let row = session.runner(scenario).run(&mut *policy, episode, seed)?;
+        bar.set_message(format!("reward {:.2}", row.total_reward));
+        bar.inc(1);
+        rows.push(row);
+    }
+    bar.finish_and_clear();
+    session.sim.close();
+    super::summary::print(policy.name(), &rows, started.elapsed().as_secs_f64());
+    println!("traces: {}", args.out.display());
+    Ok(())
+}

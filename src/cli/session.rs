@@ -1,0 +1,92 @@
+//! What `run` and `train` set up before their first episode: the output directory, SUMO
+//! started once (so a bad config is rejected before any trace file exists), run.json, the
+//! radio engine and the open traces.
+
+use std::path::Path;
+
+use anyhow::Context;
+use bridge::{LibsumoSim, TraciSim, TrafficSim};
+
+use super::config::Resolved;
+use crate::scenario::Scenario;
+use crate::sim::EpisodeRunner;
+use crate::trace::{Traces, prepare_out_dir};
+
+/// How a session runs SUMO and what it writes.
+#[derive(Clone, Copy, Debug)]
+pub struct SessionOptions<'a> {
+    /// Output directory.
+    pub out: &'a Path,
+    /// Watch the run in sumo-gui (TraCI) instead of in-process libsumo.
+    pub gui: bool,
+    /// Append to existing traces (a resumed training run) instead of replacing them.
+    pub append: bool,
+    /// Also write every raw LLM request and reply to `llm.jsonl`.
+    pub llm_log: bool,
+}
+
+/// Everything an episode loop needs besides the scenario and the policy.
+pub struct Session {
+    /// The started traffic simulation.
+    pub sim: Box<dyn TrafficSim>,
+    /// The radio engine over the scenario's stations.
+    pub radio: channel::RadioEngine,
+    /// The open traces.
+    pub traces: Traces,
+}
+
+impl Session {
+    /// Prepares the output directory, starts SUMO with the scenario's seed, writes
+    /// run.json for `policy` and opens the traces.
+    pub fn open(
+        resolved: &Resolved,
+        policy: &str,
+        options: SessionOptions<'_>,
+    ) -> anyhow::Result<Session> {
+        let scenario = &resolved.scenario;
+        let out = options.out;
+        prepare_out_dir(out)?;
+        let mut sim: Box<dyn TrafficSim> = if options.gui {
+            Box::new(TraciSim::new(true)?)
+        } else {
+            Box::new(LibsumoSim::new()?)
+        };
+        let radio = resolved.radio_engine(scenario.episode.seed)?;
+        sim.start(&scenario.sumo_args(scenario.episode.seed))
+            .map_err(|err| crate::sim::sumo_context(err, scenario))?;
+        write_run_json(out, scenario, policy, &*sim)?;
+        let mut traces = Traces::open(out, options.append)?;
+        if options.llm_log {
+            traces = traces.with_llm_log(out, options.append)?;
+        }
+        Ok(Session { sim, radio, traces })
+    }
+
+    /// The runner for the next episode of `scenario`.
+    pub fn runner<'a>(&'a mut self, scenario: &'a Scenario) -> EpisodeRunner<'a> {
+        EpisodeRunner::new(scenario, &mut *self.sim, &mut self.radio, &mut self.traces)
+    }
+}
+
+/// Writes OUT/run.json: versions, policy, seed and the resolved scenario (never the API
+/// key, which the scenario does not serialise).
+fn write_run_json(
+    out: &Path,
+    scenario: &Scenario,
+    policy: &str,
+    sim: &dyn TrafficSim,
+) -> anyhow::Result<()> {
+    let run = serde_json::json!({
+        "skylane_version": env!("CARGO_PKG_VERSION"),
+        "git_commit": env!("SKYLANE_GIT_COMMIT"),
+        "backend": format!("{:?}", sim.backend()),
+        "sumo_version": sim.version()?,
+        "policy": policy,
+        "seed": scenario.episode.seed,
+        "scenario_file": scenario.path.display().to_string(),
+        "scenario": scenario,
+    });
+    let path = out.join("run.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&run)?)
+        .with_context(|| format!("cannot write '{}'", path.display()))
+}
