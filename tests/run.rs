@@ -266,3 +266,93 @@ fn a_killed_run_leaves_only_complete_rows() {
     assert!(!rows.is_empty());
     assert!(rows.iter().all(|r| r.len() == header.len()));
 }
+
+/// `skylane run` of 2 steps of the rule policy into `out`, with `env` set and the
+/// LLM variables of the test's own environment removed.
+fn run_with_env(
+    scenario: &std::path::Path,
+    out: &std::path::Path,
+    extra: &[&str],
+    env: &[(&str, &str)],
+) -> std::process::Output {
+    let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_skylane"));
+    command
+        .args(["run", "--scenario", scenario.to_str().unwrap()])
+        .args(["--policy", "rule", "--out", out.to_str().unwrap()])
+        .args(extra)
+        .current_dir(env!("CARGO_MANIFEST_DIR"));
+    for name in ["OPENAI_BASE_URL", "OPENAI_API_KEY", "SKYLANE_PROMPTS_DIR"] {
+        command.env_remove(name);
+    }
+    command.envs(env.iter().copied());
+    command.output().unwrap()
+}
+
+fn run_json(out: &std::path::Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn run_json_records_the_environment_fallbacks_and_never_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = scenario_copy(dir.path(), &[("steps = 30", "steps = 2")]);
+    let out = dir.path().join("out");
+    let env = [
+        ("OPENAI_BASE_URL", "http://from-env.invalid:1234/v1"),
+        ("OPENAI_API_KEY", "sk-env-secret-do-not-leak"),
+        ("SKYLANE_PROMPTS_DIR", "/from/env/prompts"),
+    ];
+    let output = run_with_env(&scenario, &out, &[], &env);
+    ok(&output);
+    let run = run_json(&out);
+    let llm = &run["scenario"]["agents"]["llm"];
+    assert_eq!(llm["client"]["base_url"], "http://from-env.invalid:1234/v1");
+    assert_eq!(llm["prompts"]["dir"], "/from/env/prompts");
+    assert!(llm["client"].get("api_key").is_none(), "{llm}");
+    for entry in std::fs::read_dir(&out).unwrap() {
+        let path = entry.unwrap().path();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            !text.contains("sk-env-secret"),
+            "{} leaks the key",
+            path.display()
+        );
+    }
+    assert!(!String::from_utf8_lossy(&output.stderr).contains("sk-env-secret"));
+
+    // The command line beats the environment; without either, the built-in default.
+    ok(&run_with_env(
+        &scenario,
+        &out,
+        &["--llm-base-url", "http://from-flag.invalid:1/v1"],
+        &env,
+    ));
+    let run = run_json(&out);
+    assert_eq!(
+        run["scenario"]["agents"]["llm"]["client"]["base_url"],
+        "http://from-flag.invalid:1/v1"
+    );
+    ok(&run_with_env(&scenario, &out, &[], &[]));
+    let run = run_json(&out);
+    assert_eq!(
+        run["scenario"]["agents"]["llm"]["client"]["base_url"],
+        "http://127.0.0.1:8089/v1"
+    );
+}
+
+#[test]
+fn the_scenario_file_beats_the_environment() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = scenario_copy(dir.path(), &[("steps = 30", "steps = 2")]);
+    let toml = scenario.join("scenario.toml");
+    let mut text = std::fs::read_to_string(&toml).unwrap();
+    text.push_str("\n[agents.llm.client]\nbase_url = \"http://from-file.invalid:2/v1\"\n");
+    std::fs::write(&toml, text).unwrap();
+    let out = dir.path().join("out");
+    let env = [("OPENAI_BASE_URL", "http://from-env.invalid:1234/v1")];
+    ok(&run_with_env(&scenario, &out, &[], &env));
+    assert_eq!(
+        run_json(&out)["scenario"]["agents"]["llm"]["client"]["base_url"],
+        "http://from-file.invalid:2/v1"
+    );
+}
