@@ -291,3 +291,54 @@ fn eval_grid_rows_and_summary_agree() {
     let again = ok(&skylane(&args));
     assert!(again.contains("0 run now, 16 done before"), "{again}");
 }
+
+#[test]
+fn eval_cells_get_the_llm_flags_through_the_resolved_scenario() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("grid");
+    let stdout = ok(&skylane(&[
+        "eval",
+        "--policies",
+        "rule",
+        "--uavs",
+        "5",
+        "--stations",
+        "5",
+        "--episodes",
+        "1",
+        "--seeds",
+        "1",
+        "--llm-base-url",
+        "http://from-flag.invalid:1/v1",
+        "--llm-timeout",
+        "2.5",
+        "--recall",
+        "3",
+        "--llm-log",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(stdout.contains("1 cells (1 run now"), "{stdout}");
+    assert!(out.join("scenario.toml").is_file());
+    let cell = out.join("cells/rule-u5-s5-seed0");
+    let run: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(cell.join("run.json")).unwrap()).unwrap();
+    let llm = &run["scenario"]["agents"]["llm"];
+    assert_eq!(llm["client"]["base_url"], "http://from-flag.invalid:1/v1");
+    assert_eq!(llm["client"]["timeout_s"], 2.5);
+    assert_eq!(llm["memory"]["k"], 3);
+    assert_eq!(run["scenario"]["channel"]["n_tbs"], 5);
+    assert!(
+        cell.join("llm.jsonl").is_file(),
+        "--llm-log reaches the cell"
+    );
+
+    let refused = user_error(&skylane(&[
+        "eval",
+        "--llm-timeout",
+        "0",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(refused.contains("--llm-timeout"), "{refused}");
+}

@@ -1,6 +1,8 @@
 //! The `skylane` command line: argument types, configuration resolution and one module
 //! per command. `main` only parses and calls [`dispatch`].
 
+#![warn(missing_docs)]
+
 pub mod args;
 pub mod config;
 pub mod eval;
