@@ -273,6 +273,12 @@ impl Scenario {
         if self.episode.steps == 0 {
             bail!("{where_}: episode.steps must be at least 1");
         }
+        self.validate_motion()
+    }
+
+    /// Checks `[motion]`.
+    fn validate_motion(&self) -> anyhow::Result<()> {
+        let where_ = self.path.display();
         let motion = &self.motion;
         let [v_min, v_max] = motion.speed_range_mps;
         if !(v_min >= 0.0 && v_max > v_min) {

@@ -18,7 +18,8 @@ pub struct ScenarioArgs {
     /// uav vType id (`uav` by default).
     #[arg(long)]
     pub demand: Option<PathBuf>,
-    /// Base seed; overrides the scenario's episode.seed. Episode e runs with seed + e.
+    /// Base seed; overrides the scenario's episode.seed. Episode e runs with seed + e (train:
+    /// see --seed-cycle).
     #[arg(long)]
     pub seed: Option<u64>,
     /// Number of terrestrial base stations, laid out from the seed; overrides the
