@@ -190,10 +190,12 @@ impl AgentsSection {
 
 /// Checks every key of `[agents]` that is not a component section as the section of a
 /// registered policy; returns them with their defaults filled in.
-fn policy_sections(file: &Path, text: &str) -> anyhow::Result<BTreeMap<String, toml::Value>> {
-    let raw: toml::Table = toml::from_str(text)
-        .map_err(|err| anyhow::anyhow!("{}", toml_error_line(file, text, &err)))?;
-    let Some(agents) = raw.get("agents").and_then(toml::Value::as_table) else {
+fn policy_sections(
+    file: &Path,
+    text: &str,
+    table: &toml::Table,
+) -> anyhow::Result<BTreeMap<String, toml::Value>> {
+    let Some(agents) = table.get("agents").and_then(toml::Value::as_table) else {
         return Ok(BTreeMap::new());
     };
     let components = AgentsSection::component_keys();
@@ -253,6 +255,20 @@ impl Scenario {
     /// Loads `path` (a `scenario.toml` or a directory holding one), resolves relative
     /// paths and validates every section.
     pub fn load(path: &Path) -> anyhow::Result<Scenario> {
+        let scenario = Scenario::read(path)?;
+        scenario.validate()?;
+        Ok(scenario)
+    }
+
+    /// Reads `path` like [`Scenario::load`] but validates nothing, so that overrides can
+    /// be applied before the one validation.
+    pub fn read(path: &Path) -> anyhow::Result<Scenario> {
+        Scenario::read_with(path, &Fallbacks::default())
+    }
+
+    /// [`Scenario::read`], taking the keys the file leaves out from `fallbacks` where
+    /// they are set (the CLI fills them from the environment).
+    pub fn read_with(path: &Path, fallbacks: &Fallbacks) -> anyhow::Result<Scenario> {
         let file = if path.is_dir() {
             path.join(SCENARIO_FILE)
         } else {
@@ -260,14 +276,18 @@ impl Scenario {
         };
         let text = std::fs::read_to_string(&file)
             .with_context(|| format!("cannot read scenario file '{}'", file.display()))?;
-        let mut scenario: Scenario = toml::from_str(&text)
-            .map_err(|err| anyhow::anyhow!("{}", toml_error_line(&file, &text, &err)))?;
-        scenario.agents.policies = policy_sections(&file, &text)?;
+        let in_file =
+            |err: toml::de::Error| anyhow::anyhow!("{}", toml_error_line(&file, &text, &err));
+        let mut scenario: Scenario = toml::from_str(&text).map_err(in_file)?;
+        // The same file as a plain table: the one way to tell a key the file leaves out
+        // from one set to its default, and to find the policies' own sections.
+        let table: toml::Table = toml::from_str(&text).map_err(in_file)?;
+        scenario.agents.policies = policy_sections(&file, &text, &table)?;
         let base = file.parent().unwrap_or(Path::new(".")).to_path_buf();
         scenario.sumo.config = base.join(&scenario.sumo.config);
         scenario.sumo.demand = scenario.sumo.demand.map(|demand| base.join(demand));
         scenario.path = file;
-        scenario.validate()?;
+        fallbacks.fill(&mut scenario, &table);
         Ok(scenario)
     }
 
@@ -278,6 +298,15 @@ impl Scenario {
 
     /// Checks values that would otherwise fail mid-run.
     pub fn validate(&self) -> anyhow::Result<()> {
+        self.validate_all_but_channel()?;
+        self.channel
+            .validate()
+            .map_err(|err| anyhow::anyhow!("{}: {err}", self.path.display()))
+    }
+
+    /// [`Scenario::validate`] without the `[channel]` section, for callers that override
+    /// the channel first and validate it themselves.
+    pub fn validate_all_but_channel(&self) -> anyhow::Result<()> {
         let where_ = self.path.display();
         let sumo = &self.sumo;
         if !sumo.config.is_file() {
@@ -317,6 +346,12 @@ impl Scenario {
         if self.episode.steps == 0 {
             bail!("{where_}: episode.steps must be at least 1");
         }
+        self.validate_motion()
+    }
+
+    /// Checks `[motion]`.
+    fn validate_motion(&self) -> anyhow::Result<()> {
+        let where_ = self.path.display();
         let motion = &self.motion;
         let [v_min, v_max] = motion.speed_range_mps;
         if !(v_min >= 0.0 && v_max > v_min) {
@@ -341,9 +376,6 @@ impl Scenario {
         {
             bail!("{where_}: motion.lane_altitudes_m must list a non-negative altitude per lane");
         }
-        self.channel
-            .validate()
-            .map_err(|err| anyhow::anyhow!("{where_}: {err}"))?;
         Ok(())
     }
 
@@ -358,12 +390,8 @@ impl Scenario {
         table[(lane_index.max(0) as usize).min(table.len() - 1)]
     }
 
-    /// The demand file the run uses: `--demand`, else the scenario's, else the route
-    /// files named in the SUMO config.
-    pub fn demand_files(&self) -> anyhow::Result<Vec<PathBuf>> {
-        if let Some(demand) = &self.sumo.demand {
-            return Ok(vec![demand.clone()]);
-        }
+    /// Reads the SUMO config, once: the network and route files it names.
+    pub fn sumo_files(&self) -> anyhow::Result<SumoFiles> {
         let config = &self.sumo.config;
         let text = std::fs::read_to_string(config)
             .with_context(|| format!("cannot read SUMO config '{}'", config.display()))?;
@@ -371,64 +399,30 @@ impl Scenario {
             anyhow::anyhow!("SUMO config '{}' is not valid XML: {err}", config.display())
         })?;
         let base = config.parent().unwrap_or(Path::new("."));
-        Ok(doc
-            .descendants()
-            .filter(|node| node.has_tag_name("route-files"))
-            .filter_map(|node| node.attribute("value"))
-            .flat_map(|value| value.split(',').map(|part| base.join(part.trim())))
-            .collect())
-    }
-
-    /// The network file named by the SUMO config.
-    pub fn net_file(&self) -> anyhow::Result<PathBuf> {
-        let config = &self.sumo.config;
-        let doc_text = std::fs::read_to_string(config)
-            .with_context(|| format!("cannot read SUMO config '{}'", config.display()))?;
-        let doc = roxmltree::Document::parse(&doc_text).map_err(|err| {
-            anyhow::anyhow!("SUMO config '{}' is not valid XML: {err}", config.display())
-        })?;
-        let value = doc
+        let net = doc
             .descendants()
             .find(|node| node.has_tag_name("net-file"))
             .and_then(|node| node.attribute("value"))
             .with_context(|| format!("SUMO config '{}' names no net-file", config.display()))?;
-        Ok(config.parent().unwrap_or(Path::new(".")).join(value))
+        let routes = doc
+            .descendants()
+            .filter(|node| node.has_tag_name("route-files"))
+            .filter_map(|node| node.attribute("value"))
+            .flat_map(|value| value.split(',').map(|part| base.join(part.trim())))
+            .collect();
+        Ok(SumoFiles {
+            net: base.join(net),
+            routes,
+        })
     }
 
-    /// The corridor the stations are laid along: the x extent of the network's lanes at
-    /// the middle of their y extent, read from the `.net.xml`, so no SUMO is needed.
-    pub fn corridor(&self) -> anyhow::Result<channel::Corridor> {
-        let net = self.net_file()?;
-        let text = std::fs::read_to_string(&net)
-            .with_context(|| format!("cannot read network '{}'", net.display()))?;
-        let doc = roxmltree::Document::parse(&text).map_err(|err| {
-            anyhow::anyhow!("network '{}' is not valid XML: {err}", net.display())
-        })?;
-        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for shape in doc
-            .descendants()
-            .filter(|node| node.has_tag_name("lane"))
-            .filter_map(|node| node.attribute("shape"))
-        {
-            for point in shape.split_whitespace() {
-                let mut xy = point.split(',').map(|v| v.parse::<f64>());
-                if let (Some(Ok(x)), Some(Ok(y))) = (xy.next(), xy.next()) {
-                    lo = [lo[0].min(x), lo[1].min(y)];
-                    hi = [hi[0].max(x), hi[1].max(y)];
-                }
-            }
+    /// The demand files the run uses: `--demand`, else the scenario's, else the route
+    /// files named in the SUMO config.
+    pub fn demand_files(&self, files: &SumoFiles) -> Vec<PathBuf> {
+        match &self.sumo.demand {
+            Some(demand) => vec![demand.clone()],
+            None => files.routes.clone(),
         }
-        if !(lo[0].is_finite() && hi[0] > lo[0]) {
-            bail!(
-                "network '{}' has no lanes with a usable shape",
-                net.display()
-            );
-        }
-        let y_mid = 0.5 * (lo[1] + hi[1]);
-        Ok(channel::Corridor {
-            start: [lo[0], y_mid],
-            end: [hi[0], y_mid],
-        })
     }
 
     /// SUMO arguments for an episode with this seed.
@@ -458,6 +452,96 @@ impl Scenario {
         }
         args.extend(sumo.extra_args.iter().cloned());
         args
+    }
+}
+
+/// Values for scenario keys that a file leaves out, supplied from outside the file (the
+/// CLI reads them from environment variables); `None` keeps the built-in default.
+#[derive(Clone, Debug, Default)]
+pub struct Fallbacks {
+    /// `agents.llm.client.base_url`.
+    pub llm_base_url: Option<String>,
+    /// `agents.llm.client.api_key`.
+    pub llm_api_key: Option<String>,
+    /// `agents.llm.prompts.dir`.
+    pub prompts_dir: Option<PathBuf>,
+}
+
+impl Fallbacks {
+    /// Sets each key that `table`, the scenario file `scenario` was parsed from, leaves out.
+    fn fill(&self, scenario: &mut Scenario, table: &toml::Table) {
+        let has = |path: &[&str]| {
+            let mut node = table;
+            for (depth, key) in path.iter().enumerate() {
+                match node.get(*key) {
+                    Some(toml::Value::Table(next)) if depth + 1 < path.len() => node = next,
+                    Some(_) => return depth + 1 == path.len(),
+                    None => return false,
+                }
+            }
+            false
+        };
+        let llm = &mut scenario.agents.llm;
+        if let Some(url) = &self.llm_base_url
+            && !has(&["agents", "llm", "client", "base_url"])
+        {
+            llm.client.base_url = url.clone();
+        }
+        if llm.client.api_key.is_none() {
+            llm.client.api_key = self.llm_api_key.clone();
+        }
+        if let Some(dir) = &self.prompts_dir
+            && !has(&["agents", "llm", "prompts", "dir"])
+        {
+            llm.prompts.dir = dir.clone();
+        }
+    }
+}
+
+/// The files a SUMO config names, read by [`Scenario::sumo_files`].
+#[derive(Clone, Debug)]
+pub struct SumoFiles {
+    /// The network (`net-file`).
+    pub net: PathBuf,
+    /// The route files (`route-files`), possibly none.
+    pub routes: Vec<PathBuf>,
+}
+
+impl SumoFiles {
+    /// The corridor the stations are laid along: the x extent of the network's lanes at
+    /// the middle of their y extent, read from the `.net.xml`, so no SUMO is needed.
+    pub fn corridor(&self) -> anyhow::Result<channel::Corridor> {
+        let net = &self.net;
+        let text = std::fs::read_to_string(net)
+            .with_context(|| format!("cannot read network '{}'", net.display()))?;
+        let doc = roxmltree::Document::parse(&text).map_err(|err| {
+            anyhow::anyhow!("network '{}' is not valid XML: {err}", net.display())
+        })?;
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for shape in doc
+            .descendants()
+            .filter(|node| node.has_tag_name("lane"))
+            .filter_map(|node| node.attribute("shape"))
+        {
+            for point in shape.split_whitespace() {
+                let mut xy = point.split(',').map(|v| v.parse::<f64>());
+                if let (Some(Ok(x)), Some(Ok(y))) = (xy.next(), xy.next()) {
+                    lo = [lo[0].min(x), lo[1].min(y)];
+                    hi = [hi[0].max(x), hi[1].max(y)];
+                }
+            }
+        }
+        if !(lo[0].is_finite() && hi[0] > lo[0]) {
+            bail!(
+                "network '{}' has no lanes with a usable shape",
+                net.display()
+            );
+        }
+        let y_mid = 0.5 * (lo[1] + hi[1]);
+        Ok(channel::Corridor {
+            start: [lo[0], y_mid],
+            end: [hi[0], y_mid],
+        })
     }
 }
 
