@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
-"""Numpy reference for the channel crate's all-pairs TBS link budget (issue 3).
+"""Numpy reference for the channel crate's all-pairs TBS link budget (seed paper eqs. 1-9,
+TR 36.777 UMa-AV).
 
 Reads the dump written by `cargo run --release -p channel --example bench_links -- --dump PATH`,
 recomputes gain, P_LoS, path loss, received power, SINR and rate for every UAV x TBS pair with
-plain vectorised numpy (the issue's formulas written literally: azimuth via arctan2 and a wrap per
+plain vectorised numpy (the paper's formulas written literally: azimuth via arctan2 and a wrap per
 sector, array factor as sin(N psi) / (sqrt(N) sin psi)), checks agreement with the Rust engine,
 and times its own evaluation on the same inputs.
 

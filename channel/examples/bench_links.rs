@@ -13,7 +13,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-/// (UAVs, TBS) sizes from issue 3.
+/// (UAVs, TBS) sizes: the seed paper's scale (40 UAVs, 20 TBS) and a 25x stress case.
 const SIZES: [(usize, usize); 2] = [(40, 20), (1000, 200)];
 /// Corridor metres per TBS, so station density matches the scenario (10 TBS over 1.5 km).
 const METRES_PER_TBS: f64 = 150.0;

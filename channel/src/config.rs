@@ -1,11 +1,11 @@
 //! The scenario's `[channel]` section: every radio, association and reward constant, with the
-//! seed paper's / issue 3's values as defaults.
+//! seed paper's values (3GPP TR 36.777 Table B-1 for the LoS probability) as defaults.
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::ChannelError;
 
-/// Scenario's `[channel]` section; `Default` holds the paper / issue values.
+/// Scenario's `[channel]` section; `Default` holds the seed paper's values.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ChannelConfig {

@@ -571,14 +571,6 @@ impl RadioEngine {
         rows
     }
 
-    /// Best-station SINR in dB at a point for a coverage map: the larger of the best TBS SINR
-    /// (all TBS interfering) and the HAPS SNR with b = 1, p = 1, |h|² = 1 (the probe's HAPS row
-    /// without fading). Uses no engine state or RNG.
-    pub fn best_sinr_db(&self, position: Point3<f64>) -> f64 {
-        let (tbs, haps) = self.coverage_at(position);
-        tbs.max(haps)
-    }
-
     /// Best terrestrial SINR and the HAPS SNR (b = 1, p = 1, no fading) at a point, in dB:
     /// the two layers of a coverage map.
     pub fn coverage_at(&self, position: Point3<f64>) -> (f64, f64) {
@@ -901,7 +893,7 @@ mod tests {
     }
 
     #[test]
-    fn probe_rows_and_best_sinr() {
+    fn probe_rows_match_coverage_layers() {
         let mut e = engine_with(&[[0.0, 0.0], [800.0, 0.0]], |c| {
             c.haps_altitude_m = 20_100.0
         });
@@ -921,13 +913,17 @@ mod tests {
         assert!((h.elevation_deg + 90.0).abs() < 1e-9);
         assert!((h.rate_mbps - 78.382_429_667_560_49).abs() < 1e-9);
         assert!((h.sinr_db - 11.500_716_994_917_568).abs() < 1e-9);
+        // The coverage map's two layers are the probe's best TBS row and its HAPS row.
         for p in &pts {
-            let best = rows
-                .iter()
-                .filter(|r| r.uav == p.0)
-                .map(|r| r.sinr_db)
-                .fold(f64::NEG_INFINITY, f64::max);
-            assert!((e.best_sinr_db(p.1) - best).abs() < 1e-9);
+            let of_kind = |kind: StationKind| {
+                rows.iter()
+                    .filter(|r| r.uav == p.0 && r.kind == kind)
+                    .map(|r| r.sinr_db)
+                    .fold(f64::NEG_INFINITY, f64::max)
+            };
+            let (tbs, haps) = e.coverage_at(p.1);
+            assert!((tbs - of_kind(StationKind::Tbs)).abs() < 1e-9);
+            assert!((haps - of_kind(StationKind::Haps)).abs() < 1e-9);
         }
         let json = serde_json::to_string(&rows[0]).unwrap();
         assert!(

@@ -8,7 +8,7 @@
 //! Every constant is a field of [`ChannelConfig`] (the scenario's `[channel]` section).
 //!
 //! # Link model
-//! * **TBS links** follow issue 3 literally: ζ = atan2(z − h, d2) positive upward, ζ_d = −down-tilt,
+//! * **TBS links** follow eqs. 1-9 literally: ζ = atan2(z − h, d2) positive upward, ζ_d = −down-tilt,
 //!   φ = wrap(β − α_s) for sectors at α + offset_s, station gain = best sector's element gain plus
 //!   the array gain 10·log10(max(F², 10⁻³)). F is computed as U_{N−1}(cos ψ)/√N (Chebyshev form of
 //!   sin(Nψ)/(√N sin ψ)), which is exactly √N at ψ = 0 without a special case. A UAV straight

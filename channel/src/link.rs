@@ -751,7 +751,7 @@ mod tests {
 
     #[test]
     fn kernel_matches_libm_formulas() {
-        // Independent scalar evaluation of eqs. 1-9 with libm and the literal angle recipe.
+        // Independent scalar evaluation of eqs. 1-9 with libm and the paper's literal angle recipe.
         let (mut lb, q) = random_case(25, 7, 11);
         lb.evaluate(&q);
         let cfg = ChannelConfig::default();

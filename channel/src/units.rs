@@ -42,7 +42,7 @@ pub(crate) fn log10(x: f64) -> f64 {
     LOG10_E * fastmath::ln(x)
 }
 
-/// Shannon rate W·log2(1 + SINR) in Mbps for a bandwidth in MHz (issue 3 "Rate", eq. 11 with b = 1).
+/// Shannon rate W·log2(1 + SINR) in Mbps for a bandwidth in MHz (the seed paper's rate, eq. 11 with b = 1).
 #[inline(always)]
 pub(crate) fn shannon_mbps(bandwidth_mhz: f64, sinr_lin: f64) -> f64 {
     bandwidth_mhz * fastmath::log2(1.0 + sinr_lin)
