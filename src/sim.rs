@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use agents::{
     HapsCommand, HapsObservation, JointAction, Observation, Policy, RadioObservation, StepFeedback,
-    TransportAction, UavObservation,
+    TransportAction, UavObservation, percentile,
 };
 use anyhow::{Context, bail};
 use bridge::{LaneChangeMode, SimError, SpeedMode, StepEvents, TrafficSim, VehicleState};
@@ -631,15 +631,6 @@ impl<'a> EpisodeRunner<'a> {
         };
         Ok(invalid)
     }
-}
-
-/// Nearest-rank percentile of sorted values.
-pub fn percentile(sorted: &[f64], q: f64) -> Option<f64> {
-    if sorted.is_empty() {
-        return None;
-    }
-    let rank = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
-    Some(sorted[rank - 1])
 }
 
 fn store_radio(tracked: &mut [Tracked], step: RadioStep) {

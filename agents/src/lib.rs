@@ -18,6 +18,7 @@ mod llm_ddqn;
 mod meta;
 mod observation;
 pub mod rl;
+mod stats;
 
 pub use action::{JointAction, TransportAction};
 pub use builtin::{BUILTIN_POLICIES, RandomPolicy, RuleConfig, RulePolicy, SumoPolicy, builtin};
@@ -26,6 +27,7 @@ pub use llm_agents::{DecisionRecord, LlmAgentsConfig, LlmMeta, LlmUavPolicy, Raw
 pub use llm_ddqn::LlmDdqnPolicy;
 pub use meta::{Hierarchical, MetaController, RuleMeta, RuleMetaConfig};
 pub use observation::{HapsObservation, Observation, RadioObservation, UavObservation};
+pub use stats::percentile;
 
 /// What a policy learns from after each step, one entry per UAV in observation order.
 #[derive(Clone, Debug, Default)]

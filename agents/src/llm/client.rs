@@ -22,6 +22,7 @@ use super::parse::{
     MetaEligibility, ParseError, meta_response_format, parse_meta_reply, parse_uav_reply,
 };
 use super::prompt::Prompt;
+use crate::stats::percentile;
 
 /// Room for the response envelope (ids, usage, llama.cpp timings, JSON escaping) on top of
 /// the reply itself; a body beyond `max_reply_bytes` plus this is cut off unread.
@@ -233,22 +234,13 @@ impl BatchSummary {
             } else {
                 0.0
             },
-            p50: percentile(&lat, 0.50),
-            p95: percentile(&lat, 0.95),
+            p50: percentile(&lat, 0.50).unwrap_or_default(),
+            p95: percentile(&lat, 0.95).unwrap_or_default(),
             mean_prompt_tokens: mean(|r| r.prompt_tokens),
             mean_completion_tokens: mean(|r| r.completion_tokens),
             mean_cached_tokens: mean(|r| r.cached_tokens),
         }
     }
-}
-
-/// Nearest-rank percentile of sorted values.
-fn percentile(sorted: &[Duration], q: f64) -> Duration {
-    if sorted.is_empty() {
-        return Duration::ZERO;
-    }
-    let rank = (q * sorted.len() as f64).ceil() as usize;
-    sorted[rank.clamp(1, sorted.len()) - 1]
 }
 
 /// A cheap-to-clone handle on the HTTP connection pool and the configuration.
@@ -571,13 +563,5 @@ mod tests {
         for body in [&b"<html>"[..], br#"{"choices":[]}"#, br#"{"error":"x"}"#] {
             assert_eq!(parse_envelope(body).unwrap_err().kind(), "garbled");
         }
-    }
-
-    #[test]
-    fn percentile_is_nearest_rank() {
-        let v: Vec<Duration> = (1..=20).map(Duration::from_millis).collect();
-        assert_eq!(percentile(&v, 0.5), Duration::from_millis(10));
-        assert_eq!(percentile(&v, 0.95), Duration::from_millis(19));
-        assert_eq!(percentile(&[], 0.5), Duration::ZERO);
     }
 }
