@@ -146,7 +146,8 @@ fn ddqn_round_trip_continues_identically() {
     assert_eq!((info.policy.as_str(), info.episodes_done), ("ddqn", 30));
     assert_eq!(info.action_count, JointAction::COUNT);
 
-    let mut b = DdqnPolicy::from_checkpoint(dir.path()).unwrap();
+    let mut b = DdqnPolicy::new(small_ddqn()).unwrap();
+    b.load_checkpoint(dir.path()).unwrap();
     assert_eq!(b.config(), a.config());
     assert_eq!(b.q_values(&probe()).unwrap(), a.q_values(&probe()).unwrap());
     assert_eq!(progress(b.stats()), progress(a.stats()));
@@ -225,7 +226,8 @@ fn resaving_keeps_one_state_file_and_survives_a_killed_save() {
     )
     .unwrap();
     let q = p.q_values(&probe()).unwrap();
-    let restored = DdqnPolicy::from_checkpoint(dir.path()).unwrap();
+    let mut restored = DdqnPolicy::new(small_ddqn()).unwrap();
+    restored.load_checkpoint(dir.path()).unwrap();
     assert_eq!(restored.q_values(&probe()).unwrap(), q);
     assert_eq!(restored.episodes_done(), 10);
     // The next save clears the debris and moves past the orphan's number.
@@ -289,7 +291,7 @@ fn checkpoints_of_another_shape_are_refused_clearly() {
     let mut envelope = EnvelopePolicy::new(small_envelope()).unwrap();
     assert_eq!(mismatch_of(envelope.load_checkpoint(dir.path())), "policy");
     assert!(matches!(
-        EnvelopePolicy::from_checkpoint(dir.path()),
+        envelope.load_checkpoint(dir.path()),
         Err(RlError::Mismatch { what: "policy", .. })
     ));
 }

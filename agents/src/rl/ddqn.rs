@@ -47,14 +47,6 @@ impl DdqnPolicy {
         self
     }
 
-    /// A policy built from the config stored in a checkpoint, with its state loaded.
-    pub fn from_checkpoint(dir: &Path) -> Result<DdqnPolicy, RlError> {
-        let config = super::checkpoint_config(dir, Self::NAME)?;
-        let mut policy = DdqnPolicy::new(config)?;
-        policy.load_checkpoint(dir)?;
-        Ok(policy)
-    }
-
     /// The hyper-parameters this policy runs with.
     pub fn config(&self) -> &DdqnConfig {
         &self.config

@@ -48,14 +48,6 @@ impl EnvelopePolicy {
         })
     }
 
-    /// A policy built from the config stored in a checkpoint, with its state loaded.
-    pub fn from_checkpoint(dir: &Path) -> Result<EnvelopePolicy, RlError> {
-        let config = super::checkpoint_config(dir, Self::NAME)?;
-        let mut policy = EnvelopePolicy::new(config)?;
-        policy.load_checkpoint(dir)?;
-        Ok(policy)
-    }
-
     /// The hyper-parameters this policy runs with.
     pub fn config(&self) -> &EnvelopeConfig {
         &self.config

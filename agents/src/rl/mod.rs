@@ -117,23 +117,3 @@ pub fn checkpoint_info(dir: &Path) -> Result<CheckpointInfo, RlError> {
 pub fn single_thread_env() -> (&'static str, &'static str) {
     ("RAYON_NUM_THREADS", "1")
 }
-
-/// The config stored in `dir`'s manifest, checked to belong to `policy`.
-fn checkpoint_config<C: serde::de::DeserializeOwned>(
-    dir: &Path,
-    policy: &str,
-) -> Result<C, RlError> {
-    let m = checkpoint::read_manifest(dir)?;
-    if m.policy != policy {
-        return Err(RlError::Mismatch {
-            path: dir.to_path_buf(),
-            what: "policy",
-            expected: policy.to_string(),
-            found: m.policy,
-        });
-    }
-    serde_json::from_value(m.config).map_err(|e| RlError::Corrupt {
-        path: dir.to_path_buf(),
-        reason: format!("stored config does not parse: {e}"),
-    })
-}
