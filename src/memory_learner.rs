@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use agents::rl::{RlError, TrainStats, Trainable};
-use agents::{DecisionRecord, HapsCommand, JointAction, Observation, Policy, StepFeedback};
+use agents::{DecisionLog, HapsCommand, JointAction, Observation, Policy, StepFeedback};
 use serde::{Deserialize, Serialize};
 
 const PROGRESS: &str = "memory-progress.json";
@@ -74,16 +74,21 @@ impl Policy for MemoryLearner {
         self.inner.meta_decide(observation)
     }
 
-    fn feedback(&mut self, observation: &Observation, feedback: &StepFeedback) {
+    fn feedback(
+        &mut self,
+        observation: &Observation,
+        feedback: &StepFeedback,
+    ) -> anyhow::Result<()> {
         self.progress.experiences += observation.uavs.len() as u64;
-        self.inner.feedback(observation, feedback);
+        self.inner.feedback(observation, feedback)?;
         if feedback.done && self.training {
             self.progress.episodes += 1;
         }
+        Ok(())
     }
 
-    fn take_decisions(&mut self) -> Vec<DecisionRecord> {
-        self.inner.take_decisions()
+    fn decision_log(&mut self) -> Option<&mut dyn DecisionLog> {
+        self.inner.decision_log()
     }
 }
 

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use agents::{
     HapsCommand, HapsObservation, JointAction, Observation, Policy, RadioObservation, StepFeedback,
-    TransportAction, UavObservation, percentile,
+    TransportAction, UavKey, UavObservation, UavOutcome, percentile,
 };
 use anyhow::{Context, bail};
 use bridge::{LaneChangeMode, SimError, SpeedMode, StepEvents, TrafficSim, VehicleState};
@@ -18,7 +18,7 @@ use crate::trace::{EpisodeRow, HapsRow, StepRow, Traces};
 
 /// Per-UAV bookkeeping for one episode.
 struct Tracked {
-    key: u32,
+    key: UavKey,
     id: String,
     level: usize,
     lane_changes: u32,
@@ -26,6 +26,8 @@ struct Tracked {
     in_network: bool,
     last: Option<VehicleState>,
     radio: Option<UavRadio>,
+    /// Altitude in the previous decision step's observation, if the UAV was in it.
+    observed_z: Option<f64>,
 }
 
 /// The UAVs of one episode and the collisions seen so far.
@@ -185,8 +187,13 @@ impl<'a> EpisodeRunner<'a> {
             } else {
                 HapsCommand::Idle
             };
+            remember_altitudes(&mut swarm.tracked, &alive, &observation);
             let actions = policy.decide(&observation)?;
-            for record in policy.take_decisions() {
+            let records = policy
+                .decision_log()
+                .map(|log| log.take_decisions())
+                .unwrap_or_default();
+            for record in records {
                 self.traces.decision(episode, step, &record)?;
                 llm_latencies.push(record.latency_ms);
                 row.llm_decisions += 1;
@@ -219,7 +226,7 @@ impl<'a> EpisodeRunner<'a> {
                 .map(|&slot| swarm.tracked[slot].last.clone())
                 .collect();
             self.attach_states(&mut swarm.tracked, &swarm.slot_of, &states);
-            let telecom: Vec<(u32, channel::TelecomAction)> = alive
+            let telecom: Vec<(UavKey, channel::TelecomAction)> = alive
                 .iter()
                 .zip(&actions)
                 .map(|(&slot, action)| (swarm.tracked[slot].key, action.telecom))
@@ -301,9 +308,12 @@ impl<'a> EpisodeRunner<'a> {
                     r_tran,
                     r_tele,
                 })?;
-                feedback.transport_rewards.push(r_tran);
-                feedback.telecom_rewards.push(r_tele);
-                feedback.collided.push(collided);
+                feedback.uavs.push(UavOutcome {
+                    key: uav.key,
+                    transport_reward: r_tran,
+                    telecom_reward: r_tele,
+                    collided,
+                });
             }
             let count = alive.len() as f64;
             row.transport_reward += tran_sum / count;
@@ -346,7 +356,7 @@ impl<'a> EpisodeRunner<'a> {
             };
             feedback.meta_reward = r_meta;
             feedback.done = end_reason.is_some() || step + 1 == scenario.episode.steps;
-            policy.feedback(&observation, &feedback);
+            policy.feedback(&observation, &feedback)?;
             if let Some(reason) = end_reason {
                 row.end_reason = reason;
                 break;
@@ -418,7 +428,7 @@ impl<'a> EpisodeRunner<'a> {
                 self.sim.set_speed(id, levels[level])?;
             }
             tracked.push(Tracked {
-                key: slot as u32,
+                key: UavKey(slot as u32),
                 id: id.clone(),
                 level,
                 lane_changes: 0,
@@ -426,6 +436,7 @@ impl<'a> EpisodeRunner<'a> {
                 in_network: true,
                 last: None,
                 radio: None,
+                observed_z: None,
             });
             slot_of.insert(id.clone(), slot);
         }
@@ -495,10 +506,10 @@ impl<'a> EpisodeRunner<'a> {
     fn associate(
         &mut self,
         tracked: &[Tracked],
-        telecom: &[(u32, channel::TelecomAction)],
+        telecom: &[(UavKey, channel::TelecomAction)],
         command: &HapsCommand,
     ) -> RadioStep {
-        let actions: HashMap<u32, channel::TelecomAction> = telecom.iter().copied().collect();
+        let actions: HashMap<UavKey, channel::TelecomAction> = telecom.iter().copied().collect();
         let inputs: Vec<UavRadioInput> = tracked
             .iter()
             .filter_map(|uav| {
@@ -553,13 +564,16 @@ impl<'a> EpisodeRunner<'a> {
                     offloaded: r.offloaded,
                     xi: r.xi,
                 });
+            let z = scenario.altitude(state.lane_index);
+            let dt = scenario.sumo.decision_interval_s.max(1e-9);
             uavs.push(UavObservation {
                 key: uav.key,
                 id: uav.id.clone(),
                 x: state.x,
                 y: state.y,
-                z: scenario.altitude(state.lane_index),
+                z,
                 speed: state.speed,
+                vertical_speed_mps: uav.observed_z.map_or(0.0, |prev| (z - prev) / dt),
                 heading_deg: state.angle_deg,
                 lane_index: state.lane_index,
                 lane_count: scenario.motion.lane_altitudes_m.len() as i32,
@@ -633,8 +647,18 @@ impl<'a> EpisodeRunner<'a> {
     }
 }
 
+/// Keeps each UAV's altitude in `observation` for the next step's vertical speed.
+fn remember_altitudes(tracked: &mut [Tracked], alive: &[usize], observation: &Observation) {
+    for uav in tracked.iter_mut() {
+        uav.observed_z = None;
+    }
+    for (&slot, seen) in alive.iter().zip(&observation.uavs) {
+        tracked[slot].observed_z = Some(seen.z);
+    }
+}
+
 fn store_radio(tracked: &mut [Tracked], step: RadioStep) {
-    let by_key: HashMap<u32, UavRadio> = step.uavs.into_iter().map(|r| (r.key, r)).collect();
+    let by_key: HashMap<UavKey, UavRadio> = step.uavs.into_iter().map(|r| (r.key, r)).collect();
     for uav in tracked.iter_mut() {
         uav.radio = by_key.get(&uav.key).cloned();
     }

@@ -16,11 +16,10 @@
 
 use std::time::{Duration, Instant};
 
+use agents::encoder::{Grid, GridEncoder, UavView};
 use agents::llm::memory::{Experience, ExperienceMemory, MemoryConfig};
 use agents::llm::parse::UavReplyFormat;
-use agents::llm::prompt::{
-    ExampleStyle, ObservationConfig, PromptConfig, UavPromptBuilder, UavView,
-};
+use agents::llm::prompt::{ExampleStyle, ObservationConfig, PromptConfig, UavPromptBuilder};
 use agents::llm::{
     BatchSummary, Decided, LlmClient, LlmConfig, Prompt, TelecomAction, TransportAction,
     UavDecision,
@@ -50,7 +49,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
 }
 
-fn random_observation(rng: &mut ChaCha8Rng, neighbours: usize) -> UavView {
+/// A random UAV view, discretised as `builder`'s prompts show it.
+fn random_observation(rng: &mut ChaCha8Rng, builder: &UavPromptBuilder) -> Grid {
+    let params = builder.observation_config().encoder_params();
+    let neighbours = params.neighbours;
     let mut rows = vec![[
         0.0,
         rng.random_range(0.0..16.0),
@@ -65,20 +67,19 @@ fn random_observation(rng: &mut ChaCha8Rng, neighbours: usize) -> UavView {
             rng.random_range(-2.0..2.0),
         ]);
     }
-    UavView {
+    GridEncoder::new(params).grid(&UavView {
         rows,
         gbs_cnt: rng.random_range(0..4),
         haps_cnt: rng.random_range(0..2),
-    }
+    })
 }
 
 fn bench_memory(builder: &UavPromptBuilder, rng: &mut ChaCha8Rng) -> ExperienceMemory<UavDecision> {
-    let neighbours = builder.observation_config().neighbours;
     let mut mem = ExperienceMemory::in_memory(MemoryConfig::default());
     for i in 0..BENCH_MEMORY {
-        let obs = random_observation(rng, neighbours);
+        let obs = random_observation(rng, builder);
         mem.push(Experience {
-            state: builder.state_vector(&obs),
+            state: obs.to_vector(),
             action: UavDecision {
                 transport: TransportAction::ALL[i % 5],
                 telecom: TelecomAction::ALL[i % 3],
@@ -98,12 +99,16 @@ fn step_prompts(
     seed: u64,
 ) -> Vec<Prompt> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let neighbours = builder.observation_config().neighbours;
     (0..n)
         .map(|_| {
-            let obs = random_observation(&mut rng, neighbours);
+            let obs = random_observation(&mut rng, builder);
             builder
-                .build_with_memory(&obs, mem, Some(agents::llm::Verdict::Good))
+                .build_with_memory(
+                    &obs,
+                    &obs.to_vector(),
+                    mem,
+                    Some(agents::llm::Verdict::Good),
+                )
                 .expect("shipped templates render")
         })
         .collect()

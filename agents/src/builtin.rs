@@ -186,12 +186,13 @@ mod tests {
 
     fn uav(key: u32, x: f64, lane: i32, speed: f64) -> UavObservation {
         UavObservation {
-            key,
+            key: crate::UavKey(key),
             id: format!("uav{key}"),
             x,
             y: 0.0,
             z: 0.0,
             speed,
+            vertical_speed_mps: 0.0,
             heading_deg: 90.0,
             lane_index: lane,
             lane_count: 5,

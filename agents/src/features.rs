@@ -1,7 +1,8 @@
 //! The normalised state vector of one UAV: the seed paper's state rows
 //! (x, y, z, v, ψ, n_R, n_H) for the ego UAV and its M1 nearest neighbours, plus the ego's
-//! radio and target speed. RL networks take it as input and the LLM experience memory
-//! measures similarity on it, so both see the same state.
+//! radio and target speed. It is the `rl` state encoder (see [`crate::encoder`]), the RL
+//! networks' default input; the LLM memories use their own encoders (`llm-grid`,
+//! `haps-summary`) unless a scenario names this one.
 
 use crate::Observation;
 
@@ -75,12 +76,13 @@ mod tests {
 
     fn uav(key: u32, x: f64, lane: i32) -> UavObservation {
         UavObservation {
-            key,
+            key: crate::UavKey(key),
             id: format!("uav{key}"),
             x,
             y: 0.0,
             z: 50.0 + 25.0 * f64::from(lane),
             speed: 10.0,
+            vertical_speed_mps: 0.0,
             heading_deg: 90.0,
             lane_index: lane,
             lane_count: 5,

@@ -11,6 +11,7 @@
 
 mod action;
 mod builtin;
+pub mod encoder;
 pub mod features;
 pub mod llm;
 mod llm_agents;
@@ -22,26 +23,51 @@ mod stats;
 
 pub use action::{JointAction, TransportAction};
 pub use builtin::{BUILTIN_POLICIES, RandomPolicy, RuleConfig, RulePolicy, SumoPolicy, builtin};
-pub use channel::{HapsCommand, TelecomAction};
-pub use llm_agents::{DecisionRecord, LlmAgentsConfig, LlmMeta, LlmUavPolicy, RawExchange};
+pub use channel::{HapsCommand, TelecomAction, UavKey};
+pub use encoder::{EncoderError, StateEncoder, build_encoder};
+pub use llm_agents::{
+    DecisionLevel, DecisionRecord, LlmAgentsConfig, LlmMeta, LlmUavPolicy, RawExchange,
+};
 pub use llm_ddqn::LlmDdqnPolicy;
 pub use meta::{Hierarchical, MetaController, RuleMeta, RuleMetaConfig};
 pub use observation::{HapsObservation, Observation, RadioObservation, UavObservation};
 pub use stats::percentile;
 
-/// What a policy learns from after each step, one entry per UAV in observation order.
+/// What one UAV got out of the step just taken.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UavOutcome {
+    /// The UAV, as in the observation the step was decided on.
+    pub key: UavKey,
+    /// Transport reward (seed paper eq. 14).
+    pub transport_reward: f64,
+    /// Telecom reward (seed paper eq. 15).
+    pub telecom_reward: f64,
+    /// Whether the UAV collided during the step.
+    pub collided: bool,
+}
+
+/// What a policy learns from after each step.
 #[derive(Clone, Debug, Default)]
 pub struct StepFeedback {
-    /// Transport reward of each UAV (seed paper eq. 14).
-    pub transport_rewards: Vec<f64>,
-    /// Telecom reward of each UAV (seed paper eq. 15).
-    pub telecom_rewards: Vec<f64>,
-    /// Whether each UAV collided during the step.
-    pub collided: Vec<bool>,
+    /// One outcome per UAV of the observation, in observation order.
+    pub uavs: Vec<UavOutcome>,
     /// HAPS meta reward of the step (seed paper eq. 13).
     pub meta_reward: f64,
     /// Whether the episode ended with this step.
     pub done: bool,
+}
+
+impl StepFeedback {
+    /// The outcome of UAV `key`, if it was part of the step.
+    pub fn outcome(&self, key: UavKey) -> Option<&UavOutcome> {
+        self.uavs.iter().find(|o| o.key == key)
+    }
+}
+
+/// A source of LLM decision records for the traces.
+pub trait DecisionLog {
+    /// Decisions made since the last call, oldest first.
+    fn take_decisions(&mut self) -> Vec<DecisionRecord>;
 }
 
 /// A controller of the UAV swarm.
@@ -66,11 +92,18 @@ pub trait Policy {
         Ok(HapsCommand::Idle)
     }
 
-    /// Rewards and outcomes of the step just taken.
-    fn feedback(&mut self, _observation: &Observation, _feedback: &StepFeedback) {}
+    /// Rewards and outcomes of the step just taken; an error (e.g. an experience memory
+    /// that cannot be written) stops the run.
+    fn feedback(
+        &mut self,
+        _observation: &Observation,
+        _feedback: &StepFeedback,
+    ) -> anyhow::Result<()> {
+        Ok(())
+    }
 
-    /// LLM decisions made since the last call, for the traces (empty for other policies).
-    fn take_decisions(&mut self) -> Vec<DecisionRecord> {
-        Vec::new()
+    /// Where the policy's decision records come from, for policies that keep them.
+    fn decision_log(&mut self) -> Option<&mut dyn DecisionLog> {
+        None
     }
 }

@@ -8,14 +8,17 @@ use std::path::PathBuf;
 use anyhow::Context;
 use serde::{Deserialize, Serialize};
 
+use crate::encoder::{GridEncoder, HapsSummaryEncoder, StateEncoder, build_encoder};
 use crate::llm::memory::{Experience, ExperienceMemory, MemoryConfig, Verdict};
 use crate::llm::prompt::{
     Link, MetaPromptBuilder, MetaUavRow, MetaView, ObservationConfig, PromptConfig,
-    UavPromptBuilder, UavView,
+    UavPromptBuilder,
 };
 use crate::llm::{Decided, LlmClient, LlmConfig, MetaAction, UavDecision};
 use crate::meta::MetaController;
-use crate::{HapsCommand, JointAction, Observation, Policy, StepFeedback, TelecomAction};
+use crate::{
+    DecisionLog, HapsCommand, JointAction, Observation, Policy, StepFeedback, TelecomAction, UavKey,
+};
 use channel::StationKind;
 
 /// Scenario section `[agents.llm]`: server, prompts, observation encoding and memory.
@@ -34,6 +37,11 @@ pub struct LlmAgentsConfig {
     pub uav_memory: Option<PathBuf>,
     /// Meta-controller experience memory (JSON Lines); in RAM only when unset.
     pub meta_memory: Option<PathBuf>,
+    /// State encoder of the UAV memory (see [`crate::encoder`]), with `observation`'s
+    /// bounds, levels and neighbours.
+    pub uav_memory_encoder: String,
+    /// State encoder of the meta-controller memory.
+    pub meta_memory_encoder: String,
     /// Task priority shown for every UAV in the meta table (skylane has no task model).
     pub priority: u8,
 }
@@ -47,17 +55,32 @@ impl Default for LlmAgentsConfig {
             memory: MemoryConfig::default(),
             uav_memory: None,
             meta_memory: None,
+            uav_memory_encoder: GridEncoder::NAME.to_string(),
+            meta_memory_encoder: HapsSummaryEncoder::NAME.to_string(),
             // The middle of the paper's 1 (mission-critical) to 5 (delay-tolerant) scale.
             priority: 3,
         }
     }
 }
 
+/// Which level of the hierarchy made a decision.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DecisionLevel {
+    /// A UAV agent (written `uav`).
+    Uav,
+    /// The HAPS meta-controller (written `meta`).
+    Meta,
+}
+
 /// One LLM decision, for the traces.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct DecisionRecord {
-    /// `uav` or `meta`.
-    pub level: &'static str,
+    /// Who decided.
+    pub level: DecisionLevel,
+    /// The deciding UAV's key (none for the meta-controller); not part of the traces.
+    #[serde(skip)]
+    pub key: Option<UavKey>,
     /// The UAV's SUMO id (empty for the meta-controller).
     pub uav: String,
     /// The action taken (the fallback when the reply was unusable).
@@ -94,16 +117,26 @@ pub struct RawExchange {
     pub reply: Option<String>,
 }
 
+/// Who made a decision: the meta-controller or one UAV.
+enum Decider<'a> {
+    Meta,
+    Uav { key: UavKey, id: &'a str },
+}
+
 fn record<T>(
-    level: &'static str,
-    uav: String,
+    decider: Decider<'_>,
     action: String,
     decided: &Decided<T>,
     raw: Option<RawExchange>,
 ) -> DecisionRecord {
     let reply = decided.reply.as_ref();
+    let (level, key, uav) = match decider {
+        Decider::Meta => (DecisionLevel::Meta, None, String::new()),
+        Decider::Uav { key, id } => (DecisionLevel::Uav, Some(key), id.to_string()),
+    };
     DecisionRecord {
         level,
+        key,
         uav,
         action,
         fell_back: decided.fell_back(),
@@ -174,15 +207,46 @@ where
     Ok(memory)
 }
 
+/// Stores `experience`; a failed write names the memory file.
+fn store<A>(
+    memory: &mut ExperienceMemory<A>,
+    experience: Experience<A>,
+    what: &str,
+) -> anyhow::Result<Verdict>
+where
+    A: Serialize + serde::de::DeserializeOwned + Clone,
+{
+    let place = memory.path().map_or_else(
+        || "the in-RAM memory".to_string(),
+        |p| format!("'{}'", p.display()),
+    );
+    memory
+        .push(experience)
+        .with_context(|| format!("cannot store a {what} experience in {place}"))
+}
+
+/// The memory encoder called `name`, checked to be one the registry knows.
+fn memory_encoder(
+    name: &str,
+    observation: &ObservationConfig,
+    field: &str,
+) -> anyhow::Result<Box<dyn StateEncoder>> {
+    build_encoder(name, &observation.encoder_params())
+        .with_context(|| format!("agents.llm.{field}"))
+}
+
 /// One LLM agent per UAV (seed paper §UAV Motion and Telecommunication Action Phase).
 pub struct LlmUavPolicy {
     connection: Connection,
     prompts: UavPromptBuilder,
+    /// The matrix the prompt shows.
+    grid: GridEncoder,
+    /// The state the memory stores and recalls by.
+    encoder: Box<dyn StateEncoder>,
     memory: ExperienceMemory<UavDecision>,
     /// What each UAV decided last step, completed into an experience by `feedback`.
-    pending: HashMap<u32, (Vec<f32>, UavDecision)>,
-    last_verdict: HashMap<u32, Verdict>,
-    last_z: HashMap<u32, f64>,
+    pending: HashMap<UavKey, (Vec<f32>, UavDecision)>,
+    last_verdict: HashMap<UavKey, Verdict>,
     records: Vec<DecisionRecord>,
     /// Weights of (transport, telecom) reward in an experience's reward: (1, 1) when the
     /// LLM chooses both actions, (1, 0) when a hybrid takes the telecom action from elsewhere.
@@ -190,9 +254,6 @@ pub struct LlmUavPolicy {
 }
 
 impl LlmUavPolicy {
-    /// Name in policy names.
-    pub const NAME: &'static str = "llm";
-
     /// Connects to the configured server, loads templates and the memory.
     pub fn new(config: &LlmAgentsConfig, keep_raw: bool) -> anyhow::Result<Self> {
         let connection = Connection::new(&config.client, keep_raw)?;
@@ -205,10 +266,15 @@ impl LlmUavPolicy {
         Ok(Self {
             connection,
             prompts,
+            grid: GridEncoder::new(config.observation.encoder_params()),
+            encoder: memory_encoder(
+                &config.uav_memory_encoder,
+                &config.observation,
+                "uav_memory_encoder",
+            )?,
             memory: open_memory(&config.uav_memory, &config.memory)?,
             pending: HashMap::new(),
             last_verdict: HashMap::new(),
-            last_z: HashMap::new(),
             records: Vec::new(),
             memory_weights: [1.0, 1.0],
         })
@@ -225,70 +291,47 @@ impl LlmUavPolicy {
     /// in the pending experiences and the step's decision records, so the memory recalls what
     /// was done, not what was asked. Call it right after `decide` on the same observation.
     pub fn executed_telecom(&mut self, observation: &Observation, telecom: &[TelecomAction]) {
-        // `decide` just pushed one record per UAV, in observation order.
-        let first = self.records.len().saturating_sub(observation.uavs.len());
-        let records = &mut self.records[first..];
-        for ((uav, &action), record) in observation.uavs.iter().zip(telecom).zip(records) {
-            if let Some((_, decision)) = self.pending.get_mut(&uav.key) {
-                decision.telecom = action;
+        for (uav, &action) in observation.uavs.iter().zip(telecom) {
+            let Some((_, decision)) = self.pending.get_mut(&uav.key) else {
+                continue;
+            };
+            decision.telecom = action;
+            // The latest record of this UAV is the one `decide` just wrote.
+            if let Some(record) = self
+                .records
+                .iter_mut()
+                .rev()
+                .find(|r| r.key == Some(uav.key))
+            {
                 record.action = decision.to_string();
             }
-        }
-    }
-
-    /// The ego UAV and its nearest neighbours as the paper's (x, y, vx, vy) rows: x the
-    /// longitudinal offset, y the vertical offset (lanes are altitudes), vx the speed, vy
-    /// the vertical speed over the last step; the ego's y is its height above lane 0.
-    fn view(&self, observation: &Observation, ego: usize, neighbours: usize) -> UavView {
-        let me = &observation.uavs[ego];
-        let lowest = observation
-            .uavs
-            .iter()
-            .map(|u| u.z)
-            .fold(f64::INFINITY, f64::min);
-        let lowest = if lowest.is_finite() {
-            lowest.min(me.z)
-        } else {
-            me.z
-        };
-        let dt = observation.decision_interval_s.max(1e-9);
-        let vy = |key: u32, z: f64| self.last_z.get(&key).map_or(0.0, |prev| (z - prev) / dt);
-        let mut rows = vec![[0.0, me.z - lowest, me.speed, vy(me.key, me.z)]];
-        for other in observation.nearest(ego, neighbours) {
-            let u = &observation.uavs[other];
-            rows.push([u.x - me.x, u.z - me.z, u.speed, vy(u.key, u.z)]);
-        }
-        UavView {
-            rows,
-            gbs_cnt: me.radio.n_r,
-            haps_cnt: me.radio.n_h,
         }
     }
 }
 
 impl Policy for LlmUavPolicy {
     fn name(&self) -> &str {
-        Self::NAME
+        // Only ever a part of a named policy (`llm-llm`, `llm-ddqn`, ...), never one itself.
+        "llm-uav-agents"
     }
 
     fn begin_episode(&mut self, _episode: u64, _seed: u64) {
         self.pending.clear();
         self.last_verdict.clear();
-        self.last_z.clear();
     }
 
     fn decide(&mut self, observation: &Observation) -> anyhow::Result<Vec<JointAction>> {
-        let neighbours = self.prompts.observation_config().neighbours;
         let mut prompts = Vec::with_capacity(observation.uavs.len());
         let mut states = Vec::with_capacity(observation.uavs.len());
         for (ego, uav) in observation.uavs.iter().enumerate() {
-            let view = self.view(observation, ego, neighbours);
+            let grid = self.grid.grid(&self.grid.view(observation, ego));
+            let state = self.encoder.encode(observation, ego);
             let verdict = self.last_verdict.get(&uav.key).copied();
             prompts.push(
                 self.prompts
-                    .build_with_memory(&view, &self.memory, verdict)?,
+                    .build_with_memory(&grid, &state, &self.memory, verdict)?,
             );
-            states.push(self.prompts.state_vector(&view));
+            states.push(state);
         }
         let raw: Vec<Option<RawExchange>> = prompts
             .iter()
@@ -313,8 +356,10 @@ impl Policy for LlmUavPolicy {
                 raw.reply = decided.reply.as_ref().map(|r| r.content.clone());
             }
             self.records.push(record(
-                "uav",
-                uav.id.clone(),
+                Decider::Uav {
+                    key: uav.key,
+                    id: &uav.id,
+                },
                 decision.to_string(),
                 decided,
                 raw,
@@ -325,33 +370,41 @@ impl Policy for LlmUavPolicy {
                 telecom: decision.telecom,
             });
         }
-        self.last_z = observation.uavs.iter().map(|u| (u.key, u.z)).collect();
         Ok(actions)
     }
 
-    fn feedback(&mut self, observation: &Observation, feedback: &StepFeedback) {
-        for (n, uav) in observation.uavs.iter().enumerate() {
+    fn feedback(
+        &mut self,
+        observation: &Observation,
+        feedback: &StepFeedback,
+    ) -> anyhow::Result<()> {
+        for uav in &observation.uavs {
             let Some((state, action)) = self.pending.remove(&uav.key) else {
                 continue;
             };
             let [w_transport, w_telecom] = self.memory_weights;
-            let reward = w_transport * feedback.transport_rewards.get(n).copied().unwrap_or(0.0)
-                + w_telecom * feedback.telecom_rewards.get(n).copied().unwrap_or(0.0);
-            let collided = feedback.collided.get(n).copied().unwrap_or(false);
-            match self.memory.push(Experience {
+            let outcome = feedback.outcome(uav.key);
+            let reward = w_transport * outcome.map_or(0.0, |o| o.transport_reward)
+                + w_telecom * outcome.map_or(0.0, |o| o.telecom_reward);
+            let collided = outcome.is_some_and(|o| o.collided);
+            let experience = Experience {
                 state,
                 action,
                 reward,
                 collided,
-            }) {
-                Ok(verdict) => {
-                    self.last_verdict.insert(uav.key, verdict);
-                }
-                Err(err) => tracing::warn!("cannot store a UAV experience: {err}"),
-            }
+            };
+            let verdict = store(&mut self.memory, experience, "UAV")?;
+            self.last_verdict.insert(uav.key, verdict);
         }
+        Ok(())
     }
 
+    fn decision_log(&mut self) -> Option<&mut dyn DecisionLog> {
+        Some(self)
+    }
+}
+
+impl DecisionLog for LlmUavPolicy {
     fn take_decisions(&mut self) -> Vec<DecisionRecord> {
         std::mem::take(&mut self.records)
     }
@@ -361,6 +414,8 @@ impl Policy for LlmUavPolicy {
 pub struct LlmMeta {
     connection: Connection,
     prompts: MetaPromptBuilder,
+    /// The state the memory stores and recalls by.
+    encoder: Box<dyn StateEncoder>,
     memory: ExperienceMemory<MetaAction>,
     priority: u8,
     pending: Option<(Vec<f32>, MetaAction)>,
@@ -378,6 +433,11 @@ impl LlmMeta {
             connection: Connection::new(&config.client, keep_raw)?,
             prompts: MetaPromptBuilder::load(&config.prompts, config.client.structured_output)
                 .context("agents.llm.prompts")?,
+            encoder: memory_encoder(
+                &config.meta_memory_encoder,
+                &config.observation,
+                "meta_memory_encoder",
+            )?,
             memory: open_memory(&config.meta_memory, &config.memory)?,
             priority: config.priority,
             pending: None,
@@ -393,7 +453,7 @@ impl LlmMeta {
                 .iter()
                 .filter(|u| u.radio.serving_kind.is_some() || u.radio.offloaded)
                 .map(|u| MetaUavRow {
-                    id: u.key,
+                    id: u.key.0,
                     link: if u.radio.serving_kind == Some(StationKind::Haps) {
                         Link::Haps
                     } else {
@@ -422,9 +482,11 @@ impl MetaController for LlmMeta {
 
     fn decide(&mut self, observation: &Observation) -> anyhow::Result<HapsCommand> {
         let view = self.view(observation);
-        let prompt = self
-            .prompts
-            .build_with_memory(&view, &self.memory, self.last_verdict)?;
+        // Swarm-level encoders ignore the ego index.
+        let state = self.encoder.encode(observation, 0);
+        let prompt =
+            self.prompts
+                .build_with_memory(&view, &state, &self.memory, self.last_verdict)?;
         let raw = self.connection.keep_raw.then(|| RawExchange {
             system: prompt.system.clone(),
             user: prompt.user.clone(),
@@ -440,37 +502,69 @@ impl MetaController for LlmMeta {
             raw.reply = decided.reply.as_ref().map(|r| r.content.clone());
             raw
         });
-        self.records.push(record(
-            "meta",
-            String::new(),
-            action.to_string(),
-            &decided,
-            raw,
-        ));
-        self.pending = Some((view.state_vector(), action.clone()));
+        self.records
+            .push(record(Decider::Meta, action.to_string(), &decided, raw));
+        self.pending = Some((state, action.clone()));
+        // The parse layer names UAVs by the number the model wrote; the engine by key.
+        let keys = |ids: std::collections::BTreeSet<u32>| -> Vec<UavKey> {
+            ids.into_iter().map(UavKey).collect()
+        };
         Ok(match action {
             MetaAction::Idle => HapsCommand::Idle,
-            MetaAction::Offload(ids) => HapsCommand::Offload(ids.into_iter().collect()),
-            MetaAction::Recall(ids) => HapsCommand::Recall(ids.into_iter().collect()),
+            MetaAction::Offload(ids) => HapsCommand::Offload(keys(ids)),
+            MetaAction::Recall(ids) => HapsCommand::Recall(keys(ids)),
         })
     }
 
-    fn feedback(&mut self, _observation: &Observation, feedback: &StepFeedback) {
+    fn feedback(
+        &mut self,
+        _observation: &Observation,
+        feedback: &StepFeedback,
+    ) -> anyhow::Result<()> {
         // Only steps where the meta-controller decided carry a meta experience.
         if let Some((state, action)) = self.pending.take() {
-            match self.memory.push(Experience {
+            let experience = Experience {
                 state,
                 action,
                 reward: feedback.meta_reward,
                 collided: false,
-            }) {
-                Ok(verdict) => self.last_verdict = Some(verdict),
-                Err(err) => tracing::warn!("cannot store a meta experience: {err}"),
-            }
+            };
+            self.last_verdict = Some(store(&mut self.memory, experience, "meta")?);
         }
+        Ok(())
     }
 
+    fn decision_log(&mut self) -> Option<&mut dyn DecisionLog> {
+        Some(self)
+    }
+}
+
+impl DecisionLog for LlmMeta {
     fn take_decisions(&mut self) -> Vec<DecisionRecord> {
         std::mem::take(&mut self.records)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn levels_serialise_as_the_traces_write_them() {
+        let text = |level| serde_json::to_string(&level).unwrap();
+        assert_eq!(text(DecisionLevel::Uav), "\"uav\"");
+        assert_eq!(text(DecisionLevel::Meta), "\"meta\"");
+    }
+
+    #[test]
+    fn default_memory_encoders_are_known() {
+        let config = LlmAgentsConfig::default();
+        for name in [&config.uav_memory_encoder, &config.meta_memory_encoder] {
+            memory_encoder(name, &config.observation, "test").unwrap();
+        }
+        let err = memory_encoder("nope", &config.observation, "uav_memory_encoder")
+            .err()
+            .expect("unknown");
+        assert!(format!("{err:#}").contains("agents.llm.uav_memory_encoder"), "{err:#}");
     }
 }

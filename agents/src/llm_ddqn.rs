@@ -9,9 +9,9 @@
 
 use std::path::Path;
 
-use crate::llm_agents::{DecisionRecord, LlmAgentsConfig, LlmUavPolicy};
+use crate::llm_agents::{LlmAgentsConfig, LlmUavPolicy};
 use crate::rl::{ActionSpace, DdqnConfig, DdqnPolicy, RlError, TrainStats, Trainable};
-use crate::{JointAction, Observation, Policy, StepFeedback};
+use crate::{DecisionLog, JointAction, Observation, Policy, StepFeedback};
 
 /// LLM transport decisions with a DDQN telecom head; see the module docs.
 pub struct LlmDdqnPolicy {
@@ -64,13 +64,17 @@ impl Policy for LlmDdqnPolicy {
             .collect())
     }
 
-    fn feedback(&mut self, observation: &Observation, feedback: &StepFeedback) {
-        self.llm.feedback(observation, feedback);
-        self.telecom.feedback(observation, feedback);
+    fn feedback(
+        &mut self,
+        observation: &Observation,
+        feedback: &StepFeedback,
+    ) -> anyhow::Result<()> {
+        self.llm.feedback(observation, feedback)?;
+        self.telecom.feedback(observation, feedback)
     }
 
-    fn take_decisions(&mut self) -> Vec<DecisionRecord> {
-        self.llm.take_decisions()
+    fn decision_log(&mut self) -> Option<&mut dyn DecisionLog> {
+        self.llm.decision_log()
     }
 }
 

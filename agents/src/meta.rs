@@ -5,7 +5,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::{HapsCommand, JointAction, Observation, Policy, StepFeedback};
+use crate::{
+    DecisionLog, DecisionRecord, HapsCommand, JointAction, Observation, Policy, StepFeedback,
+    UavKey,
+};
 use channel::StationKind;
 
 /// Decides the HAPS command from the swarm's observation.
@@ -16,12 +19,18 @@ pub trait MetaController {
     fn begin_episode(&mut self, _episode: u64, _seed: u64) {}
     /// The command for this step.
     fn decide(&mut self, observation: &Observation) -> anyhow::Result<HapsCommand>;
-    /// Outcome of the step (meta reward in `feedback.meta_reward`).
-    fn feedback(&mut self, _observation: &Observation, _feedback: &StepFeedback) {}
+    /// Outcome of the step (meta reward in `feedback.meta_reward`); an error stops the run.
+    fn feedback(
+        &mut self,
+        _observation: &Observation,
+        _feedback: &StepFeedback,
+    ) -> anyhow::Result<()> {
+        Ok(())
+    }
 
-    /// LLM decisions made since the last call, for the traces.
-    fn take_decisions(&mut self) -> Vec<crate::DecisionRecord> {
-        Vec::new()
+    /// Where the controller's decision records come from, for controllers that keep them.
+    fn decision_log(&mut self) -> Option<&mut dyn DecisionLog> {
+        None
     }
 }
 
@@ -68,12 +77,12 @@ impl MetaController for RuleMeta {
     fn decide(&mut self, observation: &Observation) -> anyhow::Result<HapsCommand> {
         let haps = &observation.haps;
         let on_haps = |kind: Option<StationKind>| kind == Some(StationKind::Haps);
-        let lowest = |mut candidates: Vec<(f64, u32)>| {
+        let lowest = |mut candidates: Vec<(f64, UavKey)>| {
             candidates.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             candidates.first().map(|&(_, key)| key)
         };
         if haps.load_mbps > haps.capacity_mbps {
-            let attached: Vec<(f64, u32)> = observation
+            let attached: Vec<(f64, UavKey)> = observation
                 .uavs
                 .iter()
                 .filter(|u| on_haps(u.radio.serving_kind))
@@ -99,7 +108,7 @@ impl MetaController for RuleMeta {
         if haps.load_mbps + expected > self.config.recall_headroom * haps.capacity_mbps {
             return Ok(HapsCommand::Idle);
         }
-        let offloaded: Vec<(f64, u32)> = observation
+        let offloaded: Vec<(f64, UavKey)> = observation
             .uavs
             .iter()
             .filter(|u| u.radio.offloaded)
@@ -153,16 +162,32 @@ impl Policy for Hierarchical {
         self.meta.decide(observation)
     }
 
-    fn feedback(&mut self, observation: &Observation, feedback: &StepFeedback) {
-        self.uavs.feedback(observation, feedback);
-        self.meta.feedback(observation, feedback);
+    fn feedback(
+        &mut self,
+        observation: &Observation,
+        feedback: &StepFeedback,
+    ) -> anyhow::Result<()> {
+        self.uavs.feedback(observation, feedback)?;
+        self.meta.feedback(observation, feedback)
     }
 
-    fn take_decisions(&mut self) -> Vec<crate::DecisionRecord> {
-        let mut records = self.meta.take_decisions();
-        records.extend(self.uavs.take_decisions());
+    fn decision_log(&mut self) -> Option<&mut dyn DecisionLog> {
+        let keeps = self.meta.decision_log().is_some() || self.uavs.decision_log().is_some();
+        keeps.then_some(self as &mut dyn DecisionLog)
+    }
+}
+
+/// Meta-controller records first, then the UAVs', as the meta decision comes first.
+impl DecisionLog for Hierarchical {
+    fn take_decisions(&mut self) -> Vec<DecisionRecord> {
+        let mut records = take(self.meta.decision_log());
+        records.extend(take(self.uavs.decision_log()));
         records
     }
+}
+
+fn take(log: Option<&mut dyn DecisionLog>) -> Vec<DecisionRecord> {
+    log.map(|log| log.take_decisions()).unwrap_or_default()
 }
 
 #[cfg(test)]
@@ -172,12 +197,13 @@ mod tests {
 
     fn uav(key: u32, kind: StationKind, rate: f64, offloaded: bool) -> UavObservation {
         UavObservation {
-            key,
+            key: UavKey(key),
             id: format!("uav{key}"),
             x: 0.0,
             y: 0.0,
             z: 100.0,
             speed: 10.0,
+            vertical_speed_mps: 0.0,
             heading_deg: 90.0,
             lane_index: 2,
             lane_count: 5,
@@ -206,6 +232,77 @@ mod tests {
         }
     }
 
+    /// A policy and meta-controller that keeps one record and hands it out once.
+    struct Logged(Vec<DecisionRecord>);
+
+    impl Logged {
+        fn with(action: &str) -> Self {
+            Self(vec![DecisionRecord {
+                level: crate::DecisionLevel::Uav,
+                key: None,
+                uav: String::new(),
+                action: action.into(),
+                fell_back: false,
+                reason: String::new(),
+                latency_ms: 0.0,
+                queued_ms: 0.0,
+                attempts: 1,
+                prompt_tokens: None,
+                completion_tokens: None,
+                cached_tokens: None,
+                raw: None,
+            }])
+        }
+    }
+
+    impl DecisionLog for Logged {
+        fn take_decisions(&mut self) -> Vec<DecisionRecord> {
+            std::mem::take(&mut self.0)
+        }
+    }
+
+    impl Policy for Logged {
+        fn name(&self) -> &str {
+            "logged"
+        }
+        fn decide(&mut self, o: &Observation) -> anyhow::Result<Vec<JointAction>> {
+            Ok(vec![JointAction::default(); o.uavs.len()])
+        }
+        fn decision_log(&mut self) -> Option<&mut dyn DecisionLog> {
+            Some(self)
+        }
+    }
+
+    impl MetaController for Logged {
+        fn name(&self) -> &str {
+            "logged"
+        }
+        fn decide(&mut self, _o: &Observation) -> anyhow::Result<HapsCommand> {
+            Ok(HapsCommand::Idle)
+        }
+        fn decision_log(&mut self) -> Option<&mut dyn DecisionLog> {
+            Some(self)
+        }
+    }
+
+    #[test]
+    fn hierarchical_logs_meta_records_first() {
+        let mut both = Hierarchical::new(
+            "h",
+            Box::new(Logged::with("uav")),
+            Box::new(Logged::with("meta")),
+        );
+        let log = both.decision_log().expect("both levels keep records");
+        let actions: Vec<String> = log.take_decisions().into_iter().map(|r| r.action).collect();
+        assert_eq!(actions, ["meta", "uav"]);
+        let mut rules = Hierarchical::new(
+            "r",
+            Box::new(crate::RulePolicy::new(Default::default())),
+            Box::new(RuleMeta::default()),
+        );
+        assert!(rules.decision_log().is_none());
+    }
+
     #[test]
     fn algorithm_one_offloads_the_slowest_when_saturated_and_recalls_when_room() {
         let mut rule = RuleMeta::default();
@@ -224,7 +321,7 @@ mod tests {
         );
         assert_eq!(
             rule.decide(&saturated).unwrap(),
-            HapsCommand::Offload(vec![6])
+            HapsCommand::Offload(vec![UavKey(6)])
         );
 
         // 2 attached at 20 Mbps: 40 + 20 = 60 <= 90, so the slowest offloaded UAV returns.
@@ -237,7 +334,10 @@ mod tests {
                 uav(4, StationKind::Tbs, 9.0, true),
             ],
         );
-        assert_eq!(rule.decide(&room).unwrap(), HapsCommand::Recall(vec![4]));
+        assert_eq!(
+            rule.decide(&room).unwrap(),
+            HapsCommand::Recall(vec![UavKey(4)])
+        );
 
         // 80 + 40 > 90: no room, no recall.
         let full = observation(

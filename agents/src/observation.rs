@@ -1,6 +1,6 @@
 //! What a policy sees each decision step.
 
-use channel::StationKind;
+use channel::{StationKind, UavKey};
 
 /// Radio state of one UAV from the previous step's association.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -27,7 +27,7 @@ pub struct RadioObservation {
 #[derive(Clone, Debug, PartialEq)]
 pub struct UavObservation {
     /// Stable index of the UAV within the episode.
-    pub key: u32,
+    pub key: UavKey,
     /// SUMO vehicle id.
     pub id: String,
     /// Longitudinal position (m).
@@ -38,11 +38,14 @@ pub struct UavObservation {
     pub z: f64,
     /// Speed (m/s).
     pub speed: f64,
+    /// (z − z at the previous decision step) / decision interval (m/s); 0 when the UAV
+    /// was not observed at the previous step.
+    pub vertical_speed_mps: f64,
     /// Heading (degrees clockwise from north, SUMO's convention).
     pub heading_deg: f64,
     /// Lane index; 0 is the rightmost (lowest) lane.
     pub lane_index: i32,
-    /// Lanes on the UAV's edge.
+    /// Lanes on the UAV's current edge.
     pub lane_count: i32,
     /// Gap to the vehicle ahead in the same lane (m), if one is within look-ahead.
     pub leader_gap_m: Option<f64>,
@@ -64,7 +67,7 @@ pub struct HapsObservation {
     /// B_t > C.
     pub saturated: bool,
     /// Keys of UAVs attached to the HAPS.
-    pub attached: Vec<u32>,
+    pub attached: Vec<UavKey>,
 }
 
 /// Everything a policy sees at one decision step.

@@ -4,12 +4,13 @@
 use std::io::Write;
 use std::time::Instant;
 
+use agents::encoder::{EncoderParams, Grid, GridEncoder, UavView};
 use agents::llm::parse::UavReplyFormat;
 use agents::llm::prompt::{Link, MetaUavRow};
 use agents::llm::{
     BatchSummary, Experience, ExperienceMemory, LlmClient, LlmConfig, MemoryConfig,
     MetaPromptBuilder, MetaView, ObservationConfig, PromptConfig, TelecomAction, TransportAction,
-    UavDecision, UavPromptBuilder, UavView, Verdict,
+    UavDecision, UavPromptBuilder, Verdict,
 };
 
 fn live_config() -> Option<LlmConfig> {
@@ -34,9 +35,10 @@ fn live_config() -> Option<LlmConfig> {
     })
 }
 
-fn view(i: usize) -> UavView {
+/// The discretised view of synthetic UAV `i`.
+fn grid(i: usize) -> Grid {
     let f = i as f64;
-    UavView {
+    let view = UavView {
         rows: vec![
             [0.0, 4.0 * (i % 4) as f64, 12.0 + f, 0.0],
             [30.0 - 7.0 * f, 0.0, -2.0, 0.0],
@@ -44,7 +46,8 @@ fn view(i: usize) -> UavView {
         ],
         gbs_cnt: (i % 3) as u32,
         haps_cnt: 1,
-    }
+    };
+    GridEncoder::new(EncoderParams::default()).grid(&view)
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -60,7 +63,7 @@ async fn uav_decisions_from_the_real_server_parse_or_are_counted() {
     for i in 0..20 {
         memory
             .push(Experience {
-                state: builder.state_vector(&view(i)),
+                state: grid(i).to_vector(),
                 action: UavDecision {
                     transport: TransportAction::ALL[i % 5],
                     telecom: TelecomAction::ALL[i % 3],
@@ -73,7 +76,7 @@ async fn uav_decisions_from_the_real_server_parse_or_are_counted() {
     let prompts = (0..5)
         .map(|i| {
             builder
-                .build_with_memory(&view(i), &memory, Some(Verdict::Good))
+                .build_with_memory(&grid(i), &grid(i).to_vector(), &memory, Some(Verdict::Good))
                 .unwrap()
         })
         .collect();
@@ -138,7 +141,11 @@ async fn meta_decision_from_the_real_server_names_only_eligible_uavs() {
         capacity_mbps: 100.0,
     };
     let memory = ExperienceMemory::in_memory(MemoryConfig::default());
-    let prompt = builder.build_with_memory(&view, &memory, None).unwrap();
+    // The haps-summary state of this view: B_t/C, 4 on the HAPS, 1 offloaded, 22/C, 18/C.
+    let state = [1.12, 4.0, 1.0, 0.22, 0.18];
+    let prompt = builder
+        .build_with_memory(&view, &state, &memory, None)
+        .unwrap();
     let client = LlmClient::new(cfg).unwrap();
     let d = client.decide_meta(prompt, &view.eligibility()).await;
     eprintln!("{:?} in {:?}", d.outcome, d.latency);
@@ -164,7 +171,9 @@ async fn free_form_reply_is_parsed_or_counted() {
     )
     .unwrap();
     let memory = ExperienceMemory::in_memory(MemoryConfig::default());
-    let prompt = builder.build_with_memory(&view(0), &memory, None).unwrap();
+    let prompt = builder
+        .build_with_memory(&grid(0), &grid(0).to_vector(), &memory, None)
+        .unwrap();
     let client = LlmClient::new(cfg).unwrap();
     let results = client.decide_uavs(vec![prompt]).await;
     assert_eq!(results.len(), 1);

@@ -2,11 +2,12 @@
 
 use std::io::Write;
 
+use agents::encoder::{GridEncoder, StateEncoder, UavView};
 use agents::llm::memory::{Experience, ExperienceMemory, MemoryConfig, Verdict};
 use agents::llm::parse::UavReplyFormat;
 use agents::llm::prompt::{
     ExampleStyle, Link, MetaPromptBuilder, MetaUavRow, MetaView, ObservationConfig, PromptConfig,
-    UavPromptBuilder, UavView, default_prompts_dir,
+    UavPromptBuilder, default_prompts_dir,
 };
 use agents::llm::{MetaAction, TelecomAction, TransportAction, UavDecision};
 use rand::{Rng, SeedableRng};
@@ -135,7 +136,8 @@ fn ties_prefer_the_newest_experience() {
 #[test]
 fn recalled_experiences_appear_in_the_uav_prompt() {
     let obs_cfg = ObservationConfig::default();
-    let dim = obs_cfg.state_dim();
+    let encoder = GridEncoder::new(obs_cfg.encoder_params());
+    let dim = encoder.dim();
     let cfg = |examples| PromptConfig {
         dir: default_prompts_dir(),
         examples,
@@ -165,7 +167,7 @@ fn recalled_experiences_appear_in_the_uav_prompt() {
         })
         .unwrap();
     }
-    let obs = UavView {
+    let obs = encoder.grid(&UavView {
         rows: vec![
             [20.0, 4.0, 12.0, 0.0],
             [35.0, 0.0, 10.0, 0.0],
@@ -173,11 +175,12 @@ fn recalled_experiences_appear_in_the_uav_prompt() {
         ],
         gbs_cnt: 2,
         haps_cnt: 1,
-    };
+    });
+    let state = obs.to_vector();
     let prompt = builder
-        .build_with_memory(&obs, &mem, Some(Verdict::Good))
+        .build_with_memory(&obs, &state, &mem, Some(Verdict::Good))
         .unwrap();
-    let recalled = mem.recall(&builder.state_vector(&obs));
+    let recalled = mem.recall(&state);
     assert_eq!(recalled.good.len(), 5);
     assert_eq!(recalled.bad.len(), 5);
     for n in recalled.good.iter().chain(&recalled.bad) {
@@ -216,7 +219,7 @@ fn recalled_experiences_appear_in_the_uav_prompt() {
     assert!(prompt.system.contains("JSON string"));
     // The brief style shows the same experiences, without their states, nearest first.
     let short = brief
-        .build_with_memory(&obs, &mem, Some(Verdict::Good))
+        .build_with_memory(&obs, &state, &mem, Some(Verdict::Good))
         .unwrap();
     assert_eq!(short.system, prompt.system);
     let mut last = 0;
@@ -269,22 +272,24 @@ fn recalled_meta_experiences_appear_in_the_meta_prompt() {
         load_mbps: 100.0,
         capacity_mbps: 100.0,
     };
+    // The haps-summary state of this view: B_t/C, 2 on the HAPS, 1 offloaded, 22/C, 18/C.
+    let state = vec![1.0, 2.0, 1.0, 0.22, 0.18];
     let mut mem = ExperienceMemory::in_memory(MemoryConfig::default());
     mem.push(Experience {
-        state: obs.state_vector(),
+        state: state.clone(),
         action: MetaAction::Offload([4].into()),
         reward: 1.2,
         collided: false,
     })
     .unwrap();
     mem.push(Experience {
-        state: obs.state_vector(),
+        state: state.clone(),
         action: MetaAction::Idle,
         reward: -1.5,
         collided: false,
     })
     .unwrap();
-    let prompt = builder.build_with_memory(&obs, &mem, None).unwrap();
+    let prompt = builder.build_with_memory(&obs, &state, &mem, None).unwrap();
     assert!(
         prompt.user.contains("- Offload{4} +1.20"),
         "{}",

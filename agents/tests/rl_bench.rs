@@ -5,7 +5,7 @@
 use std::time::Instant;
 
 use agents::rl::{DdqnConfig, DdqnPolicy, EnvelopeConfig, EnvelopePolicy, Trainable};
-use agents::{Observation, StepFeedback, UavObservation};
+use agents::{Observation, StepFeedback, UavKey, UavObservation, UavOutcome};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -17,12 +17,13 @@ fn observation(step: u32, uavs: u32, env: &mut ChaCha8Rng) -> Observation {
             .map(|key| {
                 let lane = env.random_range(0..5);
                 UavObservation {
-                    key,
+                    key: UavKey(key),
                     id: format!("uav{key}"),
                     x: env.random_range(0.0..2000.0),
                     y: 0.0,
                     z: 50.0 + 25.0 * f64::from(lane),
                     speed: env.random_range(10.0..20.0),
+                    vertical_speed_mps: 0.0,
                     heading_deg: 90.0,
                     lane_index: lane,
                     lane_count: 5,
@@ -48,14 +49,24 @@ fn run(p: &mut dyn Trainable, uavs: u32, steps: u32) -> f64 {
         let o = observation(t % 30, uavs, &mut env);
         let actions = p.decide(&o).unwrap();
         let n = actions.len();
+        let transport: Vec<f64> = (0..n).map(|_| env.random_range(-0.5..0.5)).collect();
+        let telecom: Vec<f64> = (0..n).map(|_| env.random_range(0.0..0.5)).collect();
         let fb = StepFeedback {
-            transport_rewards: (0..n).map(|_| env.random_range(-0.5..0.5)).collect(),
-            telecom_rewards: (0..n).map(|_| env.random_range(0.0..0.5)).collect(),
-            collided: vec![false; n],
+            uavs: o
+                .uavs
+                .iter()
+                .zip(transport.into_iter().zip(telecom))
+                .map(|(u, (transport_reward, telecom_reward))| UavOutcome {
+                    key: u.key,
+                    transport_reward,
+                    telecom_reward,
+                    collided: false,
+                })
+                .collect(),
             meta_reward: 0.0,
             done: t % 30 == 29,
         };
-        p.feedback(&o, &fb);
+        p.feedback(&o, &fb).unwrap();
     }
     start.elapsed().as_secs_f64()
 }

@@ -8,18 +8,44 @@ use agents::rl::{
     ActionSpace, DdqnConfig, DdqnPolicy, EnvelopeConfig, EnvelopePolicy, RlError, TrainStats,
     Trainable, checkpoint_info, has_checkpoint,
 };
-use agents::{JointAction, Observation, StepFeedback, TelecomAction, UavObservation};
+use agents::{
+    JointAction, Observation, StepFeedback, TelecomAction, UavKey, UavObservation, UavOutcome,
+};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+/// One outcome per UAV of `o`, in observation order.
+fn outcomes(
+    o: &Observation,
+    transport: &[f64],
+    telecom: &[f64],
+    collided: &[bool],
+) -> Vec<UavOutcome> {
+    o.uavs
+        .iter()
+        .zip(transport)
+        .zip(telecom)
+        .zip(collided)
+        .map(
+            |(((u, &transport_reward), &telecom_reward), &collided)| UavOutcome {
+                key: u.key,
+                transport_reward,
+                telecom_reward,
+                collided,
+            },
+        )
+        .collect()
+}
+
 fn uav(key: u32, lane: i32) -> UavObservation {
     UavObservation {
-        key,
+        key: UavKey(key),
         id: format!("uav{key}"),
         x: 40.0 * f64::from(key),
         y: 0.0,
         z: 50.0 + 25.0 * f64::from(lane),
         speed: 12.0 + f64::from(key),
+        vertical_speed_mps: 0.0,
         heading_deg: 90.0,
         lane_index: lane,
         lane_count: 5,
@@ -55,32 +81,32 @@ fn train(p: &mut dyn Trainable, episodes: std::ops::Range<u64>) -> Vec<JointActi
             let lanes: Vec<i32> = (0..4).map(|_| env.random_range(0..5)).collect();
             let o = observation(step, &lanes);
             let actions = p.decide(&o).unwrap();
+            let transport: Vec<f64> = actions
+                .iter()
+                .map(|a| {
+                    if a.transport.as_str() == "FASTER" {
+                        1.0
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            let telecom: Vec<f64> = actions
+                .iter()
+                .map(|a| {
+                    if a.telecom == TelecomAction::T2 {
+                        0.5
+                    } else {
+                        0.1
+                    }
+                })
+                .collect();
             let fb = StepFeedback {
-                transport_rewards: actions
-                    .iter()
-                    .map(|a| {
-                        if a.transport.as_str() == "FASTER" {
-                            1.0
-                        } else {
-                            0.0
-                        }
-                    })
-                    .collect(),
-                telecom_rewards: actions
-                    .iter()
-                    .map(|a| {
-                        if a.telecom == TelecomAction::T2 {
-                            0.5
-                        } else {
-                            0.1
-                        }
-                    })
-                    .collect(),
-                collided: vec![false; 4],
+                uavs: outcomes(&o, &transport, &telecom, &[false; 4]),
                 meta_reward: 0.0,
                 done: step == 2,
             };
-            p.feedback(&o, &fb);
+            p.feedback(&o, &fb).unwrap();
             taken.extend(actions);
         }
     }
@@ -267,6 +293,22 @@ fn checkpoints_of_another_shape_are_refused_clearly() {
         before,
         "a failed load changed the policy"
     );
+
+    let mut other_encoder = DdqnPolicy::new(DdqnConfig {
+        encoder: "llm-grid".into(),
+        ..small_ddqn()
+    })
+    .unwrap();
+    assert_eq!(
+        mismatch_of(other_encoder.load_checkpoint(dir.path())),
+        "state encoder"
+    );
+    let unknown = DdqnPolicy::new(DdqnConfig {
+        encoder: "nope".into(),
+        ..small_ddqn()
+    });
+    let text = unknown.err().expect("unknown encoder").to_string();
+    assert!(text.contains("unknown state encoder 'nope'; known: rl"), "{text}");
 
     let mut telecom = DdqnPolicy::new(DdqnConfig {
         action_space: ActionSpace::Telecom,

@@ -3,19 +3,21 @@
 
 use agents::rl::{ActionSpace, DdqnConfig, DdqnPolicy, Trainable};
 use agents::{
-    JointAction, Observation, Policy, StepFeedback, TelecomAction, TransportAction, UavObservation,
+    JointAction, Observation, Policy, StepFeedback, TelecomAction, TransportAction, UavKey,
+    UavObservation, UavOutcome,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 fn uav(key: u32, lane: i32) -> UavObservation {
     UavObservation {
-        key,
+        key: UavKey(key),
         id: format!("uav{key}"),
         x: 300.0 * f64::from(key),
         y: 0.0,
         z: 50.0 + 25.0 * f64::from(lane),
         speed: 15.0,
+        vertical_speed_mps: 0.0,
         heading_deg: 90.0,
         lane_index: lane,
         lane_count: 5,
@@ -35,14 +37,37 @@ fn observation(step: u32, uavs: Vec<UavObservation>) -> Observation {
     }
 }
 
-fn feedback(transport: Vec<f64>, collided: Vec<bool>, done: bool) -> StepFeedback {
+/// Feedback for every UAV of `o`: these transport rewards and collisions, no telecom reward.
+fn feedback(o: &Observation, transport: Vec<f64>, collided: Vec<bool>, done: bool) -> StepFeedback {
+    let telecom = vec![0.0; transport.len()];
     StepFeedback {
-        telecom_rewards: vec![0.0; transport.len()],
-        transport_rewards: transport,
-        collided,
+        uavs: outcomes(o, &transport, &telecom, &collided),
         meta_reward: 0.0,
         done,
     }
+}
+
+/// One outcome per UAV of `o`, in observation order.
+fn outcomes(
+    o: &Observation,
+    transport: &[f64],
+    telecom: &[f64],
+    collided: &[bool],
+) -> Vec<UavOutcome> {
+    o.uavs
+        .iter()
+        .zip(transport)
+        .zip(telecom)
+        .zip(collided)
+        .map(
+            |(((u, &transport_reward), &telecom_reward), &collided)| UavOutcome {
+                key: u.key,
+                transport_reward,
+                telecom_reward,
+                collided,
+            },
+        )
+        .collect()
 }
 
 fn index_of(action: JointAction) -> usize {
@@ -75,14 +100,16 @@ fn transitions_follow_keys_across_steps() {
     // UAV 1 collides: its transition is terminal at once; the others wait for s'.
     p.feedback(
         &o0,
-        &feedback(vec![0.1; 3], vec![false, true, false], false),
-    );
+        &feedback(&o0, vec![0.1; 3], vec![false, true, false], false),
+    )
+    .unwrap();
     assert_eq!(p.stats().transitions, 1);
     // UAV 2 has left: the next decision closes UAV 0 with its new state, UAV 2 as terminal.
     let o1 = observation(1, vec![uav(0, 2)]);
     p.decide(&o1).unwrap();
     assert_eq!(p.stats().transitions, 3);
-    p.feedback(&o1, &feedback(vec![0.2], vec![false], true));
+    p.feedback(&o1, &feedback(&o1, vec![0.2], vec![false], true))
+        .unwrap();
     let s = p.stats();
     assert_eq!((s.transitions, s.episodes, s.decisions), (4, 1, 2));
     assert_eq!(p.episodes_done(), 1);
@@ -94,7 +121,8 @@ fn evaluation_neither_explores_nor_learns() {
     p.set_training(false);
     let o = observation(0, vec![uav(0, 1), uav(1, 3)]);
     let first = p.decide(&o).unwrap();
-    p.feedback(&o, &feedback(vec![1.0; 2], vec![false; 2], true));
+    p.feedback(&o, &feedback(&o, vec![1.0; 2], vec![false; 2], true))
+        .unwrap();
     for _ in 0..20 {
         assert_eq!(
             p.decide(&o).unwrap(),
@@ -135,7 +163,8 @@ fn learns_a_contextual_bandit() {
             .zip(&actions)
             .map(|(u, &a)| f64::from(u8::from(index_of(a) == bandit_answer(u.lane_index))))
             .collect();
-        p.feedback(&o, &feedback(rewards, vec![false; 6], true));
+        p.feedback(&o, &feedback(&o, rewards, vec![false; 6], true))
+            .unwrap();
     }
     let updates = p.stats().updates;
     assert!(updates <= 750, "took {updates} updates");
@@ -160,7 +189,8 @@ fn bootstraps_through_a_two_step_mdp() {
         p.begin_episode(episode, episode);
         let o0 = observation(0, vec![uav(0, 1), uav(1, 1)]);
         let a0 = p.decide(&o0).unwrap();
-        p.feedback(&o0, &feedback(vec![0.0; 2], vec![false; 2], false));
+        p.feedback(&o0, &feedback(&o0, vec![0.0; 2], vec![false; 2], false))
+            .unwrap();
         let lanes: Vec<i32> = a0
             .iter()
             .map(|a| {
@@ -177,7 +207,8 @@ fn bootstraps_through_a_two_step_mdp() {
             .iter()
             .map(|&l| if l == 4 { 1.0 } else { 0.0 })
             .collect();
-        p.feedback(&o1, &feedback(r1, vec![false; 2], true));
+        p.feedback(&o1, &feedback(&o1, r1, vec![false; 2], true))
+            .unwrap();
     }
     p.set_training(false);
     // Probe UAV 0 in the training layout: its neighbour row is part of the state.

@@ -2,7 +2,7 @@
 //! behaviour learned on a two-objective bandit.
 
 use agents::rl::{EnvelopeConfig, EnvelopePolicy, Trainable, envelope_targets};
-use agents::{JointAction, Observation, Policy, StepFeedback, UavObservation};
+use agents::{JointAction, Observation, Policy, StepFeedback, UavKey, UavObservation, UavOutcome};
 
 #[test]
 fn envelope_target_matches_hand_example() {
@@ -47,14 +47,38 @@ fn envelope_target_matches_hand_example() {
     }
 }
 
+/// One outcome per UAV of `o`, in observation order.
+fn outcomes(
+    o: &Observation,
+    transport: &[f64],
+    telecom: &[f64],
+    collided: &[bool],
+) -> Vec<UavOutcome> {
+    o.uavs
+        .iter()
+        .zip(transport)
+        .zip(telecom)
+        .zip(collided)
+        .map(
+            |(((u, &transport_reward), &telecom_reward), &collided)| UavOutcome {
+                key: u.key,
+                transport_reward,
+                telecom_reward,
+                collided,
+            },
+        )
+        .collect()
+}
+
 fn uav(key: u32) -> UavObservation {
     UavObservation {
-        key,
+        key: UavKey(key),
         id: format!("uav{key}"),
         x: 300.0 * f64::from(key),
         y: 0.0,
         z: 100.0,
         speed: 15.0,
+        vertical_speed_mps: 0.0,
         heading_deg: 90.0,
         lane_index: 2,
         lane_count: 5,
@@ -117,13 +141,12 @@ fn acts_on_the_preference_it_is_given() {
         p.feedback(
             &o,
             &StepFeedback {
-                transport_rewards: tran,
-                telecom_rewards: tele,
-                collided: vec![false; 6],
+                uavs: outcomes(&o, &tran, &tele, &[false; 6]),
                 meta_reward: 0.0,
                 done: true,
             },
-        );
+        )
+        .unwrap();
     }
     let updates = p.stats().updates;
     p.set_training(false);

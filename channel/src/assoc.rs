@@ -6,6 +6,7 @@ use std::str::FromStr;
 use serde::{Deserialize, Serialize};
 
 use crate::error::ChannelError;
+use crate::ids::UavKey;
 
 /// A UAV's station-selection strategy (seed paper §Two-Dimensional Action Space).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -60,9 +61,9 @@ pub enum HapsCommand {
     #[default]
     Idle,
     /// Move these UAVs off the HAPS and bar them from it until recalled.
-    Offload(Vec<u32>),
+    Offload(Vec<UavKey>),
     /// Lift the bar on these UAVs and move them onto the HAPS (room permitting).
-    Recall(Vec<u32>),
+    Recall(Vec<UavKey>),
 }
 
 impl fmt::Display for HapsCommand {
@@ -171,8 +172,14 @@ mod tests {
             TelecomAction::ALL.map(|a| a.to_string()),
             ["t1", "t2", "t3"]
         );
-        assert_eq!(HapsCommand::Offload(vec![3, 4]).to_string(), "Offload{3,4}");
-        assert_eq!(HapsCommand::Recall(vec![1]).to_string(), "Recall{1}");
+        assert_eq!(
+            HapsCommand::Offload(vec![UavKey(3), UavKey(4)]).to_string(),
+            "Offload{3,4}"
+        );
+        assert_eq!(
+            HapsCommand::Recall(vec![UavKey(1)]).to_string(),
+            "Recall{1}"
+        );
         assert_eq!(HapsCommand::default().to_string(), "Idle");
         assert_eq!(HapsCommand::Offload(vec![]).to_string(), "Offload{}");
         assert_eq!(HandoverKind::Vertical.to_string(), "vertical");

@@ -12,6 +12,7 @@ use crate::assoc::{Candidate, HandoverKind, HapsCommand, TelecomAction, choose, 
 use crate::config::ChannelConfig;
 use crate::error::ChannelError;
 use crate::haps::HapsLink;
+use crate::ids::UavKey;
 use crate::link::LinkBudget;
 use crate::station::{Station, StationKind, validate_stations};
 use crate::units;
@@ -23,7 +24,7 @@ const FADING_STREAM: u64 = 1;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UavRadioInput {
     /// Stable per-episode UAV id; keys must be unique within a step.
-    pub key: u32,
+    pub key: UavKey,
     /// UAV position in metres (z = altitude).
     pub position: Point3<f64>,
     /// The UAV's station-selection action this step.
@@ -34,7 +35,7 @@ pub struct UavRadioInput {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct UavRadio {
     /// The input's key.
-    pub key: u32,
+    pub key: UavKey,
     /// Serving station id, `None` in outage.
     pub serving: Option<usize>,
     /// Kind of the serving station.
@@ -71,7 +72,7 @@ pub struct HapsState {
     /// B_t > C.
     pub saturated: bool,
     /// Keys of the attached UAVs, ascending.
-    pub attached: Vec<u32>,
+    pub attached: Vec<UavKey>,
     /// UAVs moved off (Offload) or onto (Recall) the HAPS by this step's command.
     pub enforced_handovers: u32,
     /// The command as applied: ids present this step, ascending, without duplicates.
@@ -141,7 +142,7 @@ struct Scratch {
     counts: Vec<u32>,
     on_haps: Vec<usize>,
     cands: Vec<Candidate>,
-    ids: Vec<u32>,
+    ids: Vec<UavKey>,
 }
 
 /// Stateful per-episode engine: remembers each UAV's serving station, offload flag and handover
@@ -154,7 +155,7 @@ pub struct RadioEngine {
     haps: HapsLink,
     rng: ChaCha8Rng,
     fading: bool,
-    states: HashMap<u32, UavState>,
+    states: HashMap<UavKey, UavState>,
     step_index: u64,
     s: Scratch,
 }
@@ -426,7 +427,7 @@ impl RadioEngine {
             s.haps_rate[k] = self.haps.rate_mbps(s.haps_snr[k], share);
             load += s.haps_rate[k];
         }
-        let mut attached: Vec<u32> = s.on_haps.iter().map(|&k| uavs[k].key).collect();
+        let mut attached: Vec<UavKey> = s.on_haps.iter().map(|&k| uavs[k].key).collect();
         attached.sort_unstable();
         let join_share = 1.0 / f64::from(n_att + 1);
 
@@ -631,9 +632,13 @@ mod tests {
         e
     }
 
+    fn keys(ids: &[u32]) -> Vec<UavKey> {
+        ids.iter().copied().map(UavKey).collect()
+    }
+
     fn uav(key: u32, x: f64, y: f64, z: f64, telecom: TelecomAction) -> UavRadioInput {
         UavRadioInput {
-            key,
+            key: UavKey(key),
             position: Point3::new(x, y, z),
             telecom,
         }
@@ -677,7 +682,7 @@ mod tests {
             (r.uavs[0].rate_mbps - haps.rate_mbps).abs() < 1e-9,
             "alone on the HAPS, b = 1"
         );
-        assert!(r.haps.saturated && r.haps.attached == [0]);
+        assert!(r.haps.saturated && r.haps.attached == keys(&[0]));
         assert!((r.haps.load_mbps - haps.rate_mbps).abs() < 1e-9);
     }
 
@@ -694,9 +699,9 @@ mod tests {
             .map(|&k| uav(k, 200.0, f64::from(k), 100.0, TelecomAction::T3))
             .collect();
         let r = e.step(&input, &HapsCommand::Idle);
-        let by_key = |k: u32| r.uavs.iter().find(|u| u.key == k).unwrap();
+        let by_key = |k: u32| r.uavs.iter().find(|u| u.key == UavKey(k)).unwrap();
         assert_eq!(
-            r.uavs.iter().map(|u| u.key).collect::<Vec<_>>(),
+            r.uavs.iter().map(|u| u.key.0).collect::<Vec<_>>(),
             [3, 1, 2, 0],
             "output keeps input order"
         );
@@ -722,7 +727,7 @@ mod tests {
         );
         // Two on the TBS, Q_R = 2: WR = R / min(2, 2) = R/2 (μ = 0, fresh attach).
         assert!((by_key(0).wr_mbps - by_key(0).rate_mbps / 2.0).abs() < 1e-9);
-        assert_eq!(r.haps.attached, [2]);
+        assert_eq!(r.haps.attached, keys(&[2]));
     }
 
     #[test]
@@ -732,10 +737,10 @@ mod tests {
         let at = |x| [uav(7, x, 0.0, 100.0, TelecomAction::T3)];
 
         // Step 1: Offload bars the HAPS (it is not on it: no enforced handover); TBS 0 serves.
-        let r = e.step(&at(100.0), &HapsCommand::Offload(vec![7, 7, 99]));
+        let r = e.step(&at(100.0), &HapsCommand::Offload(keys(&[7, 7, 99])));
         assert_eq!(
             r.haps.command,
-            HapsCommand::Offload(vec![7]),
+            HapsCommand::Offload(keys(&[7])),
             "duplicates and absent ids dropped"
         );
         let u = &r.uavs[0];
@@ -766,7 +771,7 @@ mod tests {
         assert!((u.xi - 0.5).abs() < 1e-12, "1 handover in 2 steps");
 
         // Step 3: Recall moves it onto the HAPS although t3 prefers TBS 1: vertical, enforced.
-        let r = e.step(&at(1900.0), &HapsCommand::Recall(vec![7]));
+        let r = e.step(&at(1900.0), &HapsCommand::Recall(keys(&[7])));
         let u = &r.uavs[0];
         assert_eq!(
             (u.serving, u.serving_kind, u.handover, u.offloaded),
@@ -779,7 +784,7 @@ mod tests {
         );
         assert_eq!(
             (r.haps.enforced_handovers, r.haps.attached.as_slice()),
-            (1, &[7][..])
+            (1, &[UavKey(7)][..])
         );
         assert!(
             (u.wr_mbps - 0.5 * u.rate_mbps).abs() < 1e-9,
@@ -788,7 +793,7 @@ mod tests {
         assert_eq!(u.n_h, 1);
 
         // Step 4: Offload forces it back to a TBS: vertical, enforced.
-        let r = e.step(&at(1900.0), &HapsCommand::Offload(vec![7]));
+        let r = e.step(&at(1900.0), &HapsCommand::Offload(keys(&[7])));
         let u = &r.uavs[0];
         assert_eq!(
             (
@@ -818,7 +823,7 @@ mod tests {
             uav(2, 200.0, 5.0, 100.0, TelecomAction::T1),
         ];
         e.step(&two, &HapsCommand::Idle);
-        let r = e.step(&two, &HapsCommand::Recall(vec![1, 2]));
+        let r = e.step(&two, &HapsCommand::Recall(keys(&[1, 2])));
         assert_eq!(r.haps.attached.len(), 1, "only one fits");
         assert_eq!(r.haps.enforced_handovers, 1);
     }
@@ -827,20 +832,20 @@ mod tests {
     fn no_candidate_is_an_outage_not_a_panic() {
         let mut e = engine_with(&[[0.0, 0.0]], |_| {});
         let far = [uav(1, 1e6, 0.0, 100.0, TelecomAction::T2)];
-        let r = e.step(&far, &HapsCommand::Offload(vec![1]));
+        let r = e.step(&far, &HapsCommand::Offload(keys(&[1])));
         let u = &r.uavs[0];
         assert_eq!((u.serving, u.rate_mbps, u.n_r, u.n_h), (None, 0.0, 0, 0));
         assert_eq!(r.haps.sum_wr_mbps, 0.0);
-        let r = e.step(&[], &HapsCommand::Recall(vec![1]));
+        let r = e.step(&[], &HapsCommand::Recall(keys(&[1])));
         assert!(r.uavs.is_empty() && r.haps.attached.is_empty());
-        assert_eq!(r.haps.command, HapsCommand::Recall(vec![]));
+        assert_eq!(r.haps.command, HapsCommand::Recall(keys(&[])));
     }
 
     #[test]
     fn missing_keys_are_forgotten_and_reset_clears_state() {
         let mut e = engine_with(&[[0.0, 0.0], [2000.0, 0.0]], |_| {});
         let a = |x| uav(4, x, 0.0, 100.0, TelecomAction::T3);
-        e.step(&[a(100.0)], &HapsCommand::Offload(vec![4]));
+        e.step(&[a(100.0)], &HapsCommand::Offload(keys(&[4])));
         e.step(&[a(1900.0)], &HapsCommand::Idle);
         e.step(&[], &HapsCommand::Idle);
         let r = e.step(&[a(1900.0)], &HapsCommand::Idle);
@@ -862,7 +867,7 @@ mod tests {
             .map(|k| uav(k, 0.0, f64::from(k), 0.0, TelecomAction::T3))
             .collect();
         let r = e.step(&input, &HapsCommand::Idle);
-        assert_eq!(r.haps.attached, (0..10).collect::<Vec<_>>());
+        assert_eq!(r.haps.attached, (0..10).map(UavKey).collect::<Vec<_>>());
         let load: f64 = r.uavs.iter().map(|u| u.rate_mbps).sum();
         assert!((r.haps.load_mbps - load).abs() < 1e-9);
         // UAV 0 sits 20 km below the HAPS: b = 0.1 gives 2·log2(1 + 141.277) = 14.3051 Mbps

@@ -1,9 +1,10 @@
 //! LLM agents: the OpenAI-compatible client, reply parsing, prompts and experience memory.
 //!
 //! The pieces are independent so the control loop can combine them per policy:
-//! [`prompt`] turns an observation plus recalled [`memory`] into a [`Prompt`], [`client`]
-//! sends a step's prompts concurrently and returns, by a deadline, a [`Decided`] per prompt
-//! whose outcome is a decision that [`parse`] accepted or a counted [`FallbackReason`].
+//! [`prompt`] renders an encoded observation (see [`crate::encoder`]) plus recalled
+//! [`memory`] into a [`Prompt`], [`client`] sends a step's prompts concurrently and returns,
+//! by a deadline, a [`Decided`] per prompt whose outcome is a decision that [`parse`]
+//! accepted or a counted [`FallbackReason`].
 //!
 //! Any OpenAI-compatible server works: the default is the local llama.cpp server of
 //! `scripts/llm-server.sh` (`http://127.0.0.1:8089/v1`); for Ollama set `base_url` (or
@@ -27,5 +28,5 @@ pub use memory::{Experience, ExperienceMemory, MemoryConfig, Verdict};
 pub use parse::{MetaEligibility, ParseError, parse_meta_reply, parse_uav_reply};
 pub use prompt::{
     ExampleStyle, MetaPromptBuilder, MetaView, ObservationConfig, Prompt, PromptConfig,
-    UavPromptBuilder, UavView,
+    UavPromptBuilder,
 };

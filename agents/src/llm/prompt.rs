@@ -20,6 +20,7 @@ use serde::{Deserialize, Serialize};
 use super::actions::{MetaAction, UavDecision, UavId};
 use super::memory::{ExperienceMemory, Neighbour, Verdict};
 use super::parse::{MetaEligibility, UavReplyFormat};
+use crate::encoder::{EncoderParams, Grid};
 
 /// File name of the UAV agent's template inside the prompts directory.
 pub const UAV_TEMPLATE: &str = "uav.txt";
@@ -327,7 +328,8 @@ fn parse_pieces(
 }
 
 /// Normalisation and discretisation of the UAV observation matrix (the paper normalises
-/// x, y, vx, vy by [100, 100, 20, 20] and shows small integers).
+/// x, y, vx, vy by [100, 100, 20, 20] and shows small integers); the `llm-grid` encoder
+/// computes the matrix, the prompt shows these settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ObservationConfig {
@@ -335,8 +337,8 @@ pub struct ObservationConfig {
     pub bounds: [f64; 4],
     /// Normalised values in [-1, 1] are mapped to integers in [-levels, levels].
     pub levels: u32,
-    /// Neighbours shown besides the ego UAV (M1); missing ones are zero rows, so the state
-    /// vector keeps one length.
+    /// Neighbours shown besides the ego UAV (M1); missing ones are zero rows, so the
+    /// matrix keeps one size.
     pub neighbours: usize,
 }
 
@@ -351,49 +353,14 @@ impl Default for ObservationConfig {
 }
 
 impl ObservationConfig {
-    /// Length of the state vector: (1 + neighbours) rows of 4, plus gbs_cnt and haps_cnt.
-    pub fn state_dim(&self) -> usize {
-        (1 + self.neighbours) * 4 + 2
+    /// The parameters of the state encoders: these bounds, levels and neighbours.
+    pub fn encoder_params(&self) -> EncoderParams {
+        EncoderParams {
+            neighbours: self.neighbours,
+            bounds: self.bounds,
+            levels: self.levels,
+        }
     }
-
-    /// The discretised matrix, (1 + neighbours) rows, padded with zero rows.
-    pub fn discretise(&self, obs: &UavView) -> Vec<[i32; 4]> {
-        let levels = f64::from(self.levels);
-        (0..=self.neighbours)
-            .map(|r| {
-                let row = obs.rows.get(r).copied().unwrap_or([0.0; 4]);
-                std::array::from_fn(|c| {
-                    let norm = (row[c] / self.bounds[c]).clamp(-1.0, 1.0);
-                    // NaN clamps to NaN and casts to 0: a missing reading reads as "no offset".
-                    (norm * levels).round() as i32
-                })
-            })
-            .collect()
-    }
-
-    /// The memory's state vector: the flattened discretised matrix, then gbs_cnt, haps_cnt.
-    pub fn state_vector(&self, obs: &UavView) -> Vec<f32> {
-        let mut v: Vec<f32> = self
-            .discretise(obs)
-            .iter()
-            .flatten()
-            .map(|&x| x as f32)
-            .collect();
-        v.push(obs.gbs_cnt as f32);
-        v.push(obs.haps_cnt as f32);
-        v
-    }
-}
-
-/// What a UAV agent sees: itself and its nearest neighbours, and its telecom counters.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct UavView {
-    /// Rows of (x, y, vx, vy): the ego UAV first, then neighbours nearest first.
-    pub rows: Vec<[f64; 4]>,
-    /// Terrestrial base stations in range.
-    pub gbs_cnt: u32,
-    /// HAPS links available.
-    pub haps_cnt: u32,
 }
 
 /// Placeholders of the UAV template.
@@ -545,22 +512,17 @@ impl UavPromptBuilder {
         &self.obs
     }
 
-    /// The state vector of `obs` for the memory.
-    pub fn state_vector(&self, obs: &UavView) -> Vec<f32> {
-        self.obs.state_vector(obs)
-    }
-
-    /// The prompt for `obs`, showing the given good and bad precedents (nearest first).
+    /// The prompt for the discretised view `obs`, showing the given good and bad
+    /// precedents (nearest first).
     pub fn build(
         &self,
-        obs: &UavView,
+        obs: &Grid,
         good: &[Neighbour<'_, UavDecision>],
         bad: &[Neighbour<'_, UavDecision>],
         last_step: Option<Verdict>,
     ) -> Result<Prompt, PromptError> {
-        let matrix = self.obs.discretise(obs);
         let mut observation = String::new();
-        for (i, row) in matrix.iter().enumerate() {
+        for (i, row) in obs.rows.iter().enumerate() {
             let label = if i == 0 {
                 "ego".to_string()
             } else {
@@ -587,14 +549,16 @@ impl UavPromptBuilder {
         })
     }
 
-    /// Recalls the nearest precedents for `obs` from `memory` and builds the prompt.
+    /// Recalls the precedents nearest to `state` (the memory encoder's vector of the same
+    /// UAV) from `memory` and builds the prompt for `obs`.
     pub fn build_with_memory(
         &self,
-        obs: &UavView,
+        obs: &Grid,
+        state: &[f32],
         memory: &ExperienceMemory<UavDecision>,
         last_step: Option<Verdict>,
     ) -> Result<Prompt, PromptError> {
-        let recalled = memory.recall(&self.state_vector(obs));
+        let recalled = memory.recall(state);
         self.build(obs, &recalled.good, &recalled.bad, last_step)
     }
 }
@@ -653,44 +617,6 @@ impl MetaView {
                 .map(|r| r.id)
                 .collect(),
         }
-    }
-
-    /// Fixed-length summary for the memory, whatever the number of UAVs: load ratio B_t/C,
-    /// HAPS-served count, offloaded count, lowest HAPS-served rate / C, highest offloaded
-    /// rate / C.
-    pub fn state_vector(&self) -> Vec<f32> {
-        let c = if self.capacity_mbps > 0.0 {
-            self.capacity_mbps
-        } else {
-            1.0
-        };
-        let attached = self.rows.iter().filter(|r| r.link == Link::Haps);
-        let offloaded = self.rows.iter().filter(|r| r.offloaded);
-        let min_attached = attached
-            .clone()
-            .map(|r| r.rate_mbps)
-            .fold(f64::NAN, f64::min);
-        let max_offloaded = offloaded
-            .clone()
-            .map(|r| r.rate_mbps)
-            .fold(f64::NAN, f64::max);
-        [
-            self.load_mbps / c,
-            attached.count() as f64,
-            offloaded.count() as f64,
-            if min_attached.is_nan() {
-                0.0
-            } else {
-                min_attached / c
-            },
-            if max_offloaded.is_nan() {
-                0.0
-            } else {
-                max_offloaded / c
-            },
-        ]
-        .map(|x| x as f32)
-        .to_vec()
     }
 }
 
@@ -791,14 +717,16 @@ impl MetaPromptBuilder {
         })
     }
 
-    /// Recalls the nearest precedents for `obs` from `memory` and builds the prompt.
+    /// Recalls the precedents nearest to `state` (the memory encoder's vector of the same
+    /// step) from `memory` and builds the prompt for `obs`.
     pub fn build_with_memory(
         &self,
         obs: &MetaView,
+        state: &[f32],
         memory: &ExperienceMemory<MetaAction>,
         last_step: Option<Verdict>,
     ) -> Result<Prompt, PromptError> {
-        let recalled = memory.recall(&obs.state_vector());
+        let recalled = memory.recall(state);
         self.build(obs, &recalled.good, &recalled.bad, last_step)
     }
 }
@@ -953,20 +881,5 @@ mod tests {
             numbers([0.0, -0.0, -3.0, 1.25, 0.5, 2.0 / 3.0]),
             "0 0 -3 1.25 0.5 0.67"
         );
-    }
-
-    #[test]
-    fn discretisation_clamps_and_pads() {
-        let cfg = ObservationConfig::default();
-        let obs = UavView {
-            rows: vec![[50.0, -300.0, 20.0, 0.0]],
-            gbs_cnt: 2,
-            haps_cnt: 1,
-        };
-        let m = cfg.discretise(&obs);
-        assert_eq!(m.len(), 5);
-        assert_eq!(m[0], [3, -5, 5, 0]);
-        assert_eq!(m[1], [0; 4]);
-        assert_eq!(cfg.state_vector(&obs).len(), cfg.state_dim());
     }
 }

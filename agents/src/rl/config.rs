@@ -8,6 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::RlError;
+use crate::encoder::RlEncoder;
 use crate::features::DEFAULT_NEIGHBOURS;
 
 /// Which actions a DDQN head chooses among.
@@ -36,6 +37,8 @@ impl ActionSpace {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DdqnConfig {
+    /// State encoder of the network input (see [`crate::encoder`]); `neighbours` is its M1.
+    pub encoder: String,
     /// Nearest neighbours M1 in the state vector (fixes the network's input size).
     pub neighbours: usize,
     /// Hidden layer widths of the MLP.
@@ -81,6 +84,7 @@ pub struct DdqnConfig {
 impl Default for DdqnConfig {
     fn default() -> Self {
         DdqnConfig {
+            encoder: RlEncoder::NAME.to_string(),
             neighbours: DEFAULT_NEIGHBOURS,
             hidden: vec![64, 64],
             lr: 5e-4,
@@ -109,6 +113,8 @@ impl Default for DdqnConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct EnvelopeConfig {
+    /// State encoder of the network input (see [`crate::encoder`]); `neighbours` is its M1.
+    pub encoder: String,
     /// Nearest neighbours M1 in the state vector (fixes the network's input size).
     pub neighbours: usize,
     /// Hidden layer widths of the MLP.
@@ -159,6 +165,7 @@ impl Default for EnvelopeConfig {
     fn default() -> Self {
         let base = DdqnConfig::default();
         EnvelopeConfig {
+            encoder: base.encoder,
             neighbours: base.neighbours,
             hidden: base.hidden,
             lr: base.lr,
@@ -188,6 +195,7 @@ impl Default for EnvelopeConfig {
 /// The hyper-parameters both learners share, checked once.
 #[derive(Clone, Debug)]
 pub(crate) struct LearnerParams {
+    pub encoder: String,
     pub neighbours: usize,
     pub hidden: Vec<usize>,
     pub adam: AdamParams,
@@ -278,6 +286,7 @@ impl DdqnConfig {
     /// Checks ranges and returns the shared learner parameters.
     pub(crate) fn params(&self) -> Result<LearnerParams, RlError> {
         let p = LearnerParams {
+            encoder: self.encoder.clone(),
             neighbours: self.neighbours,
             hidden: self.hidden.clone(),
             adam: AdamParams {
@@ -318,6 +327,7 @@ impl EnvelopeConfig {
     /// Checks ranges and returns the shared learner parameters.
     pub(crate) fn params(&self) -> Result<LearnerParams, RlError> {
         let p = LearnerParams {
+            encoder: self.encoder.clone(),
             neighbours: self.neighbours,
             hidden: self.hidden.clone(),
             adam: AdamParams {

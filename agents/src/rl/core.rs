@@ -21,12 +21,12 @@ use super::config::LearnerParams;
 use super::net::{Adam, DEVICE, Mlp};
 use super::replay::{OBJECTIVES, Replay};
 use super::{RlError, TrainStats};
-use crate::features::{state_len, state_vector};
-use crate::{Observation, StepFeedback};
+use crate::encoder::{EncoderParams, RlEncoder, StateEncoder, build_encoder};
+use crate::{Observation, StepFeedback, UavKey};
 
 /// A decision waiting for its reward.
 struct Decided {
-    key: u32,
+    key: UavKey,
     state: Vec<f32>,
     action: u32,
 }
@@ -41,6 +41,8 @@ struct Pending {
 /// Shared learner state; the policies add their inputs, targets and losses.
 pub(crate) struct Core {
     pub p: LearnerParams,
+    /// Turns each UAV's observation into the network input.
+    encoder: Box<dyn StateEncoder>,
     pub state_len: usize,
     pub n_actions: usize,
     /// Q-values per action: 1 (scalar) or 2 (one per objective).
@@ -54,9 +56,7 @@ pub(crate) struct Core {
     pub training: bool,
     pub last_loss: Option<f64>,
     decided: Vec<Decided>,
-    pending: BTreeMap<u32, Pending>,
-    /// An update error from `feedback` (which cannot fail), returned by the next `decide`.
-    deferred: Option<RlError>,
+    pending: BTreeMap<UavKey, Pending>,
 }
 
 impl Core {
@@ -67,7 +67,13 @@ impl Core {
         heads: usize,
         extra_inputs: usize,
     ) -> Result<Core, RlError> {
-        let state_len = state_len(p.neighbours);
+        let params = EncoderParams {
+            neighbours: p.neighbours,
+            ..EncoderParams::default()
+        };
+        let encoder = build_encoder(&p.encoder, &params)
+            .map_err(|e| RlError::InvalidConfig(e.to_string()))?;
+        let state_len = encoder.dim();
         let mut rng = ChaCha8Rng::seed_from_u64(p.seed);
         let input = state_len + extra_inputs;
         let online = Mlp::new(input, &p.hidden, n_actions * heads, &mut rng)?;
@@ -77,6 +83,7 @@ impl Core {
         let replay = Replay::new(p.replay_capacity, state_len);
         Ok(Core {
             p,
+            encoder,
             state_len,
             n_actions,
             heads,
@@ -90,14 +97,13 @@ impl Core {
             last_loss: None,
             decided: Vec::new(),
             pending: BTreeMap::new(),
-            deferred: None,
         })
     }
 
     /// The state vector of every UAV in observation order.
     pub fn states(&self, observation: &Observation) -> Vec<Vec<f32>> {
         (0..observation.uavs.len())
-            .map(|i| state_vector(observation, i, self.p.neighbours))
+            .map(|i| self.encoder.encode(observation, i))
             .collect()
     }
 
@@ -154,21 +160,14 @@ impl Core {
         Ok(actions)
     }
 
-    /// At `decide`: returns a deferred update error, then completes the transitions
-    /// parked by the last `feedback` with this observation's states.
-    pub fn before_decide(
-        &mut self,
-        observation: &Observation,
-        states: &[Vec<f32>],
-    ) -> Result<(), RlError> {
-        if let Some(e) = self.deferred.take() {
-            return Err(e);
-        }
+    /// At `decide`: completes the transitions parked by the last `feedback` with this
+    /// observation's states.
+    pub fn before_decide(&mut self, observation: &Observation, states: &[Vec<f32>]) {
         if !self.training {
             self.pending.clear();
-            return Ok(());
+            return;
         }
-        let index: HashMap<u32, usize> = observation
+        let index: HashMap<UavKey, usize> = observation
             .uavs
             .iter()
             .enumerate()
@@ -178,7 +177,6 @@ impl Core {
             let next = index.get(&key).map(|&i| states[i].as_slice());
             self.push(&p.state, p.action, p.reward, next);
         }
-        Ok(())
     }
 
     /// At the end of `decide`: remembers what each UAV did, for `feedback`.
@@ -205,47 +203,33 @@ impl Core {
             .collect();
     }
 
-    /// At `feedback`: attaches rewards to the remembered decisions. Terminal ones go to
-    /// the replay now, the rest wait for the next `decide`.
-    pub fn absorb(&mut self, observation: &Observation, feedback: &StepFeedback) {
+    /// At `feedback`: attaches each UAV's outcome, matched by key, to its remembered
+    /// decision, in decision order. Terminal ones go to the replay now, the rest wait for
+    /// the next `decide`. A decision without an outcome is dropped with a warning.
+    pub fn absorb(&mut self, feedback: &StepFeedback) {
         if !self.training {
             return;
         }
-        let decided = std::mem::take(&mut self.decided);
-        let n = decided.len();
-        let aligned = n == observation.uavs.len()
-            && feedback.transport_rewards.len() >= n
-            && feedback.telecom_rewards.len() >= n
-            && feedback.collided.len() >= n
-            && decided
-                .iter()
-                .zip(&observation.uavs)
-                .all(|(d, u)| d.key == u.key);
-        if !aligned {
-            tracing::warn!(
-                decided = n,
-                uavs = observation.uavs.len(),
-                rewards = feedback.transport_rewards.len(),
-                "feedback does not match the last decision; dropping this step's transitions"
-            );
-        } else {
-            for (i, d) in decided.into_iter().enumerate() {
-                let reward = [
-                    feedback.transport_rewards[i] as f32,
-                    feedback.telecom_rewards[i] as f32,
-                ];
-                if feedback.collided[i] || feedback.done {
-                    self.push(&d.state, d.action, reward, None);
-                } else {
-                    self.pending.insert(
-                        d.key,
-                        Pending {
-                            state: d.state,
-                            action: d.action,
-                            reward,
-                        },
-                    );
-                }
+        for d in std::mem::take(&mut self.decided) {
+            let Some(outcome) = feedback.outcome(d.key) else {
+                tracing::warn!(key = %d.key, "no feedback for a UAV that decided; dropping its transition");
+                continue;
+            };
+            let reward = [
+                outcome.transport_reward as f32,
+                outcome.telecom_reward as f32,
+            ];
+            if outcome.collided || feedback.done {
+                self.push(&d.state, d.action, reward, None);
+            } else {
+                self.pending.insert(
+                    d.key,
+                    Pending {
+                        state: d.state,
+                        action: d.action,
+                        reward,
+                    },
+                );
             }
         }
         if feedback.done {
@@ -294,12 +278,6 @@ impl Core {
             self.target.copy_from(&self.online)?;
         }
         Ok(())
-    }
-
-    /// Keeps an update failure for the next `decide`, which can report it.
-    pub fn defer(&mut self, error: RlError) {
-        tracing::error!(%error, "RL update failed");
-        self.deferred = Some(error);
     }
 
     /// Forgets half-finished transitions of an episode that ended without `done`.
@@ -404,6 +382,19 @@ impl Core {
         if m.policy != policy {
             return Err(mismatch("policy", policy.into(), m.policy));
         }
+        // Checkpoints from before encoders had names all used `rl`.
+        let encoder = m
+            .config
+            .get("encoder")
+            .and_then(|v| v.as_str())
+            .unwrap_or(RlEncoder::NAME);
+        if encoder != self.encoder.name() {
+            return Err(mismatch(
+                "state encoder",
+                self.encoder.name().into(),
+                encoder.into(),
+            ));
+        }
         if m.state_len != self.state_len {
             return Err(mismatch(
                 "state_len",
@@ -499,7 +490,6 @@ impl Core {
         self.last_loss = None;
         self.decided.clear();
         self.pending.clear();
-        self.deferred = None;
         Ok(())
     }
 }

@@ -114,13 +114,13 @@ impl DdqnPolicy {
         Ok(f64::from(loss.to_dtype(DType::F32)?.to_scalar::<f32>()?))
     }
 
-    fn learn(&mut self) {
+    /// Takes every gradient update now due.
+    fn learn(&mut self) -> Result<(), RlError> {
         while self.core.update_due() {
-            if let Err(e) = self.update().and_then(|loss| self.core.after_update(loss)) {
-                self.core.defer(e);
-                return;
-            }
+            let loss = self.update()?;
+            self.core.after_update(loss)?;
         }
+        Ok(())
     }
 }
 
@@ -169,7 +169,7 @@ impl Policy for DdqnPolicy {
 
     fn decide(&mut self, observation: &Observation) -> anyhow::Result<Vec<JointAction>> {
         let states = self.core.states(observation);
-        self.core.before_decide(observation, &states)?;
+        self.core.before_decide(observation, &states);
         let n = states.len();
         let actions = self.core.select(n, |core| forward_with(core, &states))?;
         let joint = actions.iter().map(|&a| self.to_joint(a)).collect();
@@ -177,9 +177,13 @@ impl Policy for DdqnPolicy {
         Ok(joint)
     }
 
-    fn feedback(&mut self, observation: &Observation, feedback: &StepFeedback) {
-        self.core.absorb(observation, feedback);
-        self.learn();
+    fn feedback(
+        &mut self,
+        _observation: &Observation,
+        feedback: &StepFeedback,
+    ) -> anyhow::Result<()> {
+        self.core.absorb(feedback);
+        Ok(self.learn()?)
     }
 }
 

@@ -19,7 +19,7 @@ use super::core::Core;
 use super::net::DEVICE;
 use super::replay::OBJECTIVES;
 use super::{RlError, TrainStats, Trainable};
-use crate::{JointAction, Observation, Policy, StepFeedback};
+use crate::{JointAction, Observation, Policy, StepFeedback, UavKey};
 
 /// Envelope MOQ-learning policy over (transport, telecom) rewards.
 pub struct EnvelopePolicy {
@@ -28,7 +28,7 @@ pub struct EnvelopePolicy {
     /// Preference acted on outside training.
     eval_preference: [f32; OBJECTIVES],
     /// Each UAV's preference for the current training episode.
-    episode_preferences: BTreeMap<u32, [f32; OBJECTIVES]>,
+    episode_preferences: BTreeMap<UavKey, [f32; OBJECTIVES]>,
 }
 
 impl EnvelopePolicy {
@@ -75,7 +75,7 @@ impl EnvelopePolicy {
             .collect())
     }
 
-    fn preference_of(&mut self, key: u32) -> [f32; OBJECTIVES] {
+    fn preference_of(&mut self, key: UavKey) -> [f32; OBJECTIVES] {
         if !self.core.training {
             return self.eval_preference;
         }
@@ -149,13 +149,13 @@ impl EnvelopePolicy {
         Ok(f64::from(loss.to_scalar::<f32>()?))
     }
 
-    fn learn(&mut self) {
+    /// Takes every gradient update now due.
+    fn learn(&mut self) -> Result<(), RlError> {
         while self.core.update_due() {
-            if let Err(e) = self.update().and_then(|loss| self.core.after_update(loss)) {
-                self.core.defer(e);
-                return;
-            }
+            let loss = self.update()?;
+            self.core.after_update(loss)?;
         }
+        Ok(())
     }
 }
 
@@ -247,7 +247,7 @@ impl Policy for EnvelopePolicy {
 
     fn decide(&mut self, observation: &Observation) -> anyhow::Result<Vec<JointAction>> {
         let states = self.core.states(observation);
-        self.core.before_decide(observation, &states)?;
+        self.core.before_decide(observation, &states);
         let prefs: Vec<[f32; OBJECTIVES]> = observation
             .uavs
             .iter()
@@ -272,9 +272,13 @@ impl Policy for EnvelopePolicy {
         Ok(joint)
     }
 
-    fn feedback(&mut self, observation: &Observation, feedback: &StepFeedback) {
-        self.core.absorb(observation, feedback);
-        self.learn();
+    fn feedback(
+        &mut self,
+        _observation: &Observation,
+        feedback: &StepFeedback,
+    ) -> anyhow::Result<()> {
+        self.core.absorb(feedback);
+        Ok(self.learn()?)
     }
 }
 

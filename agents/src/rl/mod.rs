@@ -6,8 +6,9 @@
 //! * The LLM+DDQN hybrid ([`crate::LlmDdqnPolicy`], `llm-ddqn`) reuses [`DdqnPolicy`] with
 //!   [`ActionSpace::Telecom`] and `reward_weights = [0, 1]` as its telecom head.
 //!
-//! Both read [`crate::features::state_vector`], the same normalised state the LLM memory
-//! uses, and share one network across all UAVs (the UAVs are homogeneous agents).
+//! Both read the state encoder named by their config's `encoder` (default `rl`, i.e.
+//! [`crate::features::state_vector`]; see [`crate::encoder`]) and share one network across
+//! all UAVs (the UAVs are homogeneous agents).
 //! Networks are small candle MLPs on the CPU; a 38→64→64→15 update takes well under a
 //! millisecond, so training time is dominated by SUMO, not by learning.
 //!
