@@ -1,11 +1,12 @@
-//! Timing of RL updates and decisions; ignored by default. Run in release, once per
-//! thread setting, e.g.
+//! Timing of RL updates and decisions; the timing itself is ignored by default. Run it in
+//! release, once per thread setting, e.g.
 //! `RAYON_NUM_THREADS=1 cargo test --release -p agents --test rl_bench -- --ignored --nocapture`.
+//! A short run of the same benched loop always runs and checks that it learns.
 
 use std::time::Instant;
 
 use agents::rl::{DdqnConfig, DdqnPolicy, EnvelopeConfig, EnvelopePolicy, Trainable};
-use agents::{Observation, StepFeedback, UavKey, UavObservation, UavOutcome};
+use agents::{JointAction, Observation, StepFeedback, UavKey, UavObservation, UavOutcome};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -49,6 +50,7 @@ fn run(p: &mut dyn Trainable, uavs: u32, steps: u32) -> f64 {
         let o = observation(t % 30, uavs, &mut env);
         let actions = p.decide(&o).unwrap();
         let n = actions.len();
+        assert_eq!(n, o.uavs.len(), "one action per UAV");
         let transport: Vec<f64> = (0..n).map(|_| env.random_range(-0.5..0.5)).collect();
         let telecom: Vec<f64> = (0..n).map(|_| env.random_range(0.0..0.5)).collect();
         let fb = StepFeedback {
@@ -83,12 +85,45 @@ fn per_update(
     let t_act = run(acting.as_mut(), uavs, steps);
     let t_learn = run(learning.as_mut(), uavs, steps);
     let updates = learning.stats().updates;
+    assert!(updates > 0, "the learning run never updated");
+    assert_eq!(acting.stats().updates, 0, "the acting run must not learn");
+    for t in [t_act, t_learn] {
+        assert!(t.is_finite() && t > 0.0, "{t}");
+    }
     // Greedy decisions run the network for every UAV, unlike early ε-greedy steps.
     learning.set_training(false);
     let t_eval = run(learning.as_mut(), uavs, 300);
     let per_update_ms = (t_learn - t_act) / updates as f64 * 1e3;
     let per_step_ms = t_act / f64::from(steps) * 1e3;
+    assert!(t_eval.is_finite() && t_eval > 0.0, "{t_eval}");
     (per_update_ms, per_step_ms, t_eval / 300.0 * 1e3, updates)
+}
+
+#[test]
+fn benched_loop_learns_and_keeps_shapes() {
+    let mut p = DdqnPolicy::new(DdqnConfig {
+        warmup: 64,
+        batch_size: 32,
+        hidden: vec![16],
+        ..Default::default()
+    })
+    .unwrap();
+    let seconds = run(&mut p, 5, 60);
+    assert!(seconds.is_finite() && seconds > 0.0, "{seconds}");
+    let stats = p.stats();
+    assert_eq!(
+        stats.transitions,
+        5 * 60,
+        "every UAV's step is a transition"
+    );
+    assert!(
+        stats.updates > 0 && stats.last_loss.is_some_and(f64::is_finite),
+        "{stats:?}"
+    );
+    let o = observation(0, 5, &mut ChaCha8Rng::seed_from_u64(2));
+    let q = p.q_values(&o).unwrap();
+    assert_eq!(q.len(), 5);
+    assert!(q.iter().all(|row| row.len() == JointAction::COUNT));
 }
 
 #[test]
