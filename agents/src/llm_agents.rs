@@ -565,6 +565,9 @@ mod tests {
         let err = memory_encoder("nope", &config.observation, "uav_memory_encoder")
             .err()
             .expect("unknown");
-        assert!(format!("{err:#}").contains("agents.llm.uav_memory_encoder"), "{err:#}");
+        assert!(
+            format!("{err:#}").contains("agents.llm.uav_memory_encoder"),
+            "{err:#}"
+        );
     }
 }

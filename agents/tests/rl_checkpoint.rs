@@ -308,7 +308,10 @@ fn checkpoints_of_another_shape_are_refused_clearly() {
         ..small_ddqn()
     });
     let text = unknown.err().expect("unknown encoder").to_string();
-    assert!(text.contains("unknown state encoder 'nope'; known: rl"), "{text}");
+    assert!(
+        text.contains("unknown state encoder 'nope'; known: rl"),
+        "{text}"
+    );
 
     let mut telecom = DdqnPolicy::new(DdqnConfig {
         action_space: ActionSpace::Telecom,

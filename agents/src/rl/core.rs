@@ -372,7 +372,14 @@ impl Core {
         config: &impl serde::Serialize,
     ) -> Result<(), RlError> {
         let config = serde_json::to_value(config).unwrap_or_default();
-        let m = checkpoint::read_manifest(dir)?;
+        let mut m = checkpoint::read_manifest(dir)?;
+        // Checkpoints from before encoders had names all used `rl`; saying so keeps the
+        // settings-differ warning below quiet about them.
+        if let Some(stored) = m.config.as_object_mut() {
+            stored
+                .entry("encoder")
+                .or_insert_with(|| RlEncoder::NAME.into());
+        }
         let mismatch = |what: &'static str, expected: String, found: String| RlError::Mismatch {
             path: dir.to_path_buf(),
             what,
@@ -382,7 +389,6 @@ impl Core {
         if m.policy != policy {
             return Err(mismatch("policy", policy.into(), m.policy));
         }
-        // Checkpoints from before encoders had names all used `rl`.
         let encoder = m
             .config
             .get("encoder")
