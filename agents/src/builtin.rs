@@ -7,19 +7,6 @@ use serde::{Deserialize, Serialize};
 
 use crate::{JointAction, Observation, Policy, TelecomAction, TransportAction, UavObservation};
 
-/// Names accepted by [`builtin`].
-pub const BUILTIN_POLICIES: [&str; 3] = ["sumo", "random", "rule"];
-
-/// Builds a built-in policy by name, or `None` for a name it does not know.
-pub fn builtin(name: &str, rule: &RuleConfig) -> Option<Box<dyn Policy>> {
-    match name {
-        "sumo" => Some(Box::new(SumoPolicy)),
-        "random" => Some(Box::new(RandomPolicy::new(0))),
-        "rule" => Some(Box::new(RulePolicy::new(rule.clone()))),
-        _ => None,
-    }
-}
-
 /// Sends no commands: SUMO's IDM and LC2013 drive. The reference for every method.
 #[derive(Debug, Default)]
 pub struct SumoPolicy;
@@ -186,12 +173,13 @@ mod tests {
 
     fn uav(key: u32, x: f64, lane: i32, speed: f64) -> UavObservation {
         UavObservation {
-            key,
+            key: crate::UavKey(key),
             id: format!("uav{key}"),
             x,
             y: 0.0,
             z: 0.0,
             speed,
+            vertical_speed_mps: 0.0,
             heading_deg: 90.0,
             lane_index: lane,
             lane_count: 5,

@@ -8,18 +8,44 @@ use agents::rl::{
     ActionSpace, DdqnConfig, DdqnPolicy, EnvelopeConfig, EnvelopePolicy, RlError, TrainStats,
     Trainable, checkpoint_info, has_checkpoint,
 };
-use agents::{JointAction, Observation, StepFeedback, TelecomAction, UavObservation};
+use agents::{
+    JointAction, Observation, StepFeedback, TelecomAction, UavKey, UavObservation, UavOutcome,
+};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+/// One outcome per UAV of `o`, in observation order.
+fn outcomes(
+    o: &Observation,
+    transport: &[f64],
+    telecom: &[f64],
+    collided: &[bool],
+) -> Vec<UavOutcome> {
+    o.uavs
+        .iter()
+        .zip(transport)
+        .zip(telecom)
+        .zip(collided)
+        .map(
+            |(((u, &transport_reward), &telecom_reward), &collided)| UavOutcome {
+                key: u.key,
+                transport_reward,
+                telecom_reward,
+                collided,
+            },
+        )
+        .collect()
+}
+
 fn uav(key: u32, lane: i32) -> UavObservation {
     UavObservation {
-        key,
+        key: UavKey(key),
         id: format!("uav{key}"),
         x: 40.0 * f64::from(key),
         y: 0.0,
         z: 50.0 + 25.0 * f64::from(lane),
         speed: 12.0 + f64::from(key),
+        vertical_speed_mps: 0.0,
         heading_deg: 90.0,
         lane_index: lane,
         lane_count: 5,
@@ -55,32 +81,32 @@ fn train(p: &mut dyn Trainable, episodes: std::ops::Range<u64>) -> Vec<JointActi
             let lanes: Vec<i32> = (0..4).map(|_| env.random_range(0..5)).collect();
             let o = observation(step, &lanes);
             let actions = p.decide(&o).unwrap();
+            let transport: Vec<f64> = actions
+                .iter()
+                .map(|a| {
+                    if a.transport.as_str() == "FASTER" {
+                        1.0
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            let telecom: Vec<f64> = actions
+                .iter()
+                .map(|a| {
+                    if a.telecom == TelecomAction::T2 {
+                        0.5
+                    } else {
+                        0.1
+                    }
+                })
+                .collect();
             let fb = StepFeedback {
-                transport_rewards: actions
-                    .iter()
-                    .map(|a| {
-                        if a.transport.as_str() == "FASTER" {
-                            1.0
-                        } else {
-                            0.0
-                        }
-                    })
-                    .collect(),
-                telecom_rewards: actions
-                    .iter()
-                    .map(|a| {
-                        if a.telecom == TelecomAction::T2 {
-                            0.5
-                        } else {
-                            0.1
-                        }
-                    })
-                    .collect(),
-                collided: vec![false; 4],
+                uavs: outcomes(&o, &transport, &telecom, &[false; 4]),
                 meta_reward: 0.0,
                 done: step == 2,
             };
-            p.feedback(&o, &fb);
+            p.feedback(&o, &fb).unwrap();
             taken.extend(actions);
         }
     }
@@ -146,7 +172,8 @@ fn ddqn_round_trip_continues_identically() {
     assert_eq!((info.policy.as_str(), info.episodes_done), ("ddqn", 30));
     assert_eq!(info.action_count, JointAction::COUNT);
 
-    let mut b = DdqnPolicy::from_checkpoint(dir.path()).unwrap();
+    let mut b = DdqnPolicy::new(small_ddqn()).unwrap();
+    b.load_checkpoint(dir.path()).unwrap();
     assert_eq!(b.config(), a.config());
     assert_eq!(b.q_values(&probe()).unwrap(), a.q_values(&probe()).unwrap());
     assert_eq!(progress(b.stats()), progress(a.stats()));
@@ -225,7 +252,8 @@ fn resaving_keeps_one_state_file_and_survives_a_killed_save() {
     )
     .unwrap();
     let q = p.q_values(&probe()).unwrap();
-    let restored = DdqnPolicy::from_checkpoint(dir.path()).unwrap();
+    let mut restored = DdqnPolicy::new(small_ddqn()).unwrap();
+    restored.load_checkpoint(dir.path()).unwrap();
     assert_eq!(restored.q_values(&probe()).unwrap(), q);
     assert_eq!(restored.episodes_done(), 10);
     // The next save clears the debris and moves past the orphan's number.
@@ -266,6 +294,25 @@ fn checkpoints_of_another_shape_are_refused_clearly() {
         "a failed load changed the policy"
     );
 
+    let mut other_encoder = DdqnPolicy::new(DdqnConfig {
+        encoder: "llm-grid".into(),
+        ..small_ddqn()
+    })
+    .unwrap();
+    assert_eq!(
+        mismatch_of(other_encoder.load_checkpoint(dir.path())),
+        "state encoder"
+    );
+    let unknown = DdqnPolicy::new(DdqnConfig {
+        encoder: "nope".into(),
+        ..small_ddqn()
+    });
+    let text = unknown.err().expect("unknown encoder").to_string();
+    assert!(
+        text.contains("unknown state encoder 'nope'; known: rl"),
+        "{text}"
+    );
+
     let mut telecom = DdqnPolicy::new(DdqnConfig {
         action_space: ActionSpace::Telecom,
         ..small_ddqn()
@@ -289,7 +336,7 @@ fn checkpoints_of_another_shape_are_refused_clearly() {
     let mut envelope = EnvelopePolicy::new(small_envelope()).unwrap();
     assert_eq!(mismatch_of(envelope.load_checkpoint(dir.path())), "policy");
     assert!(matches!(
-        EnvelopePolicy::from_checkpoint(dir.path()),
+        envelope.load_checkpoint(dir.path()),
         Err(RlError::Mismatch { what: "policy", .. })
     ));
 }

@@ -8,7 +8,7 @@
 //! Every constant is a field of [`ChannelConfig`] (the scenario's `[channel]` section).
 //!
 //! # Link model
-//! * **TBS links** follow issue 3 literally: ζ = atan2(z − h, d2) positive upward, ζ_d = −down-tilt,
+//! * **TBS links** follow eqs. 1-9 literally: ζ = atan2(z − h, d2) positive upward, ζ_d = −down-tilt,
 //!   φ = wrap(β − α_s) for sectors at α + offset_s, station gain = best sector's element gain plus
 //!   the array gain 10·log10(max(F², 10⁻³)). F is computed as U_{N−1}(cos ψ)/√N (Chebyshev form of
 //!   sin(Nψ)/(√N sin ψ)), which is exactly √N at ψ = 0 without a special case. A UAV straight
@@ -70,6 +70,7 @@ mod engine;
 mod error;
 mod fastmath;
 mod haps;
+mod ids;
 mod link;
 mod reward;
 mod station;
@@ -79,6 +80,7 @@ pub use assoc::{HandoverKind, HapsCommand, TelecomAction};
 pub use config::{ChannelConfig, LosConfig, RewardConfig};
 pub use engine::{HapsState, LinkRow, RadioEngine, RadioStep, UavRadio, UavRadioInput};
 pub use error::ChannelError;
+pub use ids::UavKey;
 pub use link::{LinkBudget, TbsLink};
 pub use reward::{meta_reward, telecom_reward, transport_reward};
 pub use station::{Corridor, Station, StationKind, layout_stations};

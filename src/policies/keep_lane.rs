@@ -114,12 +114,13 @@ mod tests {
 
     fn ego(gap: Option<f64>, target_speed: f64) -> UavObservation {
         UavObservation {
-            key: 0,
+            key: agents::UavKey(0),
             id: "uav0".into(),
             x: 0.0,
             y: 0.0,
             z: 50.0,
             speed: target_speed,
+            vertical_speed_mps: 0.0,
             heading_deg: 90.0,
             lane_index: 0,
             lane_count: 5,

@@ -14,7 +14,7 @@ use std::time::Instant;
 
 use agents::{
     HapsCommand, HapsObservation, JointAction, Observation, Policy, RadioObservation, StepFeedback,
-    TransportAction, UavObservation,
+    TransportAction, UavObservation, UavOutcome,
 };
 use anyhow::{Context, bail};
 use bridge::{LaneChangeMode, SimError, SpeedMode, StepEvents, TrafficSim, VehicleState};
@@ -36,15 +36,6 @@ pub fn sumo_context(err: SimError, scenario: &Scenario) -> anyhow::Error {
         ),
         other => other.into(),
     }
-}
-
-/// Nearest-rank percentile of sorted values.
-pub fn percentile(sorted: &[f64], q: f64) -> Option<f64> {
-    if sorted.is_empty() {
-        return None;
-    }
-    let rank = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
-    Some(sorted[rank - 1])
 }
 
 /// The state of one episode in progress: the step context every stage works on.
@@ -74,7 +65,7 @@ struct Decision {
 }
 
 /// One UAV's outcome of a step, as scored and recorded.
-struct UavOutcome {
+struct ScoredUav {
     key: UavKey,
     /// State after the step (a collided UAV keeps its last state).
     state: VehicleState,
@@ -85,8 +76,8 @@ struct UavOutcome {
 }
 
 /// What a step produced: per-UAV outcomes in observation order, and the HAPS reward.
-struct StepOutcome {
-    uavs: Vec<UavOutcome>,
+struct ScoredStep {
+    uavs: Vec<ScoredUav>,
     r_meta: f64,
 }
 
@@ -136,7 +127,7 @@ impl<'a> EpisodeRunner<'a> {
             self.record(&observation, &decision, &outcome, &mut ep)?;
             let end = self.terminate(&mut ep);
             let done = end.is_some() || step + 1 == self.scenario.episode.steps;
-            policy.feedback(&observation, &feedback(&outcome, done));
+            policy.feedback(&observation, &feedback(&outcome, done))?;
             if let Some(reason) = end {
                 ep.stats.end(reason);
                 break;
@@ -200,6 +191,7 @@ impl<'a> EpisodeRunner<'a> {
         for key in flying {
             uavs.push(self.observe_uav(&ep.swarm, key)?);
         }
+        ep.swarm.remember_altitudes(&uavs);
         let scenario = self.scenario;
         let [v_min, v_max] = scenario.motion.speed_range_mps;
         Ok(Some(Observation {
@@ -229,13 +221,16 @@ impl<'a> EpisodeRunner<'a> {
             .and_then(|leader| swarm.key_of(&leader.id))
             .and_then(|leader| swarm.get(leader).state.as_ref())
             .map(|leader| leader.speed);
+        let z = self.scenario.altitude(state.lane_index);
+        let dt = self.scenario.sumo.decision_interval_s.max(1e-9);
         Ok(UavObservation {
-            key: key.0,
+            key,
             id: uav.id.clone(),
             x: state.x,
             y: state.y,
-            z: self.scenario.altitude(state.lane_index),
+            z,
             speed: state.speed,
+            vertical_speed_mps: uav.observed_z.map_or(0.0, |prev| (z - prev) / dt),
             heading_deg: state.angle_deg,
             lane_index: state.lane_index,
             lane_count: self.sim.lane_count(&state.lane_id)?,
@@ -266,7 +261,11 @@ impl<'a> EpisodeRunner<'a> {
             HapsCommand::Idle
         };
         let actions = policy.decide(observation)?;
-        for record in policy.take_decisions() {
+        let records = policy
+            .decision_log()
+            .map(|log| log.take_decisions())
+            .unwrap_or_default();
+        for record in records {
             self.traces.decision(ep.index, observation.step, &record)?;
             ep.stats
                 .add_llm_decision(record.latency_ms, record.fell_back);
@@ -309,7 +308,7 @@ impl<'a> EpisodeRunner<'a> {
         swarm: &mut Swarm,
     ) -> anyhow::Result<bool> {
         let levels = &self.scenario.motion.target_speeds_mps;
-        let uav = swarm.get_mut(UavKey(seen.key));
+        let uav = swarm.get_mut(seen.key);
         match action {
             TransportAction::Idle => Ok(false),
             TransportAction::Faster | TransportAction::Slower => {
@@ -420,7 +419,7 @@ impl<'a> EpisodeRunner<'a> {
         observation: &Observation,
         decision: &Decision,
     ) -> anyhow::Result<()> {
-        let telecom: HashMap<u32, channel::TelecomAction> = observation
+        let telecom: HashMap<UavKey, channel::TelecomAction> = observation
             .uavs
             .iter()
             .zip(&decision.actions)
@@ -440,7 +439,7 @@ impl<'a> EpisodeRunner<'a> {
         observation: &Observation,
         invalid: &[bool],
         ep: &mut Episode,
-    ) -> anyhow::Result<StepOutcome> {
+    ) -> anyhow::Result<ScoredStep> {
         let mut uavs = Vec::with_capacity(observation.uavs.len());
         for (n, seen) in observation.uavs.iter().enumerate() {
             uavs.push(self.score_uav(seen, invalid[n], ep)?);
@@ -453,7 +452,7 @@ impl<'a> EpisodeRunner<'a> {
             haps.saturated,
             haps.enforced_handovers,
         );
-        Ok(StepOutcome { uavs, r_meta })
+        Ok(ScoredStep { uavs, r_meta })
     }
 
     /// One UAV's rewards. A UAV that collided keeps its state from before the step, so
@@ -463,10 +462,10 @@ impl<'a> EpisodeRunner<'a> {
         seen: &UavObservation,
         invalid: bool,
         ep: &mut Episode,
-    ) -> anyhow::Result<UavOutcome> {
+    ) -> anyhow::Result<ScoredUav> {
         let rewards = &self.scenario.channel.rewards;
         let [v_min, v_max] = self.scenario.motion.speed_range_mps;
-        let key = UavKey(seen.key);
+        let key = seen.key;
         let collided = ep.swarm.collided_this_step(&seen.id);
         let capacity = ep.haps.capacity_mbps;
         let uav = ep.swarm.get_mut(key);
@@ -494,7 +493,7 @@ impl<'a> EpisodeRunner<'a> {
         let handover = radio
             .as_ref()
             .map_or(channel::HandoverKind::None, |r| r.handover);
-        Ok(UavOutcome {
+        Ok(ScoredUav {
             key,
             state: state.clone(),
             radio,
@@ -515,7 +514,7 @@ impl<'a> EpisodeRunner<'a> {
         &mut self,
         observation: &Observation,
         decision: &Decision,
-        outcome: &StepOutcome,
+        outcome: &ScoredStep,
         ep: &mut Episode,
     ) -> anyhow::Result<()> {
         let step = observation.step;
@@ -545,7 +544,7 @@ impl<'a> EpisodeRunner<'a> {
         &self,
         ep: &'r Episode,
         step: u32,
-        uav: &'r UavOutcome,
+        uav: &'r ScoredUav,
         action: &'r JointAction,
     ) -> StepRow<'r> {
         let state = &uav.state;
@@ -597,11 +596,18 @@ impl<'a> EpisodeRunner<'a> {
 }
 
 /// The step's rewards and collisions in observation order, for the policy to learn from.
-fn feedback(outcome: &StepOutcome, done: bool) -> StepFeedback {
+fn feedback(outcome: &ScoredStep, done: bool) -> StepFeedback {
     StepFeedback {
-        transport_rewards: outcome.uavs.iter().map(|u| u.tally.r_tran).collect(),
-        telecom_rewards: outcome.uavs.iter().map(|u| u.tally.r_tele).collect(),
-        collided: outcome.uavs.iter().map(|u| u.collided).collect(),
+        uavs: outcome
+            .uavs
+            .iter()
+            .map(|uav| UavOutcome {
+                key: uav.key,
+                transport_reward: uav.tally.r_tran,
+                telecom_reward: uav.tally.r_tele,
+                collided: uav.collided,
+            })
+            .collect(),
         meta_reward: outcome.r_meta,
         done,
     }
@@ -612,7 +618,7 @@ fn feedback(outcome: &StepOutcome, done: bool) -> StepFeedback {
 fn radio_inputs(
     scenario: &Scenario,
     swarm: &Swarm,
-    telecom: &HashMap<u32, channel::TelecomAction>,
+    telecom: &HashMap<UavKey, channel::TelecomAction>,
 ) -> Vec<UavRadioInput> {
     swarm
         .all()
@@ -620,9 +626,9 @@ fn radio_inputs(
         .filter_map(|uav| {
             let state = uav.state.as_ref()?;
             Some(UavRadioInput {
-                key: uav.key.0,
+                key: uav.key,
                 position: Point3::new(state.x, state.y, scenario.altitude(state.lane_index)),
-                telecom: telecom.get(&uav.key.0).copied().unwrap_or_default(),
+                telecom: telecom.get(&uav.key).copied().unwrap_or_default(),
             })
         })
         .collect()

@@ -129,8 +129,8 @@ impl EpisodeStats {
         row.collision_rate = swarm.collided_total() as f64 / swarm.len().max(1) as f64;
         row.lane_changes = swarm.lane_change_requests();
         self.llm_latencies_ms.sort_by(f64::total_cmp);
-        row.llm_p50_ms = super::percentile(&self.llm_latencies_ms, 0.50);
-        row.llm_p95_ms = super::percentile(&self.llm_latencies_ms, 0.95);
+        row.llm_p50_ms = agents::percentile(&self.llm_latencies_ms, 0.50);
+        row.llm_p95_ms = agents::percentile(&self.llm_latencies_ms, 0.95);
         row.wall_s = wall_s;
         self.row
     }

@@ -6,9 +6,7 @@ use std::collections::{HashMap, HashSet};
 use bridge::{Collision, VehicleState};
 use channel::UavRadio;
 
-/// A UAV's index within its episode, in order of entry into the network.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct UavKey(pub u32);
+pub use agents::UavKey;
 
 /// One controlled UAV over its episode.
 #[derive(Debug)]
@@ -31,6 +29,8 @@ pub struct Uav {
     pub previous_state: Option<VehicleState>,
     /// Radio after the latest association; `None` once it left.
     pub radio: Option<UavRadio>,
+    /// Altitude in the latest observation, for the next one's vertical speed.
+    pub observed_z: Option<f64>,
 }
 
 /// The UAVs of one episode and the collisions seen so far.
@@ -64,6 +64,7 @@ impl Swarm {
             state: None,
             previous_state: None,
             radio: None,
+            observed_z: None,
         });
         self.key_of.insert(id.to_string(), key);
         key
@@ -168,9 +169,19 @@ impl Swarm {
 
     /// Stores this step's association; UAVs without an entry are in no cell.
     pub fn attach_radio(&mut self, radio: Vec<UavRadio>) {
-        let mut by_key: HashMap<u32, UavRadio> = radio.into_iter().map(|r| (r.key, r)).collect();
+        let mut by_key: HashMap<UavKey, UavRadio> = radio.into_iter().map(|r| (r.key, r)).collect();
         for uav in &mut self.uavs {
-            uav.radio = by_key.remove(&uav.key.0);
+            uav.radio = by_key.remove(&uav.key);
+        }
+    }
+
+    /// Keeps each UAV's altitude as observed now (none for those not observed).
+    pub fn remember_altitudes(&mut self, observed: &[agents::UavObservation]) {
+        for uav in &mut self.uavs {
+            uav.observed_z = None;
+        }
+        for seen in observed {
+            self.get_mut(seen.key).observed_z = Some(seen.z);
         }
     }
 

@@ -6,8 +6,9 @@
 //! * The LLM+DDQN hybrid ([`crate::LlmDdqnPolicy`], `llm-ddqn`) reuses [`DdqnPolicy`] with
 //!   [`ActionSpace::Telecom`] and `reward_weights = [0, 1]` as its telecom head.
 //!
-//! Both read [`crate::features::state_vector`], the same normalised state the LLM memory
-//! uses, and share one network across all UAVs (the UAVs are homogeneous agents).
+//! Both read the state encoder named by their config's `encoder` (default `rl`, i.e.
+//! [`crate::features::state_vector`]; see [`crate::encoder`]) and share one network across
+//! all UAVs (the UAVs are homogeneous agents).
 //! Networks are small candle MLPs on the CPU; a 38→64→64→15 update takes well under a
 //! millisecond, so training time is dominated by SUMO, not by learning.
 //!
@@ -116,24 +117,4 @@ pub fn checkpoint_info(dir: &Path) -> Result<CheckpointInfo, RlError> {
 /// harness to apply before it starts any thread (or to pass to child processes).
 pub fn single_thread_env() -> (&'static str, &'static str) {
     ("RAYON_NUM_THREADS", "1")
-}
-
-/// The config stored in `dir`'s manifest, checked to belong to `policy`.
-fn checkpoint_config<C: serde::de::DeserializeOwned>(
-    dir: &Path,
-    policy: &str,
-) -> Result<C, RlError> {
-    let m = checkpoint::read_manifest(dir)?;
-    if m.policy != policy {
-        return Err(RlError::Mismatch {
-            path: dir.to_path_buf(),
-            what: "policy",
-            expected: policy.to_string(),
-            found: m.policy,
-        });
-    }
-    serde_json::from_value(m.config).map_err(|e| RlError::Corrupt {
-        path: dir.to_path_buf(),
-        reason: format!("stored config does not parse: {e}"),
-    })
 }
