@@ -1,7 +1,7 @@
-//! Against a real OpenAI-compatible server; skipped unless `SKYLANE_LLM_URL` names one
-//! (for example `scripts/llm-server.sh with cargo test -p agents --test llm_live`).
+//! Against a real OpenAI-compatible server, which `SKYLANE_LLM_URL` must name
+//! (scripts/test.sh starts the local one; by hand:
+//! `scripts/llm-server.sh with cargo test -p agents --test llm_live`).
 
-use std::io::Write;
 use std::time::Instant;
 
 use agents::encoder::{EncoderParams, Grid, GridEncoder, UavView};
@@ -13,26 +13,22 @@ use agents::llm::{
     UavDecision, UavPromptBuilder, Verdict,
 };
 
-fn live_config() -> Option<LlmConfig> {
-    let Some(url) = std::env::var("SKYLANE_LLM_URL")
+/// The live server's settings; fails the test, saying why, when no server is named.
+fn live_config() -> LlmConfig {
+    let url = std::env::var("SKYLANE_LLM_URL")
         .ok()
         .filter(|u| !u.is_empty())
-    else {
-        // Straight to the stderr handle: libtest captures eprintln! of passing tests, and a
-        // skip must be visible.
-        let _ = writeln!(
-            std::io::stderr(),
-            "llm_live: skipped, set SKYLANE_LLM_URL (e.g. http://127.0.0.1:8089/v1) to a running server"
+        .expect(
+            "SKYLANE_LLM_URL is not set: this test needs a running OpenAI-compatible server \
+             (scripts/test.sh starts the local one; e.g. http://127.0.0.1:8089/v1)",
         );
-        return None;
-    };
     // A tiny model on 2 shared cores takes seconds per reply; be patient, not flaky.
-    Some(LlmConfig {
+    LlmConfig {
         base_url: url,
         timeout_s: 120.0,
         batch_deadline_s: 300.0,
         ..LlmConfig::default()
-    })
+    }
 }
 
 /// The discretised view of synthetic UAV `i`.
@@ -52,7 +48,7 @@ fn grid(i: usize) -> Grid {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn uav_decisions_from_the_real_server_parse_or_are_counted() {
-    let Some(cfg) = live_config() else { return };
+    let cfg = live_config();
     let builder = UavPromptBuilder::load(
         &PromptConfig::default(),
         ObservationConfig::default(),
@@ -97,7 +93,7 @@ async fn uav_decisions_from_the_real_server_parse_or_are_counted() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn meta_decision_from_the_real_server_names_only_eligible_uavs() {
-    let Some(cfg) = live_config() else { return };
+    let cfg = live_config();
     let builder = MetaPromptBuilder::load(&PromptConfig::default(), true).unwrap();
     let view = MetaView {
         rows: vec![
@@ -159,7 +155,7 @@ async fn meta_decision_from_the_real_server_names_only_eligible_uavs() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn free_form_reply_is_parsed_or_counted() {
-    let Some(cfg) = live_config() else { return };
+    let cfg = live_config();
     let cfg = LlmConfig {
         structured_output: false,
         ..cfg
