@@ -3,7 +3,7 @@
 //! Each learner names its encoder in the scenario config (`encoder = "rl"` for the RL
 //! baselines, `uav_memory_encoder` / `meta_memory_encoder` for the LLM experience memories)
 //! and gets it from [`build_encoder`]. Adding a state encoder is one `impl StateEncoder` and
-//! one line in [`ENCODERS`]; nothing else needs to know about it.
+//! one line in this module's `ENCODERS` table; nothing else needs to know about it.
 //!
 //! * `rl` ([`RlEncoder`]): the normalised rows of [`crate::features`], for the RL networks.
 //! * `llm-grid` ([`GridEncoder`]): the paper's discretised (x, y, vx, vy) matrix plus

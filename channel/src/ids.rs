@@ -17,3 +17,18 @@ impl fmt::Display for UavKey {
         write!(f, "{}", self.0)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reads_and_writes_as_the_bare_number() {
+        assert_eq!(UavKey(7).to_string(), "7");
+        assert_eq!(
+            serde_json::to_string(&vec![UavKey(3), UavKey(4)]).unwrap(),
+            "[3,4]"
+        );
+        assert_eq!(serde_json::from_str::<UavKey>("12").unwrap(), UavKey(12));
+    }
+}
