@@ -177,6 +177,34 @@ pub fn run_grid(
         bail!("--jobs must be at least 1");
     }
     let exe = std::env::current_exe().context("cannot locate the skylane executable")?;
+    let mut pending = pending_cells(grid, out, &mut progress)?;
+    let ran = pending.len();
+    let mut running: Vec<(Cell, Child)> = Vec::new();
+    while !pending.is_empty() || !running.is_empty() {
+        while running.len() < jobs {
+            let Some(cell) = pending.pop() else { break };
+            let child = spawn(&exe, grid, &cell, &cell.dir(out))?;
+            running.push((cell, child));
+        }
+        if let Err(err) = reap_finished(&mut running, out, &mut progress) {
+            for (_, mut child) in running {
+                let _ = child.kill();
+                let _ = child.wait();
+            }
+            return Err(err);
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    Ok(ran)
+}
+
+/// The cells without a `DONE` marker, last first (they are popped); reports the others
+/// as done before.
+fn pending_cells(
+    grid: &Grid,
+    out: &Path,
+    progress: &mut impl FnMut(&Cell, bool),
+) -> anyhow::Result<Vec<Cell>> {
     let mut pending: Vec<Cell> = grid
         .cells()?
         .into_iter()
@@ -189,52 +217,48 @@ pub fn run_grid(
         })
         .collect();
     pending.reverse();
-    let ran = pending.len();
-    let mut running: Vec<(Cell, Child)> = Vec::new();
-    let mut failure: Option<anyhow::Error> = None;
-    while failure.is_none() && (!pending.is_empty() || !running.is_empty()) {
-        while running.len() < jobs {
-            let Some(cell) = pending.pop() else { break };
-            let dir = cell.dir(out);
-            let child = spawn(&exe, grid, &cell, &dir)?;
-            running.push((cell, child));
+    Ok(pending)
+}
+
+/// Marks the cells whose process ended well as done and drops them from `running`; the
+/// first that failed is an error naming its directory and the last line of its log
+/// (cells that finished well beside it are still marked done).
+fn reap_finished(
+    running: &mut Vec<(Cell, Child)>,
+    out: &Path,
+    progress: &mut impl FnMut(&Cell, bool),
+) -> anyhow::Result<()> {
+    let mut failure = None;
+    let mut index = 0;
+    while index < running.len() {
+        let Some(status) = running[index].1.try_wait()? else {
+            index += 1;
+            continue;
+        };
+        let (cell, _) = running.swap_remove(index);
+        let dir = cell.dir(out);
+        if status.success() {
+            std::fs::write(dir.join("DONE"), b"")?;
+            progress(&cell, false);
+        } else if failure.is_none() {
+            failure = Some(anyhow::anyhow!(
+                "cell {} failed ({status}): {}",
+                dir.display(),
+                last_log_line(&dir)
+            ));
         }
-        let mut index = 0;
-        while index < running.len() {
-            match running[index].1.try_wait()? {
-                None => index += 1,
-                Some(status) => {
-                    let (cell, _) = running.swap_remove(index);
-                    let dir = cell.dir(out);
-                    if status.success() {
-                        std::fs::write(dir.join("DONE"), b"")?;
-                        progress(&cell, false);
-                    } else {
-                        let log = std::fs::read_to_string(dir.join("run.log")).unwrap_or_default();
-                        let last = log
-                            .lines()
-                            .rev()
-                            .find(|l| !l.trim().is_empty())
-                            .unwrap_or("");
-                        failure = Some(anyhow::anyhow!(
-                            "cell {} failed ({}): {last}",
-                            dir.display(),
-                            status
-                        ));
-                    }
-                }
-            }
-        }
-        std::thread::sleep(Duration::from_millis(20));
     }
-    if let Some(err) = failure {
-        for (_, mut child) in running {
-            let _ = child.kill();
-            let _ = child.wait();
-        }
-        return Err(err);
-    }
-    Ok(ran)
+    failure.map_or(Ok(()), Err)
+}
+
+/// The last non-empty line of a cell's `run.log`: its error, when it failed.
+fn last_log_line(dir: &Path) -> String {
+    let log = std::fs::read_to_string(dir.join("run.log")).unwrap_or_default();
+    log.lines()
+        .rev()
+        .find(|l| !l.trim().is_empty())
+        .unwrap_or("")
+        .to_string()
 }
 
 /// Metrics aggregated in `summary.csv`, by their `episodes.csv` column names.
@@ -248,61 +272,80 @@ pub const METRICS: [&str; 7] = [
     "mean_speed",
 ];
 
+/// Per (policy, UAVs, stations): one row of [`METRICS`] values per episode.
+type Groups = BTreeMap<(String, usize, usize), Vec<Vec<f64>>>;
+
 /// Builds `eval.csv` (one row per cell x episode) and `summary.csv` (means and 95%
 /// confidence intervals per policy x UAVs x stations) from the cells' episodes.
 pub fn aggregate(grid: &Grid, out: &Path) -> anyhow::Result<usize> {
     let eval_path = out.join("eval.csv");
     let mut eval = csv::Writer::from_path(&eval_path)
         .with_context(|| format!("cannot create '{}'", eval_path.display()))?;
-    let mut groups: BTreeMap<(String, usize, usize), Vec<Vec<f64>>> = BTreeMap::new();
-    let mut header_written = false;
+    let mut groups = Groups::new();
     let mut rows = 0;
-    for cell in grid.cells()? {
-        let path = cell.dir(out).join("episodes.csv");
-        let mut reader = csv::Reader::from_path(&path)
-            .with_context(|| format!("cannot read '{}'", path.display()))?;
-        let header = reader.headers()?.clone();
-        if !header_written {
-            let mut full = vec!["uavs_grid", "stations", "seed_index"];
-            full.extend(header.iter());
-            eval.write_record(&full)?;
-            header_written = true;
-        }
-        let indices: Vec<usize> = METRICS
-            .iter()
-            .map(|m| {
-                header
-                    .iter()
-                    .position(|h| h == *m)
-                    .with_context(|| format!("'{}' has no column {m}", path.display()))
-            })
-            .collect::<anyhow::Result<_>>()?;
-        for record in reader.records() {
-            let record =
-                record.with_context(|| format!("'{}' has a broken row", path.display()))?;
-            let mut full = vec![
-                cell.uavs.to_string(),
-                cell.stations.to_string(),
-                cell.seed.to_string(),
-            ];
-            full.extend(record.iter().map(String::from));
-            eval.write_record(&full)?;
-            let values = indices
-                .iter()
-                .map(|&i| record[i].parse::<f64>().unwrap_or(f64::NAN))
-                .collect();
-            groups
-                .entry((cell.policy.clone(), cell.uavs, cell.stations))
-                .or_default()
-                .push(values);
-            rows += 1;
-        }
+    for (n, cell) in grid.cells()?.iter().enumerate() {
+        rows += append_cell(&mut eval, n == 0, cell, out, &mut groups)?;
     }
     eval.flush()?;
+    write_summary(&out.join("summary.csv"), &groups)?;
+    Ok(rows)
+}
 
-    let summary_path = out.join("summary.csv");
-    let mut summary = csv::Writer::from_path(&summary_path)
-        .with_context(|| format!("cannot create '{}'", summary_path.display()))?;
+/// Appends a cell's episodes to `eval.csv` (with the header first when `first`) and
+/// their metrics to `groups`; returns the rows appended.
+fn append_cell(
+    eval: &mut csv::Writer<std::fs::File>,
+    first: bool,
+    cell: &Cell,
+    out: &Path,
+    groups: &mut Groups,
+) -> anyhow::Result<usize> {
+    let path = cell.dir(out).join("episodes.csv");
+    let mut reader = csv::Reader::from_path(&path)
+        .with_context(|| format!("cannot read '{}'", path.display()))?;
+    let header = reader.headers()?.clone();
+    if first {
+        let mut full = vec!["uavs_grid", "stations", "seed_index"];
+        full.extend(header.iter());
+        eval.write_record(&full)?;
+    }
+    let indices: Vec<usize> = METRICS
+        .iter()
+        .map(|m| {
+            header
+                .iter()
+                .position(|h| h == *m)
+                .with_context(|| format!("'{}' has no column {m}", path.display()))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    let group = groups
+        .entry((cell.policy.clone(), cell.uavs, cell.stations))
+        .or_default();
+    let mut rows = 0;
+    for record in reader.records() {
+        let record = record.with_context(|| format!("'{}' has a broken row", path.display()))?;
+        let mut full = vec![
+            cell.uavs.to_string(),
+            cell.stations.to_string(),
+            cell.seed.to_string(),
+        ];
+        full.extend(record.iter().map(String::from));
+        eval.write_record(&full)?;
+        let values = indices
+            .iter()
+            .map(|&i| record[i].parse::<f64>().unwrap_or(f64::NAN))
+            .collect();
+        group.push(values);
+        rows += 1;
+    }
+    Ok(rows)
+}
+
+/// Writes `summary.csv`: per group, the number of episodes and each metric's mean with
+/// its 95% confidence half-width.
+fn write_summary(path: &Path, groups: &Groups) -> anyhow::Result<()> {
+    let mut summary = csv::Writer::from_path(path)
+        .with_context(|| format!("cannot create '{}'", path.display()))?;
     let mut header = vec![
         "policy".to_string(),
         "uavs".into(),
@@ -314,7 +357,7 @@ pub fn aggregate(grid: &Grid, out: &Path) -> anyhow::Result<usize> {
         header.push(format!("{metric}_ci95"));
     }
     summary.write_record(&header)?;
-    for ((policy, uavs, stations), values) in &groups {
+    for ((policy, uavs, stations), values) in groups {
         let mut record = vec![
             policy.clone(),
             uavs.to_string(),
@@ -330,7 +373,7 @@ pub fn aggregate(grid: &Grid, out: &Path) -> anyhow::Result<usize> {
         summary.write_record(&record)?;
     }
     summary.flush()?;
-    Ok(rows)
+    Ok(())
 }
 
 /// A sample mean with the half-width of its 95% confidence interval (Student t).
