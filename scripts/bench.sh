@@ -58,11 +58,19 @@ if [[ "$what" == loop-vs ]]; then
     printf '%-6s %-6s %14s %14s %10s\n' uavs round "$rev" this-tree this/rev
     for uavs in 5 40; do
         episodes=$(( uavs == 5 ? 60 : 20 ))
+        bases=() mines=()
         for round in $(seq "$rounds"); do
             base="$(field "$("$work/baseline" "$uavs" "$episodes")" loop_decision_steps_per_s)"
             mine="$(field "$("$work/current" "$uavs" "$episodes")" loop_decision_steps_per_s)"
+            bases+=("$base") mines+=("$mine")
             printf '%-6s %-6s %14.0f %14.0f %10s\n' "$uavs" "$round" "$base" "$mine" "$(ratio "$mine" "$base")"
         done
+        "$py" - "$uavs" "${bases[*]}" "${mines[*]}" <<'PY'
+import statistics, sys
+base = statistics.median(map(float, sys.argv[2].split()))
+mine = statistics.median(map(float, sys.argv[3].split()))
+print(f"{sys.argv[1]:<6} {'median':<6} {base:>14.0f} {mine:>14.0f} {mine / base:>10.2f}")
+PY
     done
 fi
 
