@@ -60,8 +60,15 @@ if [[ "$what" == loop-vs ]]; then
         episodes=$(( uavs == 5 ? 60 : 20 ))
         bases=() mines=()
         for round in $(seq "$rounds"); do
-            base="$(field "$("$work/baseline" "$uavs" "$episodes")" loop_decision_steps_per_s)"
-            mine="$(field "$("$work/current" "$uavs" "$episodes")" loop_decision_steps_per_s)"
+            # Odd rounds run REV first, even rounds this tree first, so a machine that
+            # gets busier or quieter during a round favours neither.
+            if (( round % 2 )); then
+                base="$(field "$("$work/baseline" "$uavs" "$episodes")" loop_decision_steps_per_s)"
+                mine="$(field "$("$work/current" "$uavs" "$episodes")" loop_decision_steps_per_s)"
+            else
+                mine="$(field "$("$work/current" "$uavs" "$episodes")" loop_decision_steps_per_s)"
+                base="$(field "$("$work/baseline" "$uavs" "$episodes")" loop_decision_steps_per_s)"
+            fi
             bases+=("$base") mines+=("$mine")
             printf '%-6s %-6s %14.0f %14.0f %10s\n' "$uavs" "$round" "$base" "$mine" "$(ratio "$mine" "$base")"
         done

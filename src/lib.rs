@@ -6,6 +6,7 @@ pub mod cli;
 pub mod eval;
 pub mod figures;
 pub mod memory_learner;
+pub mod network;
 pub mod plot;
 pub mod policies;
 pub mod scenario;

@@ -379,6 +379,33 @@ impl Scenario {
         Ok(())
     }
 
+    /// Checks that `[motion] lane_altitudes_m` gives an altitude to every lane of the
+    /// widest road UAVs of class `vclass` may use, so no UAV flies at an altitude the
+    /// table does not know.
+    pub fn check_lane_altitudes(
+        &self,
+        network: &crate::network::Network,
+        vclass: &str,
+    ) -> anyhow::Result<()> {
+        let table = self.motion.lane_altitudes_m.len();
+        match network.widest_edge_for(vclass) {
+            None => bail!(
+                "network '{}' has no road that vehicles of class '{vclass}' (vType '{}') may use",
+                network.path.display(),
+                self.sumo.uav_type
+            ),
+            Some(edge) if edge.lanes.len() > table => bail!(
+                "{}: motion.lane_altitudes_m gives {table} altitudes, but edge '{}' of '{}' has {} lanes that UAVs (vClass '{vclass}') may use; give one altitude per lane index 0..{}",
+                self.path.display(),
+                edge.id,
+                network.path.display(),
+                edge.lanes.len(),
+                edge.lanes.len() - 1
+            ),
+            Some(_) => Ok(()),
+        }
+    }
+
     /// Number of SUMO sub-steps per decision.
     pub fn substeps(&self) -> u32 {
         (self.sumo.decision_interval_s / self.sumo.step_length_s).round() as u32
@@ -508,40 +535,27 @@ pub struct SumoFiles {
 }
 
 impl SumoFiles {
-    /// The corridor the stations are laid along: the x extent of the network's lanes at
-    /// the middle of their y extent, read from the `.net.xml`, so no SUMO is needed.
-    pub fn corridor(&self) -> anyhow::Result<channel::Corridor> {
-        let net = &self.net;
-        let text = std::fs::read_to_string(net)
-            .with_context(|| format!("cannot read network '{}'", net.display()))?;
-        let doc = roxmltree::Document::parse(&text).map_err(|err| {
-            anyhow::anyhow!("network '{}' is not valid XML: {err}", net.display())
-        })?;
-        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for shape in doc
-            .descendants()
-            .filter(|node| node.has_tag_name("lane"))
-            .filter_map(|node| node.attribute("shape"))
-        {
-            for point in shape.split_whitespace() {
-                let mut xy = point.split(',').map(|v| v.parse::<f64>());
-                if let (Some(Ok(x)), Some(Ok(y))) = (xy.next(), xy.next()) {
-                    lo = [lo[0].min(x), lo[1].min(y)];
-                    hi = [hi[0].max(x), hi[1].max(y)];
-                }
-            }
+    /// Reads the network.
+    pub fn network(&self) -> anyhow::Result<crate::network::Network> {
+        crate::network::Network::read(&self.net)
+    }
+}
+
+/// The corridor the stations are laid along: the x extent of the network's lanes at the
+/// middle of their y extent.
+pub fn corridor(network: &crate::network::Network) -> anyhow::Result<channel::Corridor> {
+    match network.bounds() {
+        Some((lo, hi)) if hi[0] > lo[0] => {
+            let y_mid = 0.5 * (lo[1] + hi[1]);
+            Ok(channel::Corridor {
+                start: [lo[0], y_mid],
+                end: [hi[0], y_mid],
+            })
         }
-        if !(lo[0].is_finite() && hi[0] > lo[0]) {
-            bail!(
-                "network '{}' has no lanes with a usable shape",
-                net.display()
-            );
-        }
-        let y_mid = 0.5 * (lo[1] + hi[1]);
-        Ok(channel::Corridor {
-            start: [lo[0], y_mid],
-            end: [hi[0], y_mid],
-        })
+        _ => bail!(
+            "network '{}' has no lanes with a usable shape",
+            network.path.display()
+        ),
     }
 }
 

@@ -7,7 +7,8 @@ use std::path::{Path, PathBuf};
 use anyhow::bail;
 
 use super::args::{LlmArgs, ScenarioArgs};
-use crate::scenario::{Fallbacks, Scenario, count_uav_demand};
+use crate::network::vehicle_class;
+use crate::scenario::{Fallbacks, Scenario, corridor, count_uav_demand};
 
 /// `agents.llm.client.base_url` when the scenario file names none.
 pub const BASE_URL_VAR: &str = "OPENAI_BASE_URL";
@@ -51,7 +52,8 @@ pub struct Resolved {
 }
 
 impl Resolved {
-    /// Reads the SUMO config once: rejects a demand without UAVs and reads the corridor.
+    /// Reads the SUMO config and the network once: rejects a demand without UAVs and a
+    /// lane-altitude table narrower than the UAVs' widest road, and reads the corridor.
     pub fn new(scenario: Scenario) -> anyhow::Result<Resolved> {
         let files = scenario.sumo_files()?;
         let demand = scenario.demand_files(&files);
@@ -63,7 +65,10 @@ impl Resolved {
                 scenario.sumo.uav_type
             );
         }
-        let corridor = files.corridor()?;
+        let network = files.network()?;
+        let vclass = vehicle_class(&demand, &scenario.sumo.uav_type)?;
+        scenario.check_lane_altitudes(&network, &vclass)?;
+        let corridor = corridor(&network)?;
         Ok(Resolved { scenario, corridor })
     }
 

@@ -67,7 +67,7 @@ fn engine_for(
     scenario: &Scenario,
     seed: Option<u64>,
 ) -> anyhow::Result<(channel::Corridor, channel::RadioEngine)> {
-    let corridor = scenario.sumo_files()?.corridor()?;
+    let corridor = crate::scenario::corridor(&scenario.sumo_files()?.network()?)?;
     let seed = seed.unwrap_or(scenario.episode.seed);
     let engine = radio_engine(scenario, &corridor, seed)?;
     Ok((corridor, engine))

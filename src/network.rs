@@ -1,0 +1,219 @@
+//! What skylane reads from a SUMO network (`.net.xml`) without starting SUMO: its edges,
+//! their lanes, which vehicle classes each lane permits, and the lanes' shapes. Positions
+//! are network coordinates, as in SUMO's own outputs.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+
+/// One lane of an edge.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Lane {
+    /// SUMO's lane index; 0 is the rightmost lane.
+    pub index: i32,
+    /// Vehicle classes the lane is restricted to (`allow`), if it names any.
+    pub allow: Option<Vec<String>>,
+    /// Vehicle classes barred from the lane (`disallow`).
+    pub disallow: Vec<String>,
+    /// Centre line, in network coordinates (m).
+    pub shape: Vec<[f64; 2]>,
+}
+
+impl Lane {
+    /// Whether vehicles of class `vclass` may drive on it, with SUMO's rules: an `allow`
+    /// list admits only what it names, otherwise every class not disallowed may.
+    pub fn permits(&self, vclass: &str) -> bool {
+        let named = |list: &[String]| list.iter().any(|c| c == vclass || c == "all");
+        match &self.allow {
+            Some(allow) => named(allow),
+            None => !named(&self.disallow),
+        }
+    }
+}
+
+/// One edge (a road), with its lanes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Edge {
+    /// SUMO's edge id.
+    pub id: String,
+    /// Junction-internal edges (`function="internal"`) connect roads inside a junction.
+    pub internal: bool,
+    /// Its lanes.
+    pub lanes: Vec<Lane>,
+}
+
+impl Edge {
+    /// Whether any lane of the edge admits vehicles of class `vclass`.
+    pub fn usable_by(&self, vclass: &str) -> bool {
+        self.lanes.iter().any(|lane| lane.permits(vclass))
+    }
+}
+
+/// A SUMO network as skylane reads it.
+#[derive(Clone, Debug)]
+pub struct Network {
+    /// The `.net.xml` it was read from.
+    pub path: PathBuf,
+    /// Every edge, junction-internal ones included, in file order.
+    pub edges: Vec<Edge>,
+}
+
+impl Network {
+    /// Reads a `.net.xml`, with a one-line error naming it when it cannot.
+    pub fn read(path: &Path) -> anyhow::Result<Network> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read network '{}'", path.display()))?;
+        let doc = roxmltree::Document::parse(&text).map_err(|err| {
+            anyhow::anyhow!("network '{}' is not valid XML: {err}", path.display())
+        })?;
+        let edges = doc
+            .root_element()
+            .children()
+            .filter(|node| node.has_tag_name("edge"))
+            .map(|node| read_edge(&node))
+            .collect::<Result<Vec<_>, String>>()
+            .map_err(|err| anyhow::anyhow!("network '{}': {err}", path.display()))?;
+        if edges.is_empty() {
+            bail!("network '{}' has no edges", path.display());
+        }
+        Ok(Network {
+            path: path.to_path_buf(),
+            edges,
+        })
+    }
+
+    /// The road edge with the most lanes among those vehicles of class `vclass` may use
+    /// (junction-internal edges aside); the first such edge on a tie.
+    pub fn widest_edge_for(&self, vclass: &str) -> Option<&Edge> {
+        self.edges
+            .iter()
+            .filter(|edge| !edge.internal && edge.usable_by(vclass))
+            .fold(None, |widest: Option<&Edge>, edge| match widest {
+                Some(w) if w.lanes.len() >= edge.lanes.len() => Some(w),
+                _ => Some(edge),
+            })
+    }
+
+    /// The extent of every lane shape: ([x_min, y_min], [x_max, y_max]).
+    pub fn bounds(&self) -> Option<([f64; 2], [f64; 2])> {
+        let points = self
+            .edges
+            .iter()
+            .flat_map(|edge| &edge.lanes)
+            .flat_map(|lane| &lane.shape);
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for p in points {
+            lo = [lo[0].min(p[0]), lo[1].min(p[1])];
+            hi = [hi[0].max(p[0]), hi[1].max(p[1])];
+        }
+        lo[0].is_finite().then_some((lo, hi))
+    }
+}
+
+fn read_edge(node: &roxmltree::Node<'_, '_>) -> Result<Edge, String> {
+    let id = node.attribute("id").ok_or("an edge has no id")?.to_string();
+    let lanes = node
+        .children()
+        .filter(|child| child.has_tag_name("lane"))
+        .map(|lane| read_lane(&lane).map_err(|err| format!("edge '{id}': {err}")))
+        .collect::<Result<Vec<_>, String>>()?;
+    Ok(Edge {
+        internal: node.attribute("function") == Some("internal"),
+        id,
+        lanes,
+    })
+}
+
+fn read_lane(node: &roxmltree::Node<'_, '_>) -> Result<Lane, String> {
+    let index = node
+        .attribute("index")
+        .and_then(|index| index.parse().ok())
+        .ok_or("a lane without a whole-number index")?;
+    let classes = |name: &str| -> Option<Vec<String>> {
+        node.attribute(name)
+            .map(|list| list.split_whitespace().map(String::from).collect())
+    };
+    let shape = node
+        .attribute("shape")
+        .unwrap_or_default()
+        .split_whitespace()
+        .filter_map(|point| {
+            let (x, y) = point.split_once(',')?;
+            // A 3D shape has a third, ignored coordinate after y.
+            let y = y.split(',').next()?;
+            Some([x.parse().ok()?, y.parse().ok()?])
+        })
+        .collect();
+    Ok(Lane {
+        index,
+        allow: classes("allow"),
+        disallow: classes("disallow").unwrap_or_default(),
+        shape,
+    })
+}
+
+/// The vehicle class of vType `uav_type` in the demand files; SUMO's default,
+/// `passenger`, when the type names none or is not found there.
+pub fn vehicle_class(demand: &[PathBuf], uav_type: &str) -> anyhow::Result<String> {
+    for file in demand {
+        let text = std::fs::read_to_string(file)
+            .with_context(|| format!("cannot read demand file '{}'", file.display()))?;
+        let doc = roxmltree::Document::parse(&text).map_err(|err| {
+            anyhow::anyhow!("demand file '{}' is not valid XML: {err}", file.display())
+        })?;
+        let vtype = doc
+            .descendants()
+            .find(|node| node.has_tag_name("vType") && node.attribute("id") == Some(uav_type));
+        if let Some(vtype) = vtype {
+            return Ok(vtype.attribute("vClass").unwrap_or("passenger").to_string());
+        }
+    }
+    Ok("passenger".to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lane(allow: Option<&str>, disallow: &str) -> Lane {
+        Lane {
+            index: 0,
+            allow: allow.map(|a| a.split_whitespace().map(String::from).collect()),
+            disallow: disallow.split_whitespace().map(String::from).collect(),
+            shape: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn permissions_follow_sumo() {
+        assert!(lane(None, "").permits("passenger"));
+        assert!(!lane(None, "pedestrian passenger").permits("passenger"));
+        assert!(lane(Some("passenger bus"), "").permits("passenger"));
+        assert!(!lane(Some("bus"), "").permits("passenger"));
+        assert!(lane(Some("all"), "").permits("drone"));
+    }
+
+    #[test]
+    fn reads_edges_lanes_and_the_widest_usable_edge() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("n.net.xml");
+        std::fs::write(
+            &path,
+            r#"<net>
+              <edge id=":j_0" function="internal"><lane id=":j_0_0" index="0" shape="0,0 1,1"/></edge>
+              <edge id="a"><lane id="a_0" index="0" shape="0,0 100,0"/><lane id="a_1" index="1" shape="0,3 100,3"/></edge>
+              <edge id="b"><lane id="b_0" index="0" allow="bus" shape="100,0 200,50"/>
+                <lane id="b_1" index="1" allow="bus" shape="100,3 200,53"/><lane id="b_2" index="2" allow="bus" shape="100,6 200,56"/></edge>
+            </net>"#,
+        )
+        .unwrap();
+        let net = Network::read(&path).unwrap();
+        assert_eq!(net.edges.len(), 3);
+        assert_eq!(net.widest_edge_for("passenger").unwrap().id, "a");
+        assert_eq!(net.widest_edge_for("bus").unwrap().id, "b");
+        assert_eq!(net.bounds(), Some(([0.0, 0.0], [200.0, 56.0])));
+        std::fs::write(&path, "<net><edge/></net>").unwrap();
+        let err = Network::read(&path).unwrap_err().to_string();
+        assert!(err.contains("n.net.xml") && err.contains("no id"), "{err}");
+    }
+}
