@@ -43,6 +43,30 @@ pub struct Edge {
 }
 
 impl Edge {
+    /// The edge's centre line: the mean of its lanes' shapes point by point, or the
+    /// middle lane's shape when the lanes have different numbers of points.
+    pub fn centre_line(&self) -> Vec<[f64; 2]> {
+        let Some(first) = self.lanes.first() else {
+            return Vec::new();
+        };
+        if self
+            .lanes
+            .iter()
+            .any(|l| l.shape.len() != first.shape.len())
+        {
+            return self.lanes[self.lanes.len() / 2].shape.clone();
+        }
+        let n = self.lanes.len() as f64;
+        (0..first.shape.len())
+            .map(|i| {
+                let sum = self.lanes.iter().fold([0.0, 0.0], |acc, lane| {
+                    [acc[0] + lane.shape[i][0], acc[1] + lane.shape[i][1]]
+                });
+                [sum[0] / n, sum[1] / n]
+            })
+            .collect()
+    }
+
     /// Whether any lane of the edge admits vehicles of class `vclass`.
     pub fn usable_by(&self, vclass: &str) -> bool {
         self.lanes.iter().any(|lane| lane.permits(vclass))
@@ -92,6 +116,24 @@ impl Network {
                 Some(w) if w.lanes.len() >= edge.lanes.len() => Some(w),
                 _ => Some(edge),
             })
+    }
+
+    /// The roads UAVs of class `vclass` may use, as the station layouts see them: the
+    /// centre lines of those edges (junction-internal ones aside) and the network's extent.
+    pub fn roads_for(&self, vclass: &str) -> anyhow::Result<channel::Roads> {
+        let Some(bounds) = self.bounds() else {
+            bail!(
+                "network '{}' has no lanes with a usable shape",
+                self.path.display()
+            );
+        };
+        let lines: Vec<Vec<[f64; 2]>> = self
+            .edges
+            .iter()
+            .filter(|edge| !edge.internal && edge.usable_by(vclass))
+            .map(Edge::centre_line)
+            .collect();
+        Ok(channel::Roads::new(&lines, bounds))
     }
 
     /// The extent of every lane shape: ([x_min, y_min], [x_max, y_max]).

@@ -541,24 +541,6 @@ impl SumoFiles {
     }
 }
 
-/// The corridor the stations are laid along: the x extent of the network's lanes at the
-/// middle of their y extent.
-pub fn corridor(network: &crate::network::Network) -> anyhow::Result<channel::Corridor> {
-    match network.bounds() {
-        Some((lo, hi)) if hi[0] > lo[0] => {
-            let y_mid = 0.5 * (lo[1] + hi[1]);
-            Ok(channel::Corridor {
-                start: [lo[0], y_mid],
-                end: [hi[0], y_mid],
-            })
-        }
-        _ => bail!(
-            "network '{}' has no lanes with a usable shape",
-            network.path.display()
-        ),
-    }
-}
-
 /// One line naming file, line and column for a TOML parse or type error.
 fn toml_error_line(file: &Path, text: &str, err: &toml::de::Error) -> String {
     let message = err.message().trim().replace('\n', " ");

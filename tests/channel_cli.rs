@@ -166,8 +166,9 @@ fn coverage_writes_png_and_csv() {
             "best_sinr_db"
         ]
     );
-    // 3000 m / 100 m + 1 columns by 800 m / 100 m + 1 rows.
-    assert_eq!(rows.len(), 31 * 9);
+    // The network's extent (x 0..3000 m, y -36..-4 m) plus the 400 m margin on every side:
+    // 3800 m / 100 m + 1 columns by 832 m / 100 m + 1 rows.
+    assert_eq!(rows.len(), 39 * 9);
     for row in &rows {
         let v: Vec<f64> = (3..6).map(|i| row[i].parse().unwrap()).collect();
         assert!(v.iter().all(|x| x.is_finite()));

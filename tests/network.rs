@@ -163,3 +163,87 @@ fn an_unreadable_network_is_one_line() {
     let line = user_error(&skylane(&["run", "--scenario", scenario.to_str().unwrap()]));
     assert!(line.contains("bent.net.xml"), "{line}");
 }
+
+/// Ground distance from every UAV row of `steps.csv` to its nearest TBS of the probe.
+fn nearest_station_distances(scenario: &Path, steps: &Path, dir: &Path) -> Vec<f64> {
+    let (header, rows) = read_csv(steps);
+    let (x, y) = (column(&header, "x"), column(&header, "y"));
+    let positions = dir.join("positions.csv");
+    let mut text = String::from("uav,x,y,z\n");
+    for (n, row) in rows.iter().enumerate() {
+        text.push_str(&format!("p{n},{},{},100\n", &row[x], &row[y]));
+    }
+    std::fs::write(&positions, text).unwrap();
+    let probe: serde_json::Value = serde_json::from_str(&ok(&skylane(&[
+        "channel",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--positions",
+        positions.to_str().unwrap(),
+        "--no-fading",
+    ])))
+    .unwrap();
+    let stations: Vec<(f64, f64)> = probe["stations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|s| s["kind"] == "TBS")
+        .map(|s| (s["x"].as_f64().unwrap(), s["y"].as_f64().unwrap()))
+        .collect();
+    rows.iter()
+        .map(|row| {
+            let (ux, uy): (f64, f64) = (row[x].parse().unwrap(), row[y].parse().unwrap());
+            stations
+                .iter()
+                .map(|(sx, sy)| (sx - ux).hypot(sy - uy))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect()
+}
+
+#[test]
+fn stations_follow_a_bent_road() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = bent_road(dir.path(), (4, 3), None);
+    let out = dir.path().join("rule");
+    ok(&skylane(&[
+        "run",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--policy",
+        "rule",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    let mut distances = nearest_station_distances(&scenario, &out.join("steps.csv"), dir.path());
+    distances.sort_by(f64::total_cmp);
+    let median = distances[distances.len() / 2];
+    // 10 stations (the default) over 1500 m + 1800 m of road.
+    let spacing = 3300.0 / 10.0;
+    eprintln!("median UAV-to-nearest-TBS distance {median:.0} m, spacing {spacing:.0} m");
+    assert!(
+        median <= 1.5 * spacing,
+        "median distance to the nearest TBS {median:.0} m > 1.5 x {spacing:.0} m"
+    );
+}
+
+#[test]
+fn a_list_layout_needs_positions_and_positions_need_a_list() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = bent_road(dir.path(), (2, 2), None);
+    let mut text = std::fs::read_to_string(&scenario).unwrap();
+    text.push_str("\n[channel]\ntbs_layout = \"list\"\n");
+    std::fs::write(&scenario, &text).unwrap();
+    let line = user_error(&skylane(&["run", "--scenario", scenario.to_str().unwrap()]));
+    assert!(line.contains("tbs_positions"), "{line}");
+    let text = text.replace(
+        "tbs_layout = \"list\"",
+        "tbs_layout = \"uniform\"\ntbs_positions = [[0.0, 0.0]]",
+    );
+    std::fs::write(&scenario, text).unwrap();
+    let line = user_error(&skylane(&["run", "--scenario", scenario.to_str().unwrap()]));
+    assert!(
+        line.contains("tbs_positions") && line.contains("uniform"),
+        "{line}"
+    );
+}

@@ -87,9 +87,13 @@ pub struct ChannelConfig {
     pub target_rate_mbps: f64,
 
     // ---- station layout ----
-    /// Number of generated TBS when `tbs_positions` is absent (the paper uses 5, 10, 15 or 20).
+    /// How the TBS are laid out; unset, `list` when `tbs_positions` is given and
+    /// `along_roads` otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tbs_layout: Option<TbsLayout>,
+    /// Number of generated TBS (`along_roads`, `uniform`; the paper uses 5, 10, 15 or 20).
     pub n_tbs: usize,
-    /// Generated TBS are offset from the corridor centre-line by up to ± this many metres.
+    /// `along_roads` TBS are offset from the road's centre line by up to ± this many metres.
     pub tbs_lateral_band_m: f64,
     /// Explicit TBS ground positions (x, y) in metres; overrides `n_tbs`.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -181,6 +185,7 @@ impl Default for ChannelConfig {
             mu_tbs_haps: 0.5,
             target_rate_mbps: 0.0,
             n_tbs: 10,
+            tbs_layout: None,
             tbs_lateral_band_m: 200.0,
             tbs_positions: None,
             tbs_azimuths_deg: None,
@@ -351,6 +356,7 @@ impl ChannelConfig {
         Check::non_negative("target_rate_mbps", self.target_rate_mbps)?;
 
         Check::non_negative("tbs_lateral_band_m", self.tbs_lateral_band_m)?;
+        self.validate_layout()?;
         match &self.tbs_positions {
             None => Check::at_least_one("n_tbs", self.n_tbs as u64)?,
             Some(list) => {
@@ -388,7 +394,59 @@ impl ChannelConfig {
 
     /// Number of TBS the layout will produce.
     pub fn tbs_count(&self) -> usize {
-        self.tbs_positions.as_ref().map_or(self.n_tbs, Vec::len)
+        match self.layout() {
+            TbsLayout::List => self.tbs_positions.as_ref().map_or(0, Vec::len),
+            TbsLayout::AlongRoads | TbsLayout::Uniform => self.n_tbs,
+        }
+    }
+
+    /// The layout in force: `tbs_layout`, or `list` when `tbs_positions` is given and
+    /// `along_roads` otherwise.
+    pub fn layout(&self) -> TbsLayout {
+        self.tbs_layout.unwrap_or(if self.tbs_positions.is_some() {
+            TbsLayout::List
+        } else {
+            TbsLayout::AlongRoads
+        })
+    }
+
+    fn validate_layout(&self) -> Result<(), ChannelError> {
+        match (self.layout(), &self.tbs_positions) {
+            (TbsLayout::List, None) => Err(ChannelError::config(
+                "tbs_layout",
+                "\"list\" needs tbs_positions",
+                "no tbs_positions",
+            )),
+            (TbsLayout::AlongRoads | TbsLayout::Uniform, Some(_)) => Err(ChannelError::config(
+                "tbs_positions",
+                "is only read with tbs_layout = \"list\"",
+                format!("tbs_layout = \"{}\"", self.layout()),
+            )),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// How the terrestrial stations are laid out (`[channel] tbs_layout`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TbsLayout {
+    /// `n_tbs` stations spread by arc length along the roads UAVs may use, each offset
+    /// sideways within `tbs_lateral_band_m`.
+    AlongRoads,
+    /// `n_tbs` stations uniform over the network's extent.
+    Uniform,
+    /// The stations of `tbs_positions` (and `tbs_azimuths_deg`).
+    List,
+}
+
+impl std::fmt::Display for TbsLayout {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::AlongRoads => "along_roads",
+            Self::Uniform => "uniform",
+            Self::List => "list",
+        })
     }
 }
 

@@ -77,10 +77,10 @@ mod station;
 mod units;
 
 pub use assoc::{HandoverKind, HapsCommand, TelecomAction};
-pub use config::{ChannelConfig, LosConfig, RewardConfig};
+pub use config::{ChannelConfig, LosConfig, RewardConfig, TbsLayout};
 pub use engine::{HapsState, LinkRow, RadioEngine, RadioStep, UavRadio, UavRadioInput};
 pub use error::ChannelError;
 pub use ids::UavKey;
 pub use link::{LinkBudget, TbsLink};
 pub use reward::{meta_reward, telecom_reward, transport_reward};
-pub use station::{Corridor, Station, StationKind, layout_stations};
+pub use station::{Corridor, Roads, Station, StationKind, layout_stations};

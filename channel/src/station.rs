@@ -1,4 +1,4 @@
-//! Stations (TBS and the HAPS) and how they are laid along the corridor.
+//! Stations (TBS and the HAPS) and how they are laid out over the roads of the network.
 
 use std::fmt;
 
@@ -7,7 +7,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Serialize, Serializer, ser::SerializeStruct};
 
-use crate::config::ChannelConfig;
+use crate::config::{ChannelConfig, TbsLayout};
 use crate::error::ChannelError;
 
 /// Straight corridor the stations are laid along (from the SUMO network): start/end in metres (x, y).
@@ -17,6 +17,104 @@ pub struct Corridor {
     pub start: [f64; 2],
     /// Centre-line end (x, y) in metres.
     pub end: [f64; 2],
+}
+
+/// The roads UAVs fly along, as centre-line polylines in network coordinates, with the
+/// network's extent: what generated station layouts follow.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Roads {
+    /// Straight pieces of every road, in order, with zero-length ones dropped.
+    segments: Vec<Segment>,
+    /// Total length of the segments (m).
+    length: f64,
+    /// Lower-left and upper-right corners of the network (m).
+    bounds: ([f64; 2], [f64; 2]),
+}
+
+/// One straight piece of a road, with the share of the total length before and after it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Segment {
+    start: Vector2<f64>,
+    end: Vector2<f64>,
+    from_fraction: f64,
+    to_fraction: f64,
+}
+
+impl Roads {
+    /// Roads from centre-line polylines and the network's extent (lower-left, upper-right).
+    pub fn new(lines: &[Vec<[f64; 2]>], bounds: ([f64; 2], [f64; 2])) -> Self {
+        let pieces: Vec<(Vector2<f64>, Vector2<f64>)> = lines
+            .iter()
+            .flat_map(|line| line.windows(2))
+            .map(|pair| (Vector2::from(pair[0]), Vector2::from(pair[1])))
+            .filter(|(a, b)| (b - a).norm() > 0.0)
+            .collect();
+        let length: f64 = pieces.iter().map(|(a, b)| (b - a).norm()).sum();
+        let mut walked = 0.0;
+        let segments = pieces
+            .into_iter()
+            .map(|(start, end)| {
+                let from_fraction = walked / length;
+                walked += (end - start).norm();
+                Segment {
+                    start,
+                    end,
+                    from_fraction,
+                    to_fraction: walked / length,
+                }
+            })
+            .collect();
+        Self {
+            segments,
+            length,
+            bounds,
+        }
+    }
+
+    /// Total road length (m).
+    pub fn length(&self) -> f64 {
+        self.length
+    }
+
+    /// Lower-left and upper-right corners of the network (m).
+    pub fn bounds(&self) -> ([f64; 2], [f64; 2]) {
+        self.bounds
+    }
+
+    /// The middle of the network's extent, where the HAPS hovers unless placed.
+    pub fn centre(&self) -> Vector2<f64> {
+        let (lo, hi) = self.bounds;
+        (Vector2::from(lo) + Vector2::from(hi)) * 0.5
+    }
+
+    /// The point at `fraction` of the total length, and the road's left normal there.
+    fn locate(&self, fraction: f64) -> Option<(Vector2<f64>, Vector2<f64>)> {
+        let segment = self
+            .segments
+            .iter()
+            .find(|s| fraction <= s.to_fraction)
+            .or(self.segments.last())?;
+        let axis = segment.end - segment.start;
+        let t = (fraction - segment.from_fraction) / (segment.to_fraction - segment.from_fraction);
+        let dir = axis / axis.norm();
+        Some((segment.start + axis * t, Vector2::new(-dir.y, dir.x)))
+    }
+}
+
+impl From<&Corridor> for Roads {
+    /// A straight corridor as one road; the network's extent is its two ends.
+    fn from(corridor: &Corridor) -> Self {
+        let [a, b] = [corridor.start, corridor.end];
+        let lo = [a[0].min(b[0]), a[1].min(b[1])];
+        let hi = [a[0].max(b[0]), a[1].max(b[1])];
+        Roads::new(&[vec![a, b]], (lo, hi))
+    }
+}
+
+impl From<&Roads> for Roads {
+    fn from(roads: &Roads) -> Self {
+        roads.clone()
+    }
 }
 
 /// What kind of station a [`Station`] is; shown and serialised as "TBS" / "HAPS".
@@ -79,35 +177,29 @@ impl Serialize for Station {
 /// Full turn in degrees, the range sector-0 azimuths are drawn from.
 const FULL_TURN_DEG: f64 = 360.0;
 
-/// TBS either listed in config or generated from the seed (N stations spread along the corridor,
-/// laterally offset within a band, random sector azimuth), plus one HAPS (20 km up, above the
-/// corridor middle by default). The HAPS is the last station.
+/// The TBS of `cfg`'s layout ([`TbsLayout`]) plus one HAPS (20 km up, above the network's
+/// centre unless `haps_xy` places it). The HAPS is the last station.
 ///
-/// Generated TBS k sits at fraction (k + ½)/N along the corridor, offset along its left normal by
-/// U(−band, band); sector-0 azimuths are U[0°, 360°). Draws come from ChaCha8 seeded with `seed`,
-/// two per station (offset, then azimuth), so a layout depends only on (config, corridor, seed).
+/// Draws come from ChaCha8 seeded with `seed`, so a layout depends only on (config, roads,
+/// seed):
+/// - `along_roads`: TBS k sits at fraction (k + ½)/N of the roads' total length, offset
+///   along the road's left normal by U(−band, band); two draws per station (offset, then
+///   azimuth). On one straight road this is the straight-corridor layout of old.
+/// - `uniform`: TBS uniform over the network's extent; three draws (x, y, azimuth).
+/// - `list`: `tbs_positions`, with `tbs_azimuths_deg` or one azimuth draw each.
+///
+/// Sector-0 azimuths are U[0°, 360°) unless listed.
 pub fn layout_stations(
     cfg: &ChannelConfig,
-    corridor: &Corridor,
+    roads: impl Into<Roads>,
     seed: u64,
 ) -> Result<Vec<Station>, ChannelError> {
     cfg.validate()?;
-    let a = Vector2::from(corridor.start);
-    let b = Vector2::from(corridor.end);
-    if !(a.iter().chain(b.iter()).all(|v| v.is_finite())) {
+    let roads = roads.into();
+    let (lo, hi) = roads.bounds();
+    if !lo.iter().chain(&hi).all(|v| v.is_finite()) {
         return Err(ChannelError::InvalidCorridor {
-            reason: format!(
-                "start {:?} / end {:?} must be finite",
-                corridor.start, corridor.end
-            ),
-        });
-    }
-    let axis = b - a;
-    let length = axis.norm();
-    let needs_axis = cfg.tbs_positions.is_none();
-    if needs_axis && length <= 0.0 {
-        return Err(ChannelError::InvalidCorridor {
-            reason: "has zero length; cannot spread generated TBS along it".into(),
+            reason: format!("extent {lo:?} to {hi:?} must be finite"),
         });
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -120,35 +212,17 @@ pub fn layout_stations(
         n_elements: cfg.n_elements,
         tx_power_dbm: cfg.tbs_tx_power_dbm,
     };
-    let mut stations = Vec::with_capacity(cfg.tbs_count() + 1);
-    match &cfg.tbs_positions {
-        Some(list) => {
-            for (id, xy) in list.iter().enumerate() {
-                let azimuth = match &cfg.tbs_azimuths_deg {
-                    Some(az) => az[id],
-                    None => rng.random_range(0.0..FULL_TURN_DEG),
-                };
-                stations.push(tbs(id, Vector2::from(*xy), azimuth));
-            }
-        }
-        None => {
-            let dir = axis / length;
-            let normal = Vector2::new(-dir.y, dir.x);
-            let n = cfg.n_tbs;
-            for id in 0..n {
-                let along = (id as f64 + 0.5) / n as f64;
-                let band = cfg.tbs_lateral_band_m;
-                let offset = if band > 0.0 {
-                    rng.random_range(-band..=band)
-                } else {
-                    0.0
-                };
-                let azimuth = rng.random_range(0.0..FULL_TURN_DEG);
-                stations.push(tbs(id, a + axis * along + normal * offset, azimuth));
-            }
-        }
-    }
-    let haps_xy = cfg.haps_xy.map_or_else(|| (a + b) * 0.5, Vector2::from);
+    let sites = match cfg.layout() {
+        TbsLayout::List => listed_sites(cfg, &mut rng),
+        TbsLayout::AlongRoads => sites_along_roads(cfg, &roads, &mut rng)?,
+        TbsLayout::Uniform => uniform_sites(cfg, &roads, &mut rng),
+    };
+    let mut stations: Vec<Station> = sites
+        .into_iter()
+        .enumerate()
+        .map(|(id, (xy, azimuth))| tbs(id, xy, azimuth))
+        .collect();
+    let haps_xy = cfg.haps_xy.map_or_else(|| roads.centre(), Vector2::from);
     stations.push(Station {
         id: stations.len(),
         kind: StationKind::Haps,
@@ -159,6 +233,71 @@ pub fn layout_stations(
         tx_power_dbm: cfg.uav_tx_power_dbm,
     });
     Ok(stations)
+}
+
+/// A TBS ground position and its sector-0 azimuth.
+type Site = (Vector2<f64>, f64);
+
+fn azimuth(rng: &mut ChaCha8Rng) -> f64 {
+    rng.random_range(0.0..FULL_TURN_DEG)
+}
+
+fn listed_sites(cfg: &ChannelConfig, rng: &mut ChaCha8Rng) -> Vec<Site> {
+    let list = cfg.tbs_positions.as_deref().unwrap_or_default();
+    list.iter()
+        .enumerate()
+        .map(|(id, xy)| {
+            let az = match &cfg.tbs_azimuths_deg {
+                Some(az) => az[id],
+                None => azimuth(rng),
+            };
+            (Vector2::from(*xy), az)
+        })
+        .collect()
+}
+
+fn sites_along_roads(
+    cfg: &ChannelConfig,
+    roads: &Roads,
+    rng: &mut ChaCha8Rng,
+) -> Result<Vec<Site>, ChannelError> {
+    if !(roads.length() > 0.0) {
+        return Err(ChannelError::InvalidCorridor {
+            reason: "has no road of positive length; cannot spread generated TBS along it".into(),
+        });
+    }
+    let n = cfg.n_tbs;
+    let band = cfg.tbs_lateral_band_m;
+    let mut sites = Vec::with_capacity(n);
+    for id in 0..n {
+        let along = (id as f64 + 0.5) / n as f64;
+        let (point, normal) = roads.locate(along).expect("roads of positive length");
+        let offset = if band > 0.0 {
+            rng.random_range(-band..=band)
+        } else {
+            0.0
+        };
+        sites.push((point + normal * offset, azimuth(rng)));
+    }
+    Ok(sites)
+}
+
+fn uniform_sites(cfg: &ChannelConfig, roads: &Roads, rng: &mut ChaCha8Rng) -> Vec<Site> {
+    let (lo, hi) = roads.bounds();
+    let draw = |rng: &mut ChaCha8Rng, from: f64, to: f64| {
+        if to > from {
+            rng.random_range(from..=to)
+        } else {
+            from
+        }
+    };
+    (0..cfg.n_tbs)
+        .map(|_| {
+            let x = draw(rng, lo[0], hi[0]);
+            let y = draw(rng, lo[1], hi[1]);
+            (Vector2::new(x, y), azimuth(rng))
+        })
+        .collect()
 }
 
 /// Checks a station list handed to the engine: ids in order, TBS first, exactly one HAPS, last.

@@ -8,7 +8,7 @@ use anyhow::bail;
 
 use super::args::{LlmArgs, ScenarioArgs};
 use crate::network::vehicle_class;
-use crate::scenario::{Fallbacks, Scenario, corridor, count_uav_demand};
+use crate::scenario::{Fallbacks, Scenario, count_uav_demand};
 
 /// `agents.llm.client.base_url` when the scenario file names none.
 pub const BASE_URL_VAR: &str = "OPENAI_BASE_URL";
@@ -43,12 +43,12 @@ pub fn load(path: &Path) -> anyhow::Result<Scenario> {
 }
 
 /// A scenario ready to run: every override applied, validated once, its demand checked
-/// for UAVs and its network's corridor read.
+/// for UAVs and its network's roads read.
 pub struct Resolved {
     /// The resolved scenario (what run.json records).
     pub scenario: Scenario,
-    /// The corridor the stations are laid along.
-    pub corridor: channel::Corridor,
+    /// The roads the stations are laid out along.
+    pub roads: channel::Roads,
 }
 
 impl Resolved {
@@ -68,25 +68,33 @@ impl Resolved {
         let network = files.network()?;
         let vclass = vehicle_class(&demand, &scenario.sumo.uav_type)?;
         scenario.check_lane_altitudes(&network, &vclass)?;
-        let corridor = corridor(&network)?;
-        Ok(Resolved { scenario, corridor })
+        let roads = network.roads_for(&vclass)?;
+        Ok(Resolved { scenario, roads })
     }
 
     /// The scenario's stations, laid out from `seed`, and a radio engine over them.
     pub fn radio_engine(&self, seed: u64) -> anyhow::Result<channel::RadioEngine> {
-        radio_engine(&self.scenario, &self.corridor, seed)
+        radio_engine(&self.scenario, &self.roads, seed)
     }
 }
 
-/// The scenario's stations along `corridor` and a radio engine over them.
+/// The roads of a scenario's network that its UAVs may use (for tools that need no
+/// resolved demand, such as the probe).
+pub fn scenario_roads(scenario: &Scenario) -> anyhow::Result<channel::Roads> {
+    let files = scenario.sumo_files()?;
+    let vclass = vehicle_class(&scenario.demand_files(&files), &scenario.sumo.uav_type)?;
+    files.network()?.roads_for(&vclass)
+}
+
+/// The scenario's stations laid out over `roads` and a radio engine over them.
 pub fn radio_engine(
     scenario: &Scenario,
-    corridor: &channel::Corridor,
+    roads: &channel::Roads,
     seed: u64,
 ) -> anyhow::Result<channel::RadioEngine> {
     let in_file =
         |err: channel::ChannelError| anyhow::anyhow!("{}: {err}", scenario.path.display());
-    let stations = channel::layout_stations(&scenario.channel, corridor, seed).map_err(in_file)?;
+    let stations = channel::layout_stations(&scenario.channel, roads, seed).map_err(in_file)?;
     channel::RadioEngine::new(scenario.channel.clone(), stations, seed).map_err(in_file)
 }
 
@@ -113,9 +121,14 @@ impl ScenarioArgs {
             scenario.episode.seed = seed;
         }
         if let Some(stations) = self.stations {
-            scenario.channel.n_tbs = stations;
-            scenario.channel.tbs_positions = None;
-            scenario.channel.tbs_azimuths_deg = None;
+            let channel = &mut scenario.channel;
+            channel.n_tbs = stations;
+            if channel.layout() == channel::TbsLayout::List {
+                // A count replaces a hand-made list with the default generated layout.
+                channel.tbs_layout = None;
+            }
+            channel.tbs_positions = None;
+            channel.tbs_azimuths_deg = None;
         }
         scenario
             .channel

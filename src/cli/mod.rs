@@ -44,7 +44,7 @@ pub enum Command {
     ///
     /// Example: skylane channel --positions uavs.csv --no-fading --format csv
     Channel(probe::ChannelArgs),
-    /// Coverage map over the corridor at one altitude: best terrestrial SINR and HAPS SNR
+    /// Coverage map over the network at one altitude: best terrestrial SINR and HAPS SNR
     /// (PNG of the terrestrial layer, CSV of both and of the best station).
     ///
     /// Example: skylane coverage --altitude 100 --out runs/coverage

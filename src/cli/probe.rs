@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use nalgebra::Point3;
 
-use super::config::{load, radio_engine};
+use super::config::{load, radio_engine, scenario_roads};
 use crate::scenario::Scenario;
 
 /// Output format of the probe.
@@ -50,7 +50,7 @@ pub struct CoverageArgs {
     /// Grid cell size (m).
     #[arg(long, default_value_t = 20.0)]
     pub cell: f64,
-    /// How far the map reaches to each side of the corridor (m).
+    /// How far the map reaches beyond the network's extent on every side (m).
     #[arg(long, default_value_t = 400.0)]
     pub half_width: f64,
     /// Seed of the station layout; overrides the scenario's episode.seed.
@@ -61,16 +61,16 @@ pub struct CoverageArgs {
     pub out: PathBuf,
 }
 
-/// The scenario's corridor and a radio engine over its stations laid out from `seed`
-/// (the scenario's episode.seed when `None`).
+/// The scenario's roads and a radio engine over its stations laid out from `seed` (the
+/// scenario's episode.seed when `None`).
 fn engine_for(
     scenario: &Scenario,
     seed: Option<u64>,
-) -> anyhow::Result<(channel::Corridor, channel::RadioEngine)> {
-    let corridor = crate::scenario::corridor(&scenario.sumo_files()?.network()?)?;
+) -> anyhow::Result<(channel::Roads, channel::RadioEngine)> {
+    let roads = scenario_roads(scenario)?;
     let seed = seed.unwrap_or(scenario.episode.seed);
-    let engine = radio_engine(scenario, &corridor, seed)?;
-    Ok((corridor, engine))
+    let engine = radio_engine(scenario, &roads, seed)?;
+    Ok((roads, engine))
 }
 
 #[derive(serde::Deserialize)]
@@ -162,14 +162,15 @@ pub fn coverage(args: CoverageArgs) -> anyhow::Result<()> {
     }
     let scenario = load(&args.scenario)?;
     crate::trace::prepare_out_dir(&args.out)?;
-    let (corridor, engine) = engine_for(&scenario, args.seed)?;
+    let (roads, engine) = engine_for(&scenario, args.seed)?;
     let axis = |from: f64, to: f64| -> Vec<f64> {
         let n = ((to - from) / args.cell).floor() as usize + 1;
         (0..n).map(|i| from + args.cell * i as f64).collect()
     };
-    let y_mid = corridor.start[1];
-    let xs = axis(corridor.start[0], corridor.end[0]);
-    let ys = axis(y_mid - args.half_width, y_mid + args.half_width);
+    let ([x0, y0], [x1, y1]) = roads.bounds();
+    let margin = args.half_width;
+    let xs = axis(x0 - margin, x1 + margin);
+    let ys = axis(y0 - margin, y1 + margin);
     let csv_path = args.out.join("coverage.csv");
     let CoverageValues { tbs, haps_range } =
         write_coverage_csv(&csv_path, &engine, &xs, &ys, args.altitude)?;
