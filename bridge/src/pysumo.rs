@@ -499,9 +499,16 @@ impl TrafficSim for TraciSim {
     }
 
     fn start(&mut self, args: &[String]) -> Result<(), SimError> {
+        let mut args = args.to_vec();
+        if self.gui {
+            // Run without waiting for the play button, and quit when TraCI closes (else
+            // close() waits for a window nobody shuts). A TraCI load replaces every option,
+            // so the reload of each episode needs them as much as the first start does.
+            args.extend(["--start".into(), "--quit-on-end".into()]);
+        }
         let result = Python::attach(|py| -> PyResult<()> {
             if let Some(connection) = &self.connection {
-                connection.bind(py).call_method1("load", (args.to_vec(),))?;
+                connection.bind(py).call_method1("load", (args,))?;
                 return Ok(());
             }
             let binary_name = if self.gui { "sumo-gui" } else { "sumo" };
@@ -510,11 +517,7 @@ impl TrafficSim for TraciSim {
                 .call_method1("checkBinary", (binary_name,))?
                 .extract()?;
             let mut cmd = vec![binary];
-            cmd.extend_from_slice(args);
-            if self.gui {
-                // Run without waiting for the play button and close with the run.
-                cmd.extend(["--start".into(), "--quit-on-end".into()]);
-            }
+            cmd.extend(args);
             let traci = py.import("traci")?;
             let kwargs = PyDict::new(py);
             kwargs.set_item("label", &self.label)?;
