@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Creates the project's Python environment (.venv) with SUMO and libsumo from the package
 # index, pinned in scripts/requirements.txt, and installs the local LLM server and model
-# (scripts/setup-llm.sh). Idempotent: a second run only checks stamps.
+# (scripts/setup-llm.sh), and Xvfb and ImageMagick for the GUI test with apt-get when they
+# are missing. Idempotent: a second run only checks stamps and tools.
 #
 # Caches live outside the clone, under SKYLANE_CACHE (default ~/.cache/skylane), so a fresh
 # clone or a CI run reuses downloaded wheels and the cargo target directory.
@@ -27,6 +28,22 @@ else
     "$python" -m venv "$venv"
     "$venv/bin/pip" install --quiet --disable-pip-version-check --cache-dir "$cache/pip" -r "$requirements"
     echo "$want" > "$stamp"
+fi
+
+# Xvfb and ImageMagick for tests/gui.rs, which runs sumo-gui on a private X server and
+# screenshots it. apt-get (and its index update) only runs when a tool is missing.
+if ! command -v Xvfb >/dev/null || ! command -v import >/dev/null \
+    || ! command -v identify >/dev/null || ! command -v convert >/dev/null; then
+    apt=(apt-get)
+    [[ $(id -u) -eq 0 ]] || apt=(sudo -n apt-get)
+    echo "setup: installing xvfb and imagemagick for the GUI test"
+    if ! { DEBIAN_FRONTEND=noninteractive "${apt[@]}" update -qq \
+        && DEBIAN_FRONTEND=noninteractive "${apt[@]}" install -y -qq xvfb imagemagick >/dev/null; }; then
+        echo "setup: could not install xvfb and imagemagick; run 'apt-get install xvfb imagemagick' as root (tests/gui.rs fails without them)" >&2
+        exit 1
+    fi
+else
+    echo "setup: Xvfb and ImageMagick are installed"
 fi
 
 # The local LLM server and model for the llm policies (built once into the cache).
