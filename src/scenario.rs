@@ -70,6 +70,9 @@ pub struct SumoSection {
     pub show_warnings: bool,
     /// Further SUMO command-line options, appended as given.
     pub extra_args: Vec<String>,
+    /// With `--gui` (TraCI): how long sumo-gui may take to answer one command (s) before
+    /// skylane gives up on it as hung instead of waiting forever.
+    pub traci_timeout_s: f64,
 }
 
 impl Default for SumoSection {
@@ -85,6 +88,7 @@ impl Default for SumoSection {
             leader_lookahead_m: 200.0,
             show_warnings: false,
             extra_args: Vec::new(),
+            traci_timeout_s: bridge::DEFAULT_TRACI_TIMEOUT.as_secs_f64(),
         }
     }
 }
@@ -339,6 +343,13 @@ impl Scenario {
         }
         if sumo.leader_lookahead_m.is_nan() || sumo.leader_lookahead_m <= 0.0 {
             bail!("{where_}: sumo.leader_lookahead_m must be positive");
+        }
+        // Duration::from_secs_f64 panics on values that are not finite and positive.
+        if !(sumo.traci_timeout_s > 0.0 && sumo.traci_timeout_s.is_finite()) {
+            bail!(
+                "{where_}: sumo.traci_timeout_s must be a positive number of seconds, got {}",
+                sumo.traci_timeout_s
+            );
         }
         if self.agents.meta_every_steps == 0 {
             bail!("{where_}: agents.meta_every_steps must be at least 1");

@@ -35,6 +35,17 @@ fn invalid_scenario_values_are_rejected_at_load() {
 }
 
 #[test]
+fn non_positive_traci_timeout_is_rejected_at_load() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = scenario_copy(
+        dir.path(),
+        &[("[episode]", "traci_timeout_s = 0.0\n\n[episode]")],
+    );
+    let line = user_error(&skylane(&["run", "--scenario", scenario.to_str().unwrap()]));
+    assert!(line.contains("sumo.traci_timeout_s"), "{line}");
+}
+
+#[test]
 fn sumo_config_that_sumo_rejects_passes_sumos_message_through() {
     let dir = tempfile::tempdir().unwrap();
     let scenario = scenario_copy(dir.path(), &[]);

@@ -13,7 +13,7 @@ mod pysumo;
 mod python;
 
 pub use modes::{LaneChangeMode, LaneChangeUse, SpeedMode, TraciLaneChangeSafety};
-pub use pysumo::{LibsumoSim, TraciSim};
+pub use pysumo::{DEFAULT_TRACI_TIMEOUT, LibsumoSim, TraciSim};
 pub use python::VENV_ENV;
 
 /// Everything that can go wrong while driving SUMO.
@@ -33,6 +33,16 @@ pub enum SimError {
     /// `--gui` was asked for on a machine without a display.
     #[error("--gui needs a display, but neither DISPLAY nor WAYLAND_DISPLAY is set")]
     NoDisplay,
+    /// A TraCI peer did not answer one command in time (hung, or waiting for input).
+    #[error(
+        "{program} did not answer within {seconds} s (hung, or waiting for input?); skylane gave up on it. [sumo] traci_timeout_s sets this limit"
+    )]
+    NoAnswer {
+        /// `sumo` or `sumo-gui`.
+        program: &'static str,
+        /// The limit that was reached (s).
+        seconds: f64,
+    },
     /// A call needed a running simulation.
     #[error("no SUMO simulation is running")]
     NotStarted,

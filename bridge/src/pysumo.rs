@@ -4,6 +4,7 @@
 
 use std::collections::{HashMap, HashSet};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
 
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
@@ -19,6 +20,10 @@ use crate::{
 static LIBSUMO_CLAIMED: AtomicBool = AtomicBool::new(false);
 /// Gives each TraCI connection its own label.
 static TRACI_LABELS: AtomicUsize = AtomicUsize::new(0);
+/// How long a [`TraciSim`] waits for SUMO's answer to a command unless told otherwise.
+pub const DEFAULT_TRACI_TIMEOUT: Duration = Duration::from_secs(60);
+/// What the `traci` package raises when its socket read fails, a timeout included.
+const TRACI_CLOSED: &str = "Connection closed by SUMO.";
 
 // TraCI variable ids (traci.constants) used for subscriptions.
 const VAR_SPEED: i32 = 0x40;
@@ -132,10 +137,41 @@ enum ReadStrategy {
     Subscriptions,
 }
 
+/// How long a TraCI peer may take to answer, and what to call it in the error.
+#[derive(Clone, Copy, Debug)]
+struct AnswerLimit {
+    limit: Duration,
+    program: &'static str,
+}
+
+impl AnswerLimit {
+    /// `err`, raised by a TraCI call that began at `started`, as a [`SimError`]. The
+    /// `traci` package reports a socket timeout exactly like SUMO closing the connection;
+    /// only the time the call took tells the two apart.
+    fn error(&self, py: Python<'_>, err: PyErr, started: Instant) -> SimError {
+        let err = sumo_error(py, err);
+        match err {
+            SimError::Sumo(message)
+                if message == TRACI_CLOSED && started.elapsed() >= self.limit =>
+            {
+                SimError::NoAnswer {
+                    program: self.program,
+                    seconds: self.limit.as_secs_f64(),
+                }
+            }
+            other => other,
+        }
+    }
+}
+
 /// State common to both backends.
 struct Session {
     api: Option<PyApi>,
     strategy: ReadStrategy,
+    /// Set for TraCI only; libsumo runs in-process and cannot hang on a socket.
+    answer_limit: Option<AnswerLimit>,
+    /// Set once a call timed out: the peer is presumed hung and is killed on close.
+    timed_out: AtomicBool,
     lane_counts: HashMap<String, i32>,
     /// Vehicles in the network at the last refresh.
     known: HashSet<String>,
@@ -143,10 +179,12 @@ struct Session {
 }
 
 impl Session {
-    fn new(strategy: ReadStrategy) -> Self {
+    fn new(strategy: ReadStrategy, answer_limit: Option<AnswerLimit>) -> Self {
         Self {
             api: None,
             strategy,
+            answer_limit,
+            timed_out: AtomicBool::new(false),
             lane_counts: HashMap::new(),
             known: HashSet::new(),
             current: Vec::new(),
@@ -188,7 +226,19 @@ impl Session {
         f: impl for<'py> FnOnce(Python<'py>, &PyApi) -> PyResult<T>,
     ) -> Result<T, SimError> {
         let api = self.api()?;
-        Python::attach(|py| f(py, api).map_err(|err| sumo_error(py, err)))
+        let Some(limit) = self.answer_limit else {
+            return Python::attach(|py| f(py, api).map_err(|err| sumo_error(py, err)));
+        };
+        let started = Instant::now();
+        Python::attach(|py| {
+            f(py, api).map_err(|err| {
+                let err = limit.error(py, err, started);
+                if matches!(err, SimError::NoAnswer { .. }) {
+                    self.timed_out.store(true, Ordering::Relaxed);
+                }
+                err
+            })
+        })
     }
 
     fn step(&self, events: &mut StepEvents) -> Result<(), SimError> {
@@ -394,7 +444,7 @@ impl LibsumoSim {
         let module = Python::attach(|py| import(py, "libsumo").map(Bound::unbind));
         match module {
             Ok(module) => Ok(Self {
-                session: Session::new(ReadStrategy::Getters),
+                session: Session::new(ReadStrategy::Getters, None),
                 module,
                 running: false,
             }),
@@ -470,6 +520,8 @@ pub struct TraciSim {
     gui: bool,
     label: String,
     connection: Option<Py<PyAny>>,
+    /// The SUMO process (a `subprocess.Popen`), so close() can bound its wait for it.
+    process: Option<Py<PyAny>>,
 }
 
 impl TraciSim {
@@ -484,12 +536,32 @@ impl TraciSim {
         ensure_interpreter()?;
         Python::attach(|py| import(py, "traci").map(drop))?;
         let label = format!("skylane-{}", TRACI_LABELS.fetch_add(1, Ordering::Relaxed));
+        let limit = AnswerLimit {
+            limit: DEFAULT_TRACI_TIMEOUT,
+            program: if gui { "sumo-gui" } else { "sumo" },
+        };
         Ok(Self {
-            session: Session::new(ReadStrategy::Subscriptions),
+            session: Session::new(ReadStrategy::Subscriptions, Some(limit)),
             gui,
             label,
             connection: None,
+            process: None,
         })
+    }
+
+    /// Gives up, with [`SimError::NoAnswer`], on a SUMO that takes longer than `timeout`
+    /// to answer one command (default [`DEFAULT_TRACI_TIMEOUT`]); set before `start`.
+    pub fn with_timeout(mut self, timeout: Duration) -> Self {
+        if let Some(limit) = &mut self.session.answer_limit {
+            limit.limit = timeout;
+        }
+        self
+    }
+
+    fn limit(&self) -> AnswerLimit {
+        self.session
+            .answer_limit
+            .expect("a TraciSim always has an answer limit")
     }
 }
 
@@ -506,6 +578,8 @@ impl TrafficSim for TraciSim {
             // so the reload of each episode needs them as much as the first start does.
             args.extend(["--start".into(), "--quit-on-end".into()]);
         }
+        let limit = self.limit();
+        let started = Instant::now();
         let result = Python::attach(|py| -> PyResult<()> {
             if let Some(connection) = &self.connection {
                 connection.bind(py).call_method1("load", (args,))?;
@@ -523,13 +597,25 @@ impl TrafficSim for TraciSim {
             kwargs.set_item("label", &self.label)?;
             traci.call_method("start", (cmd,), Some(&kwargs))?;
             let connection = traci.call_method1("getConnection", (&self.label,))?;
+            // Kept before anything else can fail, so that close() cleans up after it.
+            self.connection = Some(connection.clone().unbind());
+            // traci offers neither a timeout nor the process it started, so both are
+            // taken from the connection's private attributes (traci is pinned, and
+            // bridge/tests/traci.rs checks both). The default timeout for new sockets
+            // would avoid that but is global to the interpreter, so racy across threads.
+            self.process = Some(connection.getattr("_process")?.unbind());
+            connection
+                .getattr("_socket")?
+                .call_method1("settimeout", (limit.limit.as_secs_f64(),))?;
             self.session.api = Some(PyApi::new(&connection)?);
-            self.connection = Some(connection.unbind());
             Ok(())
         });
         self.session.restarted();
         result.map_err(|err| {
-            let err = Python::attach(|py| sumo_error(py, err));
+            let err = Python::attach(|py| limit.error(py, err, started));
+            if matches!(err, SimError::NoAnswer { .. }) {
+                self.session.timed_out.store(true, Ordering::Relaxed);
+            }
             self.close();
             err
         })
@@ -538,11 +624,34 @@ impl TrafficSim for TraciSim {
     delegate_common!();
 
     fn close(&mut self) {
-        if let Some(connection) = self.connection.take() {
-            Python::attach(|py| {
-                let _ = connection.bind(py).call_method0("close");
-            });
-        }
+        let hung = self.session.timed_out.swap(false, Ordering::Relaxed);
+        let wait_s = self.limit().limit.as_secs_f64();
+        let connection = self.connection.take();
+        let process = self.process.take();
+        Python::attach(|py| {
+            if let Some(connection) = connection {
+                let connection = connection.bind(py);
+                // wait=false: traci's own wait has no limit, so a SUMO that never exits
+                // would keep skylane forever; the process is waited for below instead.
+                // A close that fails half-way leaves the label registered; the second
+                // call, with the socket already gone, only unregisters it.
+                if connection.call_method1("close", (false,)).is_err() {
+                    let _ = connection.call_method1("close", (false,));
+                }
+            }
+            if let Some(process) = process {
+                let process = process.bind(py);
+                let kwargs = PyDict::new(py);
+                let exited = !hung
+                    && kwargs.set_item("timeout", wait_s).is_ok()
+                    && process.call_method("wait", (), Some(&kwargs)).is_ok();
+                if !exited {
+                    // Hung, or still running after the close: it would never quit.
+                    let _ = process.call_method0("kill");
+                    let _ = process.call_method0("wait");
+                }
+            }
+        });
         self.session.api = None;
     }
 }

@@ -3,6 +3,7 @@
 //! radio engine and the open traces.
 
 use std::path::Path;
+use std::time::Duration;
 
 use anyhow::Context;
 use bridge::{LibsumoSim, TraciSim, TrafficSim};
@@ -47,7 +48,10 @@ impl Session {
         let out = options.out;
         prepare_out_dir(out)?;
         let mut sim: Box<dyn TrafficSim> = if options.gui {
-            Box::new(TraciSim::new(true)?)
+            Box::new(
+                TraciSim::new(true)?
+                    .with_timeout(Duration::from_secs_f64(scenario.sumo.traci_timeout_s)),
+            )
         } else {
             Box::new(LibsumoSim::new()?)
         };
