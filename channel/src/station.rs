@@ -261,7 +261,7 @@ fn sites_along_roads(
     roads: &Roads,
     rng: &mut ChaCha8Rng,
 ) -> Result<Vec<Site>, ChannelError> {
-    if !(roads.length() > 0.0) {
+    if roads.length().is_nan() || roads.length() <= 0.0 {
         return Err(ChannelError::InvalidCorridor {
             reason: "has no road of positive length; cannot spread generated TBS along it".into(),
         });
