@@ -290,9 +290,36 @@ impl Scenario {
         let base = file.parent().unwrap_or(Path::new(".")).to_path_buf();
         scenario.sumo.config = base.join(&scenario.sumo.config);
         scenario.sumo.demand = scenario.sumo.demand.map(|demand| base.join(demand));
+        if let Some(pois) = &scenario.channel.tbs_poi_file {
+            scenario.channel.tbs_poi_file = Some(base.join(pois));
+        }
         scenario.path = file;
         fallbacks.fill(&mut scenario, &table);
+        scenario.place_poi_stations()?;
         Ok(scenario)
+    }
+
+    /// Under `tbs_layout = "pois"`, reads the stations of `tbs_poi_file` into the channel's
+    /// station list (positions, and heights, powers and azimuths where the POIs give them).
+    fn place_poi_stations(&mut self) -> anyhow::Result<()> {
+        let channel = &mut self.channel;
+        let (Some(channel::TbsLayout::Pois), Some(file)) =
+            (channel.tbs_layout, &channel.tbs_poi_file)
+        else {
+            return Ok(());
+        };
+        let pois = crate::network::read_station_pois(file)?;
+        let all = |value: fn(&crate::network::StationPoi) -> Option<f64>, default: f64| {
+            pois.iter()
+                .map(|poi| value(poi).unwrap_or(default))
+                .collect()
+        };
+        channel.tbs_positions = Some(pois.iter().map(|poi| poi.xy).collect());
+        channel.tbs_heights_m = Some(all(|poi| poi.height_m, channel.tbs_height_m));
+        channel.tbs_tx_powers_dbm = Some(all(|poi| poi.tx_power_dbm, channel.tbs_tx_power_dbm));
+        // Azimuths come from the file only when every POI gives one; else all are drawn.
+        channel.tbs_azimuths_deg = pois.iter().map(|poi| poi.azimuth_deg).collect();
+        Ok(())
     }
 
     /// Replaces the demand with a user's `.rou.xml` (`--demand`).

@@ -247,3 +247,56 @@ fn a_list_layout_needs_positions_and_positions_need_a_list() {
         "{line}"
     );
 }
+
+#[test]
+fn stations_from_pois_sit_where_the_file_puts_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = bent_road(dir.path(), (2, 2), None);
+    std::fs::write(
+        dir.path().join("stations.add.xml"),
+        r#"<additional>
+          <poi id="a" type="tbs" x="10.5" y="200.25"><param key="height" value="30"/><param key="azimuth" value="45"/><param key="power" value="43"/></poi>
+          <poi id="tree" type="tree" x="1" y="1"/>
+          <poi id="b" type="tbs" x="600" y="1900"/>
+        </additional>"#,
+    )
+    .unwrap();
+    let mut text = std::fs::read_to_string(&scenario).unwrap();
+    text.push_str("\n[channel]\ntbs_layout = \"pois\"\ntbs_poi_file = \"stations.add.xml\"\n");
+    std::fs::write(&scenario, &text).unwrap();
+    let positions = dir.path().join("positions.csv");
+    std::fs::write(&positions, "uav,x,y,z\nu,0,0,100\n").unwrap();
+    let probe: serde_json::Value = serde_json::from_str(&ok(&skylane(&[
+        "channel",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--positions",
+        positions.to_str().unwrap(),
+    ])))
+    .unwrap();
+    let stations = probe["stations"].as_array().unwrap();
+    let tbs: Vec<&serde_json::Value> = stations.iter().filter(|s| s["kind"] == "TBS").collect();
+    assert_eq!(tbs.len(), 2, "the tree is not a station: {stations:?}");
+    assert_eq!(
+        (tbs[0]["x"].as_f64(), tbs[0]["y"].as_f64()),
+        (Some(10.5), Some(200.25))
+    );
+    assert_eq!(tbs[0]["z"], 30.0);
+    assert_eq!(tbs[0]["tx_power_dbm"], 43.0);
+    assert_eq!(
+        (tbs[1]["x"].as_f64(), tbs[1]["y"].as_f64()),
+        (Some(600.0), Some(1900.0))
+    );
+    assert_eq!(tbs[1]["z"], 25.0, "tbs_height_m where the POI gives none");
+
+    std::fs::write(
+        dir.path().join("stations.add.xml"),
+        r#"<additional><poi id="tree" type="tree" x="1" y="1"/></additional>"#,
+    )
+    .unwrap();
+    let line = user_error(&skylane(&["run", "--scenario", scenario.to_str().unwrap()]));
+    assert!(
+        line.contains("stations.add.xml") && line.contains("type=\"tbs\""),
+        "{line}"
+    );
+}

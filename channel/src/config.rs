@@ -101,6 +101,16 @@ pub struct ChannelConfig {
     /// Explicit sector-0 azimuths in degrees, one per `tbs_positions` entry; drawn from the seed if absent.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tbs_azimuths_deg: Option<Vec<f64>>,
+    /// Antenna heights in metres, one per `tbs_positions` entry; `tbs_height_m` if absent.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tbs_heights_m: Option<Vec<f64>>,
+    /// Transmit powers in dBm, one per `tbs_positions` entry; `tbs_tx_power_dbm` if absent.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tbs_tx_powers_dbm: Option<Vec<f64>>,
+    /// SUMO additional file whose `<poi type="tbs">` elements place the TBS
+    /// (`tbs_layout = "pois"`); relative to the scenario file.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tbs_poi_file: Option<std::path::PathBuf>,
 
     /// Reward weights w and η (eqs. 13-15).
     pub rewards: RewardConfig,
@@ -189,6 +199,9 @@ impl Default for ChannelConfig {
             tbs_lateral_band_m: 200.0,
             tbs_positions: None,
             tbs_azimuths_deg: None,
+            tbs_heights_m: None,
+            tbs_tx_powers_dbm: None,
+            tbs_poi_file: None,
             rewards: RewardConfig::default(),
         }
     }
@@ -373,29 +386,40 @@ impl ChannelConfig {
                 }
             }
         }
-        if let Some(az) = &self.tbs_azimuths_deg {
-            let n = self.tbs_positions.as_ref().map(Vec::len);
-            if n != Some(az.len()) {
-                let want = n.map_or("requires tbs_positions".to_owned(), |n| {
-                    format!("must have {n} entries, one per tbs_positions entry")
-                });
-                return Err(ChannelError::config(
-                    "tbs_azimuths_deg",
-                    &want,
-                    format!("{} entries", az.len()),
-                ));
-            }
-            for (i, &a) in az.iter().enumerate() {
-                Check::finite(&format!("tbs_azimuths_deg[{i}]"), a)?;
-            }
+        for (name, list) in [
+            ("tbs_azimuths_deg", &self.tbs_azimuths_deg),
+            ("tbs_heights_m", &self.tbs_heights_m),
+            ("tbs_tx_powers_dbm", &self.tbs_tx_powers_dbm),
+        ] {
+            self.validate_per_station(name, list.as_deref())?;
         }
         self.rewards.validate()
+    }
+
+    /// A per-station list must have one finite entry per `tbs_positions` entry.
+    fn validate_per_station(&self, name: &str, list: Option<&[f64]>) -> Result<(), ChannelError> {
+        let Some(list) = list else { return Ok(()) };
+        let n = self.tbs_positions.as_ref().map(Vec::len);
+        if n != Some(list.len()) {
+            let want = n.map_or("requires tbs_positions".to_owned(), |n| {
+                format!("must have {n} entries, one per tbs_positions entry")
+            });
+            return Err(ChannelError::config(
+                name,
+                &want,
+                format!("{} entries", list.len()),
+            ));
+        }
+        for (i, &v) in list.iter().enumerate() {
+            Check::finite(&format!("{name}[{i}]"), v)?;
+        }
+        Ok(())
     }
 
     /// Number of TBS the layout will produce.
     pub fn tbs_count(&self) -> usize {
         match self.layout() {
-            TbsLayout::List => self.tbs_positions.as_ref().map_or(0, Vec::len),
+            TbsLayout::List | TbsLayout::Pois => self.tbs_positions.as_ref().map_or(0, Vec::len),
             TbsLayout::AlongRoads | TbsLayout::Uniform => self.n_tbs,
         }
     }
@@ -412,6 +436,16 @@ impl ChannelConfig {
 
     fn validate_layout(&self) -> Result<(), ChannelError> {
         match (self.layout(), &self.tbs_positions) {
+            (TbsLayout::Pois, _) if self.tbs_poi_file.is_none() => Err(ChannelError::config(
+                "tbs_layout",
+                "\"pois\" needs tbs_poi_file",
+                "no tbs_poi_file",
+            )),
+            (TbsLayout::Pois, None) => Err(ChannelError::config(
+                "tbs_poi_file",
+                "must be read into tbs_positions before the layout",
+                "unread",
+            )),
             (TbsLayout::List, None) => Err(ChannelError::config(
                 "tbs_layout",
                 "\"list\" needs tbs_positions",
@@ -436,8 +470,12 @@ pub enum TbsLayout {
     AlongRoads,
     /// `n_tbs` stations uniform over the network's extent.
     Uniform,
-    /// The stations of `tbs_positions` (and `tbs_azimuths_deg`).
+    /// The stations of `tbs_positions` (with `tbs_azimuths_deg`, `tbs_heights_m`,
+    /// `tbs_tx_powers_dbm` where given).
     List,
+    /// The `<poi type="tbs">` elements of `tbs_poi_file`, a SUMO additional file (so
+    /// stations can be placed in netedit); skylane reads them into the `list` keys.
+    Pois,
 }
 
 impl std::fmt::Display for TbsLayout {
@@ -446,6 +484,7 @@ impl std::fmt::Display for TbsLayout {
             Self::AlongRoads => "along_roads",
             Self::Uniform => "uniform",
             Self::List => "list",
+            Self::Pois => "pois",
         })
     }
 }

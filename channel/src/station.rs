@@ -186,7 +186,9 @@ const FULL_TURN_DEG: f64 = 360.0;
 ///   along the road's left normal by U(−band, band); two draws per station (offset, then
 ///   azimuth). On one straight road this is the straight-corridor layout of old.
 /// - `uniform`: TBS uniform over the network's extent; three draws (x, y, azimuth).
-/// - `list`: `tbs_positions`, with `tbs_azimuths_deg` or one azimuth draw each.
+/// - `list` (and `pois`, once read into the list keys): `tbs_positions`, with
+///   `tbs_azimuths_deg` or one azimuth draw each, and per-station heights and powers
+///   where given.
 ///
 /// Sector-0 azimuths are U[0°, 360°) unless listed.
 pub fn layout_stations(
@@ -203,17 +205,24 @@ pub fn layout_stations(
         });
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let per_station = |list: &Option<Vec<f64>>, id: usize, default: f64| {
+        list.as_ref().map_or(default, |values| values[id])
+    };
     let tbs = |id: usize, xy: Vector2<f64>, azimuth: f64| Station {
         id,
         kind: StationKind::Tbs,
-        position: Point3::new(xy.x, xy.y, cfg.tbs_height_m),
+        position: Point3::new(
+            xy.x,
+            xy.y,
+            per_station(&cfg.tbs_heights_m, id, cfg.tbs_height_m),
+        ),
         sector0_azimuth_deg: azimuth,
         downtilt_deg: cfg.downtilt_deg,
         n_elements: cfg.n_elements,
-        tx_power_dbm: cfg.tbs_tx_power_dbm,
+        tx_power_dbm: per_station(&cfg.tbs_tx_powers_dbm, id, cfg.tbs_tx_power_dbm),
     };
     let sites = match cfg.layout() {
-        TbsLayout::List => listed_sites(cfg, &mut rng),
+        TbsLayout::List | TbsLayout::Pois => listed_sites(cfg, &mut rng),
         TbsLayout::AlongRoads => sites_along_roads(cfg, &roads, &mut rng)?,
         TbsLayout::Uniform => uniform_sites(cfg, &roads, &mut rng),
     };

@@ -123,12 +123,18 @@ impl ScenarioArgs {
         if let Some(stations) = self.stations {
             let channel = &mut scenario.channel;
             channel.n_tbs = stations;
-            if channel.layout() == channel::TbsLayout::List {
-                // A count replaces a hand-made list with the default generated layout.
+            if matches!(
+                channel.layout(),
+                channel::TbsLayout::List | channel::TbsLayout::Pois
+            ) {
+                // A count replaces hand-placed stations with the default generated layout.
                 channel.tbs_layout = None;
+                channel.tbs_poi_file = None;
             }
             channel.tbs_positions = None;
             channel.tbs_azimuths_deg = None;
+            channel.tbs_heights_m = None;
+            channel.tbs_tx_powers_dbm = None;
         }
         scenario
             .channel
