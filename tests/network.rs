@@ -34,19 +34,18 @@ fn tool(program: &Path, args: &[&str], dir: &Path) {
 /// north-east with `lanes.1`, random `uav` and `other` trips, and a scenario.toml with
 /// `altitudes` (the bundled table when `None`). Returns the scenario file.
 fn bent_road(dir: &Path, lanes: (u32, u32), altitudes: Option<&str>) -> PathBuf {
-    std::fs::write(
-        dir.join("bent.nod.xml"),
-        r#"<nodes><node id="s" x="0" y="0"/><node id="m" x="0" y="1500"/><node id="e" x="1273" y="2773"/></nodes>"#,
-    )
-    .unwrap();
-    std::fs::write(
-        dir.join("bent.edg.xml"),
-        format!(
-            r#"<edges><edge id="north" from="s" to="m" numLanes="{}" speed="20"/><edge id="northeast" from="m" to="e" numLanes="{}" speed="20"/></edges>"#,
-            lanes.0, lanes.1
-        ),
-    )
-    .unwrap();
+    let nodes = r#"<node id="s" x="0" y="0"/><node id="m" x="0" y="1500"/><node id="e" x="1273" y="2773"/>"#;
+    let edges = format!(
+        r#"<edge id="north" from="s" to="m" numLanes="{}" speed="20"/><edge id="northeast" from="m" to="e" numLanes="{}" speed="20"/>"#,
+        lanes.0, lanes.1
+    );
+    user_scenario(dir, nodes, &edges, altitudes)
+}
+
+/// [`bent_road`] for any plain-XML nodes and edges.
+fn user_scenario(dir: &Path, nodes: &str, edges: &str, altitudes: Option<&str>) -> PathBuf {
+    std::fs::write(dir.join("bent.nod.xml"), format!("<nodes>{nodes}</nodes>")).unwrap();
+    std::fs::write(dir.join("bent.edg.xml"), format!("<edges>{edges}</edges>")).unwrap();
     let bin = venv().join("bin");
     tool(
         &bin.join("netconvert"),
@@ -201,30 +200,76 @@ fn nearest_station_distances(scenario: &Path, steps: &Path, dir: &Path) -> Vec<f
         .collect()
 }
 
+/// Runs `rule` and `random` on a user's scenario and checks what every user network must
+/// give: complete traces of UAVs only, altitudes from the table, and stations that follow
+/// the roads (median distance to the nearest TBS at most 1.5x the spacing along them).
+fn check_user_network(dir: &Path, scenario: &Path, road_length_m: f64) {
+    let altitudes = [50.0, 75.0, 100.0, 125.0, 150.0];
+    for policy in ["rule", "random"] {
+        let out = dir.join(policy);
+        ok(&skylane(&[
+            "run",
+            "--scenario",
+            scenario.to_str().unwrap(),
+            "--policy",
+            policy,
+            "--out",
+            out.to_str().unwrap(),
+        ]));
+        let (header, rows) = read_csv(&out.join("steps.csv"));
+        assert!(!rows.is_empty(), "{policy}: no UAV rows");
+        let (uav, lane, z) = (
+            column(&header, "uav"),
+            column(&header, "lane"),
+            column(&header, "z"),
+        );
+        for row in &rows {
+            assert!(
+                row[uav].starts_with("uav"),
+                "{policy}: {} is not a UAV",
+                &row[uav]
+            );
+            let lane: usize = row[lane].parse().unwrap();
+            assert_eq!(row[z].parse::<f64>().unwrap(), altitudes[lane]);
+        }
+        let mut distances = nearest_station_distances(scenario, &out.join("steps.csv"), dir);
+        distances.sort_by(f64::total_cmp);
+        let median = distances[distances.len() / 2];
+        // 10 stations, the default.
+        let spacing = road_length_m / 10.0;
+        eprintln!(
+            "{policy}: median UAV-to-nearest-TBS distance {median:.0} m, spacing {spacing:.0} m"
+        );
+        assert!(
+            median <= 1.5 * spacing,
+            "median distance to the nearest TBS {median:.0} m > 1.5 x {spacing:.0} m"
+        );
+    }
+}
+
 #[test]
 fn stations_follow_a_bent_road() {
     let dir = tempfile::tempdir().unwrap();
     let scenario = bent_road(dir.path(), (4, 3), None);
-    let out = dir.path().join("rule");
-    ok(&skylane(&[
-        "run",
-        "--scenario",
-        scenario.to_str().unwrap(),
-        "--policy",
-        "rule",
-        "--out",
-        out.to_str().unwrap(),
-    ]));
-    let mut distances = nearest_station_distances(&scenario, &out.join("steps.csv"), dir.path());
-    distances.sort_by(f64::total_cmp);
-    let median = distances[distances.len() / 2];
-    // 10 stations (the default) over 1500 m + 1800 m of road.
-    let spacing = 3300.0 / 10.0;
-    eprintln!("median UAV-to-nearest-TBS distance {median:.0} m, spacing {spacing:.0} m");
-    assert!(
-        median <= 1.5 * spacing,
-        "median distance to the nearest TBS {median:.0} m > 1.5 x {spacing:.0} m"
-    );
+    check_user_network(dir.path(), &scenario, 3300.0);
+}
+
+#[test]
+fn a_merge_of_two_roads_works() {
+    let dir = tempfile::tempdir().unwrap();
+    let nodes = r#"<node id="w" x="0" y="0"/><node id="s" x="800" y="-600"/><node id="j" x="1000" y="0"/><node id="e" x="2500" y="0"/>"#;
+    let edges = r#"<edge id="west" from="w" to="j" numLanes="3" speed="20"/><edge id="south" from="s" to="j" numLanes="2" speed="20"/><edge id="east" from="j" to="e" numLanes="4" speed="20"/>"#;
+    let scenario = user_scenario(dir.path(), nodes, edges, None);
+    check_user_network(dir.path(), &scenario, 1000.0 + 632.5 + 1500.0);
+}
+
+#[test]
+fn a_road_running_south_to_north_works() {
+    let dir = tempfile::tempdir().unwrap();
+    let nodes = r#"<node id="s" x="500" y="-1000"/><node id="m" x="500" y="500"/><node id="n" x="500" y="2000"/>"#;
+    let edges = r#"<edge id="up" from="s" to="m" numLanes="5" speed="20"/><edge id="on" from="m" to="n" numLanes="5" speed="20"/>"#;
+    let scenario = user_scenario(dir.path(), nodes, edges, None);
+    check_user_network(dir.path(), &scenario, 3000.0);
 }
 
 #[test]
