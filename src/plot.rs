@@ -38,8 +38,9 @@ pub fn heat_map(
     title: &str,
     value_label: &str,
     grid: &Grid,
-    marks: &[(f64, f64)],
+    overlay: &Overlay,
 ) -> anyhow::Result<()> {
+    let marks = &overlay.marks;
     register_font();
     let draw = || -> Result<(), Box<dyn std::error::Error>> {
         let root = BitMapBackend::new(path, (1200, 520)).into_drawing_area();
@@ -84,7 +85,7 @@ pub fn heat_map(
         chart
             .configure_mesh()
             .disable_mesh()
-            .x_desc("x along the corridor (m)")
+            .x_desc("x (m)")
             .y_desc("y (m)")
             .label_style(("sans-serif", 14))
             .draw()?;
@@ -102,6 +103,9 @@ pub fn heat_map(
                 )
             })
         }))?;
+        for &(from, to) in &overlay.roads {
+            chart.draw_series(LineSeries::new([from, to], BLACK.stroke_width(2)))?;
+        }
         chart.draw_series(
             marks
                 .iter()
@@ -132,6 +136,15 @@ pub fn heat_map(
     draw()
         .map_err(|err| anyhow::anyhow!("{err}"))
         .with_context(|| format!("cannot draw '{}'", path.display()))
+}
+
+/// What a heat map draws over its cells: the roads, as line segments, and the stations.
+#[derive(Clone, Debug, Default)]
+pub struct Overlay {
+    /// Road pieces as ((x, y), (x, y)) in metres.
+    pub roads: Vec<((f64, f64), (f64, f64))>,
+    /// Station positions (x, y) in metres, drawn as red dots.
+    pub marks: Vec<(f64, f64)>,
 }
 
 /// One line of a chart with its error band: `(x, y, half_width)` points.

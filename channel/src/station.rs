@@ -76,6 +76,13 @@ impl Roads {
         self.length
     }
 
+    /// Every straight piece of the roads, as (start, end) in metres, for drawing them.
+    pub fn segments(&self) -> impl Iterator<Item = ([f64; 2], [f64; 2])> + '_ {
+        self.segments
+            .iter()
+            .map(|s| ([s.start.x, s.start.y], [s.end.x, s.end.y]))
+    }
+
     /// Lower-left and upper-right corners of the network (m).
     pub fn bounds(&self) -> ([f64; 2], [f64; 2]) {
         self.bounds

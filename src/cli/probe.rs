@@ -174,19 +174,25 @@ pub fn coverage(args: CoverageArgs) -> anyhow::Result<()> {
     let csv_path = args.out.join("coverage.csv");
     let CoverageValues { tbs, haps_range } =
         write_coverage_csv(&csv_path, &engine, &xs, &ys, args.altitude)?;
-    let marks: Vec<(f64, f64)> = engine
-        .stations()
-        .iter()
-        .filter(|s| s.kind == channel::StationKind::Tbs)
-        .map(|s| (s.position.x, s.position.y))
-        .collect();
+    let overlay = crate::plot::Overlay {
+        roads: roads
+            .segments()
+            .map(|(a, b)| ((a[0], a[1]), (b[0], b[1])))
+            .collect(),
+        marks: engine
+            .stations()
+            .iter()
+            .filter(|s| s.kind == channel::StationKind::Tbs)
+            .map(|s| (s.position.x, s.position.y))
+            .collect(),
+    };
     let png = args.out.join("coverage.png");
     crate::plot::heat_map(
         &png,
         // The HAPS SNR barely varies over a few km, so the map shows the terrestrial layer
         // and the title the HAPS one.
         &format!(
-            "Best terrestrial SINR at {} m (red: stations); HAPS SNR {:.1} to {:.1} dB",
+            "Best terrestrial SINR at {} m (black: roads, red: stations); HAPS SNR {:.1} to {:.1} dB",
             args.altitude, haps_range.0, haps_range.1
         ),
         "best TBS SINR (dB)",
@@ -195,7 +201,7 @@ pub fn coverage(args: CoverageArgs) -> anyhow::Result<()> {
             ys,
             values: tbs,
         },
-        &marks,
+        &overlay,
     )?;
     println!("wrote {} and {}", png.display(), csv_path.display());
     Ok(())
