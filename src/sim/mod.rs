@@ -495,7 +495,6 @@ impl<'a> EpisodeRunner<'a> {
             .map_or(channel::HandoverKind::None, |r| r.handover);
         Ok(ScoredUav {
             key,
-            state: state.clone(),
             radio,
             collided,
             tally: UavTally {
@@ -505,6 +504,7 @@ impl<'a> EpisodeRunner<'a> {
                 invalid,
                 handover,
             },
+            state,
         })
     }
 
