@@ -3,7 +3,8 @@
 #   loop:    skylane's control loop (rule policy) vs bare SUMO stepping (the floor) and vs
 #            a plain Python libsumo loop doing the same reads and commands.
 #   loop-vs REV: this tree's control loop vs the one of git revision REV (e.g. HEAD~1),
-#            both built here and run in alternating rounds on the same episodes.
+#            both built here and run in alternating rounds on the same episodes
+#            (BENCH_ROUNDS, default 3; BENCH_LOOP_EPISODES="N5 N40", default "60 20").
 #   llm:     LLM decisions per second, concurrent client vs the naive sequential loop.
 #   train:   `skylane train --policy ddqn` at 5 UAVs (episodes/s, decision steps/s) vs
 #            `skylane run --policy rule` on the same seeds: the cost of learning per step.
@@ -56,8 +57,10 @@ if [[ "$what" == loop-vs ]]; then
     rounds="${BENCH_ROUNDS:-3}"
     echo "== control loop: this tree vs $rev ($(git -C "$root" rev-parse --short "$rev")), rule policy, $rounds alternating rounds"
     printf '%-6s %-6s %14s %14s %10s\n' uavs round "$rev" this-tree this/rev
+    # Episodes per measurement at 5 and 40 UAVs; more make each round steadier.
+    read -r episodes5 episodes40 <<< "${BENCH_LOOP_EPISODES:-60 20}"
     for uavs in 5 40; do
-        episodes=$(( uavs == 5 ? 60 : 20 ))
+        episodes=$(( uavs == 5 ? episodes5 : episodes40 ))
         bases=() mines=()
         for round in $(seq "$rounds"); do
             # Odd rounds run REV first, even rounds this tree first, so a machine that
