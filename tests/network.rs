@@ -63,7 +63,9 @@ fn user_scenario(dir: &Path, nodes: &str, edges: &str, altitudes: Option<&str>) 
     let python = bin.join("python");
     for (kind, period) in [("uav", "2"), ("other", "5")] {
         let out = format!("{kind}.trips.xml");
-        let attributes = format!("type=\"{kind}\" departLane=\"random\" departSpeed=\"10\"");
+        let attributes = format!(
+            "type=\"{kind}\" departLane=\"random\" departPos=\"random\" departSpeed=\"10\""
+        );
         let args = [
             random_trips.to_str().unwrap(),
             "-n",
@@ -105,13 +107,51 @@ fn user_scenario(dir: &Path, nodes: &str, edges: &str, altitudes: Option<&str>) 
     scenario
 }
 
+/// Lane ids by (UAV, SUMO time in tenths of a second) from SUMO's own FCD output. FCD
+/// labels a state with the time of the step that produced it, one step length before the
+/// time skylane reads afterwards (its `sim_time`), so the key is shifted by that step.
+fn fcd_lanes(path: &Path) -> std::collections::HashMap<(String, i64), String> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    let mut lanes = std::collections::HashMap::new();
+    for step in doc.descendants().filter(|n| n.has_tag_name("timestep")) {
+        let time: f64 = step.attribute("time").unwrap().parse().unwrap();
+        for vehicle in step.children().filter(|n| n.has_tag_name("vehicle")) {
+            let (Some(id), Some(lane)) = (vehicle.attribute("id"), vehicle.attribute("lane"))
+            else {
+                continue;
+            };
+            let read_at = (time * 10.0).round() as i64 + 1;
+            lanes.insert((id.to_string(), read_at), lane.to_string());
+        }
+    }
+    lanes
+}
+
 #[test]
-fn bent_road_with_a_lane_drop_runs_rule_and_random() {
+fn bent_road_with_a_lane_drop_keeps_every_uav_inside_its_edge() {
     let dir = tempfile::tempdir().unwrap();
     let scenario = bent_road(dir.path(), (4, 3), None);
-    let altitudes = [50.0, 75.0, 100.0, 125.0, 150.0];
+    let fcd = dir.path().join("fcd.xml");
+    let mut text = std::fs::read_to_string(&scenario).unwrap();
+    // Long enough for UAVs to fly through the lane drop onto the 3-lane edge.
+    text = text.replace("steps = 15", "steps = 90").replace(
+        "[sumo]\n",
+        &format!(
+            "[sumo]\nextra_args = [\"--fcd-output\", \"{}\"]\n",
+            fcd.display()
+        ),
+    );
+    std::fs::write(&scenario, text).unwrap();
+    let net = skylane::network::Network::read(&dir.path().join("bent.net.xml")).unwrap();
+    let lane_count = |edge: &str| {
+        net.edges
+            .iter()
+            .find(|e| e.id == edge)
+            .map(|e| e.lanes.len())
+    };
     for policy in ["rule", "random"] {
-        let out = dir.path().join(policy);
+        let out = dir.path().join(format!("{policy}-fcd"));
         ok(&skylane(&[
             "run",
             "--scenario",
@@ -121,25 +161,47 @@ fn bent_road_with_a_lane_drop_runs_rule_and_random() {
             "--out",
             out.to_str().unwrap(),
         ]));
+        let sumo_lanes = fcd_lanes(&fcd);
         let (header, rows) = read_csv(&out.join("steps.csv"));
-        assert!(!rows.is_empty(), "{policy}: no UAV rows");
-        let (uav, lane, z) = (
+        let (uav, time, lane) = (
             column(&header, "uav"),
+            column(&header, "sim_time"),
             column(&header, "lane"),
-            column(&header, "z"),
         );
-        for row in &rows {
-            assert!(
-                row[uav].starts_with("uav"),
-                "{policy}: {} is not a UAV",
-                &row[uav]
+        let (mut checked, mut on_the_narrow_edge) = (0, 0);
+        for row in rows
+            .iter()
+            .filter(|r| &r[column(&header, "collided")] == "false")
+        {
+            let t: f64 = row[time].parse().unwrap();
+            let key = (row[uav].to_string(), (t * 10.0).round() as i64);
+            let Some(lane_id) = sumo_lanes.get(&key) else {
+                continue; // arrived at the end of its route during the step
+            };
+            let (edge, index) = lane_id.rsplit_once('_').unwrap();
+            assert_eq!(
+                &row[lane], index,
+                "{policy}: steps.csv and SUMO disagree on {key:?}"
             );
-            let lane: usize = row[lane].parse().unwrap();
-            assert!(lane < 4, "{policy}: lane {lane} beyond the widest edge");
-            assert_eq!(row[z].parse::<f64>().unwrap(), altitudes[lane]);
+            if let Some(count) = lane_count(edge) {
+                let index: usize = index.parse().unwrap();
+                assert!(
+                    index < count,
+                    "{policy}: {key:?} on lane {index} of {edge} ({count} lanes)"
+                );
+                checked += 1;
+                on_the_narrow_edge += usize::from(edge == "northeast");
+            }
         }
-        let (_, episodes) = read_csv(&out.join("episodes.csv"));
-        assert_eq!(episodes.len(), 1);
+        assert!(
+            checked * 2 > rows.len(),
+            "{policy}: only {checked} of {} rows matched SUMO's",
+            rows.len()
+        );
+        assert!(
+            on_the_narrow_edge > 0,
+            "{policy}: no UAV reached the 3-lane edge"
+        );
     }
 }
 
