@@ -408,6 +408,45 @@ mod tests {
     }
 
     #[test]
+    fn along_roads_follows_a_bent_road_and_uniform_stays_inside() {
+        // 1000 m east, then 1000 m north: half the stations on each leg.
+        let roads = Roads::new(
+            &[vec![[0.0, 0.0], [1000.0, 0.0], [1000.0, 1000.0]]],
+            ([0.0, -10.0], [1010.0, 1000.0]),
+        );
+        assert_eq!(roads.length(), 2000.0);
+        assert_eq!(roads.centre(), Vector2::new(505.0, 495.0));
+        let cfg = ChannelConfig {
+            n_tbs: 4,
+            tbs_lateral_band_m: 0.0,
+            ..ChannelConfig::default()
+        };
+        let stations = layout_stations(&cfg, &roads, 1).unwrap();
+        let xy: Vec<(f64, f64)> = stations[..4]
+            .iter()
+            .map(|s| (s.position.x, s.position.y))
+            .collect();
+        assert_eq!(
+            xy,
+            [(250.0, 0.0), (750.0, 0.0), (1000.0, 250.0), (1000.0, 750.0)]
+        );
+        assert_eq!(stations[4].position.x, 505.0, "the HAPS above the centre");
+        let uniform = ChannelConfig {
+            tbs_layout: Some(TbsLayout::Uniform),
+            n_tbs: 50,
+            ..ChannelConfig::default()
+        };
+        let a = layout_stations(&uniform, &roads, 7).unwrap();
+        assert_eq!(a, layout_stations(&uniform, &roads, 7).unwrap(), "seeded");
+        assert!(
+            a[..50]
+                .iter()
+                .all(|s| (0.0..=1010.0).contains(&s.position.x)
+                    && (-10.0..=1000.0).contains(&s.position.y))
+        );
+    }
+
+    #[test]
     fn explicit_layout_is_used_verbatim() {
         let cfg = ChannelConfig {
             tbs_positions: Some(vec![[10.0, 20.0], [30.0, 40.0]]),
