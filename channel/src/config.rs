@@ -52,7 +52,7 @@ pub struct ChannelConfig {
     // ---- HAPS, UAV uplink ----
     /// HAPS altitude in metres.
     pub haps_altitude_m: f64,
-    /// HAPS ground position (x, y) in metres; `None` puts it above the corridor's middle.
+    /// HAPS ground position (x, y) in metres; `None` puts it above the network's centre.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub haps_xy: Option<[f64; 2]>,
     /// UAV-HAPS carrier f_H in Hz (eq. 10).

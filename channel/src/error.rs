@@ -21,8 +21,8 @@ pub enum ChannelError {
         /// What is wrong with it.
         reason: String,
     },
-    /// The corridor the stations are laid along is degenerate or not finite.
-    #[error("corridor {reason}")]
+    /// The roads the stations are laid along are degenerate or not finite.
+    #[error("the roads {reason}")]
     InvalidCorridor {
         /// What is wrong with it.
         reason: String,

@@ -10,7 +10,7 @@ use serde::{Serialize, Serializer, ser::SerializeStruct};
 use crate::config::{ChannelConfig, TbsLayout};
 use crate::error::ChannelError;
 
-/// Straight corridor the stations are laid along (from the SUMO network): start/end in metres (x, y).
+/// A straight corridor, start/end in metres (x, y): the simplest [`Roads`], for tests and tools.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Corridor {
     /// Centre-line start (x, y) in metres.
@@ -208,7 +208,7 @@ pub fn layout_stations(
     let (lo, hi) = roads.bounds();
     if !lo.iter().chain(&hi).all(|v| v.is_finite()) {
         return Err(ChannelError::InvalidCorridor {
-            reason: format!("extent {lo:?} to {hi:?} must be finite"),
+            reason: format!("span {lo:?} to {hi:?}, which must be finite"),
         });
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -279,7 +279,8 @@ fn sites_along_roads(
 ) -> Result<Vec<Site>, ChannelError> {
     if roads.length().is_nan() || roads.length() <= 0.0 {
         return Err(ChannelError::InvalidCorridor {
-            reason: "has no road of positive length; cannot spread generated TBS along it".into(),
+            reason: "have no piece of positive length; cannot spread generated TBS along them"
+                .into(),
         });
     }
     let n = cfg.n_tbs;

@@ -53,7 +53,7 @@ pub struct Resolved {
 
 impl Resolved {
     /// Reads the SUMO config and the network once: rejects a demand without UAVs and a
-    /// lane-altitude table narrower than the UAVs' widest road, and reads the corridor.
+    /// lane-altitude table narrower than the UAVs' widest road, and reads the roads.
     pub fn new(scenario: Scenario) -> anyhow::Result<Resolved> {
         let files = scenario.sumo_files()?;
         let demand = scenario.demand_files(&files);
