@@ -107,6 +107,19 @@ fn user_scenario(dir: &Path, nodes: &str, edges: &str, altitudes: Option<&str>) 
     scenario
 }
 
+/// `skylane run` of `policy` on `scenario` into `out`, which must succeed.
+fn run_policy(scenario: &Path, policy: &str, out: &Path) {
+    ok(&skylane(&[
+        "run",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--policy",
+        policy,
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+}
+
 /// Lane ids by (UAV, SUMO time in tenths of a second) from SUMO's own FCD output. FCD
 /// labels a state with the time of the step that produced it, one step length before the
 /// time skylane reads afterwards (its `sim_time`), so the key is shifted by that step.
@@ -152,15 +165,7 @@ fn bent_road_with_a_lane_drop_keeps_every_uav_inside_its_edge() {
     };
     for policy in ["rule", "random"] {
         let out = dir.path().join(format!("{policy}-fcd"));
-        ok(&skylane(&[
-            "run",
-            "--scenario",
-            scenario.to_str().unwrap(),
-            "--policy",
-            policy,
-            "--out",
-            out.to_str().unwrap(),
-        ]));
+        run_policy(&scenario, policy, &out);
         let sumo_lanes = fcd_lanes(&fcd);
         let (header, rows) = read_csv(&out.join("steps.csv"));
         let (uav, time, lane) = (
@@ -269,15 +274,7 @@ fn check_user_network(dir: &Path, scenario: &Path, road_length_m: f64) {
     let altitudes = [50.0, 75.0, 100.0, 125.0, 150.0];
     for policy in ["rule", "random"] {
         let out = dir.join(policy);
-        ok(&skylane(&[
-            "run",
-            "--scenario",
-            scenario.to_str().unwrap(),
-            "--policy",
-            policy,
-            "--out",
-            out.to_str().unwrap(),
-        ]));
+        run_policy(scenario, policy, &out);
         let (header, rows) = read_csv(&out.join("steps.csv"));
         assert!(!rows.is_empty(), "{policy}: no UAV rows");
         let (uav, lane, z) = (

@@ -1,6 +1,10 @@
 //! Checkpoints: exact round trips that continue training identically, and clear errors
 //! for checkpoints that don't fit or are damaged.
 
+mod common;
+
+use common::outcomes;
+
 use std::fs;
 use std::path::Path;
 
@@ -8,34 +12,9 @@ use agents::rl::{
     ActionSpace, DdqnConfig, DdqnPolicy, EnvelopeConfig, EnvelopePolicy, RlError, TrainStats,
     Trainable, checkpoint_info, has_checkpoint,
 };
-use agents::{
-    JointAction, Observation, StepFeedback, TelecomAction, UavKey, UavObservation, UavOutcome,
-};
+use agents::{JointAction, Observation, StepFeedback, TelecomAction, UavKey, UavObservation};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-/// One outcome per UAV of `o`, in observation order.
-fn outcomes(
-    o: &Observation,
-    transport: &[f64],
-    telecom: &[f64],
-    collided: &[bool],
-) -> Vec<UavOutcome> {
-    o.uavs
-        .iter()
-        .zip(transport)
-        .zip(telecom)
-        .zip(collided)
-        .map(
-            |(((u, &transport_reward), &telecom_reward), &collided)| UavOutcome {
-                key: u.key,
-                transport_reward,
-                telecom_reward,
-                collided,
-            },
-        )
-        .collect()
-}
 
 fn uav(key: u32, lane: i32) -> UavObservation {
     UavObservation {

@@ -1,10 +1,14 @@
 //! DDQN behaviour on synthetic observations: transition assembly, a contextual bandit and
 //! a two-step MDP that only bootstrapping can solve.
 
+mod common;
+
+use common::outcomes;
+
 use agents::rl::{ActionSpace, DdqnConfig, DdqnPolicy, Trainable};
 use agents::{
     JointAction, Observation, Policy, StepFeedback, TelecomAction, TransportAction, UavKey,
-    UavObservation, UavOutcome,
+    UavObservation,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -45,29 +49,6 @@ fn feedback(o: &Observation, transport: Vec<f64>, collided: Vec<bool>, done: boo
         meta_reward: 0.0,
         done,
     }
-}
-
-/// One outcome per UAV of `o`, in observation order.
-fn outcomes(
-    o: &Observation,
-    transport: &[f64],
-    telecom: &[f64],
-    collided: &[bool],
-) -> Vec<UavOutcome> {
-    o.uavs
-        .iter()
-        .zip(transport)
-        .zip(telecom)
-        .zip(collided)
-        .map(
-            |(((u, &transport_reward), &telecom_reward), &collided)| UavOutcome {
-                key: u.key,
-                transport_reward,
-                telecom_reward,
-                collided,
-            },
-        )
-        .collect()
 }
 
 fn index_of(action: JointAction) -> usize {

@@ -1,8 +1,12 @@
 //! Envelope MOQ-learning: the target computation by hand, and preference-dependent
 //! behaviour learned on a two-objective bandit.
 
+mod common;
+
+use common::outcomes;
+
 use agents::rl::{EnvelopeConfig, EnvelopePolicy, Trainable, envelope_targets};
-use agents::{JointAction, Observation, Policy, StepFeedback, UavKey, UavObservation, UavOutcome};
+use agents::{JointAction, Observation, Policy, StepFeedback, UavKey, UavObservation};
 
 #[test]
 fn envelope_target_matches_hand_example() {
@@ -45,29 +49,6 @@ fn envelope_target_matches_hand_example() {
             "{y:?}"
         );
     }
-}
-
-/// One outcome per UAV of `o`, in observation order.
-fn outcomes(
-    o: &Observation,
-    transport: &[f64],
-    telecom: &[f64],
-    collided: &[bool],
-) -> Vec<UavOutcome> {
-    o.uavs
-        .iter()
-        .zip(transport)
-        .zip(telecom)
-        .zip(collided)
-        .map(
-            |(((u, &transport_reward), &telecom_reward), &collided)| UavOutcome {
-                key: u.key,
-                transport_reward,
-                telecom_reward,
-                collided,
-            },
-        )
-        .collect()
 }
 
 fn uav(key: u32) -> UavObservation {
