@@ -42,12 +42,17 @@ pub fn heat_map(
 ) -> anyhow::Result<()> {
     let marks = &overlay.marks;
     register_font();
+    let (x0, x1) = (grid.xs[0], *grid.xs.last().unwrap_or(&grid.xs[0]));
+    let (y0, y1) = (grid.ys[0], *grid.ys.last().unwrap_or(&grid.ys[0]));
+    // The picture follows the map's shape, so a road running north is not squeezed flat;
+    // the margins (title, axes) take about 140 px of the height.
+    let aspect = (y1 - y0) / (x1 - x0).max(1e-9);
+    let height = (HEAT_MAP_PLOT_WIDTH as f64 * aspect + 140.0).clamp(360.0, 1400.0) as u32;
     let draw = || -> Result<(), Box<dyn std::error::Error>> {
-        let root = BitMapBackend::new(path, (1200, 520)).into_drawing_area();
+        let root =
+            BitMapBackend::new(path, (HEAT_MAP_PLOT_WIDTH + 120, height)).into_drawing_area();
         root.fill(&WHITE)?;
-        let (plot_area, bar_area) = root.split_horizontally(1080);
-        let (x0, x1) = (grid.xs[0], *grid.xs.last().unwrap_or(&grid.xs[0]));
-        let (y0, y1) = (grid.ys[0], *grid.ys.last().unwrap_or(&grid.ys[0]));
+        let (plot_area, bar_area) = root.split_horizontally(HEAT_MAP_PLOT_WIDTH);
         let dx = if grid.xs.len() > 1 {
             grid.xs[1] - grid.xs[0]
         } else {
@@ -137,6 +142,9 @@ pub fn heat_map(
         .map_err(|err| anyhow::anyhow!("{err}"))
         .with_context(|| format!("cannot draw '{}'", path.display()))
 }
+
+/// Width of a heat map's plot area in pixels; its colour bar takes 120 more.
+const HEAT_MAP_PLOT_WIDTH: u32 = 1080;
 
 /// What a heat map draws over its cells: the roads, as line segments, and the stations.
 #[derive(Clone, Debug, Default)]
