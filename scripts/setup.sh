@@ -49,6 +49,19 @@ fi
 # The local LLM server and model for the llm policies (built once into the cache).
 "$root/scripts/setup-llm.sh"
 
+# Cargo's artifact hashes do not depend on the checkout's path, so a target directory last
+# used by another checkout (a CI clone, a worktree) would hand this one that checkout's
+# builds, agents' baked-in prompts path included. Rebuild the workspace's own crates
+# (dependencies stay cached) whenever the checkout using the directory changes.
+target="${CARGO_TARGET_DIR:-$root/target}"
+checkout_stamp="$target/.skylane-checkout"
+if [[ -d "$target" && "$(cat "$checkout_stamp" 2>/dev/null)" != "$root" ]]; then
+    echo "setup: $target was last built from another checkout; rebuilding the workspace crates"
+    (cd "$root" && cargo clean --quiet -p skylane -p agents -p channel -p bridge)
+fi
+mkdir -p "$target"
+echo "$root" > "$checkout_stamp"
+
 # Sanity: libsumo imports and the real sumo binary exists.
 "$venv/bin/python" - <<'PY'
 import libsumo, sumolib
