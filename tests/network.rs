@@ -230,6 +230,21 @@ fn an_unreadable_network_is_one_line() {
     assert!(line.contains("bent.net.xml"), "{line}");
 }
 
+/// The `stations` list of `skylane channel` on `scenario` (no fading; positions matter
+/// only for the links, which these tests do not read).
+fn probe_stations(scenario: &Path, positions: &Path) -> Vec<serde_json::Value> {
+    let probe: serde_json::Value = serde_json::from_str(&ok(&skylane(&[
+        "channel",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--positions",
+        positions.to_str().unwrap(),
+        "--no-fading",
+    ])))
+    .unwrap();
+    probe["stations"].as_array().unwrap().clone()
+}
+
 /// Ground distance from every UAV row of `steps.csv` to its nearest TBS of the probe.
 fn nearest_station_distances(scenario: &Path, steps: &Path, dir: &Path) -> Vec<f64> {
     let (header, rows) = read_csv(steps);
@@ -240,18 +255,7 @@ fn nearest_station_distances(scenario: &Path, steps: &Path, dir: &Path) -> Vec<f
         text.push_str(&format!("p{n},{},{},100\n", &row[x], &row[y]));
     }
     std::fs::write(&positions, text).unwrap();
-    let probe: serde_json::Value = serde_json::from_str(&ok(&skylane(&[
-        "channel",
-        "--scenario",
-        scenario.to_str().unwrap(),
-        "--positions",
-        positions.to_str().unwrap(),
-        "--no-fading",
-    ])))
-    .unwrap();
-    let stations: Vec<(f64, f64)> = probe["stations"]
-        .as_array()
-        .unwrap()
+    let stations: Vec<(f64, f64)> = probe_stations(scenario, &positions)
         .iter()
         .filter(|s| s["kind"] == "TBS")
         .map(|s| (s["x"].as_f64().unwrap(), s["y"].as_f64().unwrap()))
@@ -370,15 +374,7 @@ fn stations_from_pois_sit_where_the_file_puts_them() {
     std::fs::write(&scenario, &text).unwrap();
     let positions = dir.path().join("positions.csv");
     std::fs::write(&positions, "uav,x,y,z\nu,0,0,100\n").unwrap();
-    let probe: serde_json::Value = serde_json::from_str(&ok(&skylane(&[
-        "channel",
-        "--scenario",
-        scenario.to_str().unwrap(),
-        "--positions",
-        positions.to_str().unwrap(),
-    ])))
-    .unwrap();
-    let stations = probe["stations"].as_array().unwrap();
+    let stations = probe_stations(&scenario, &positions);
     let tbs: Vec<&serde_json::Value> = stations.iter().filter(|s| s["kind"] == "TBS").collect();
     assert_eq!(tbs.len(), 2, "the tree is not a station: {stations:?}");
     assert_eq!(
