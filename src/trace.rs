@@ -205,13 +205,16 @@ pub struct TrainRow {
     pub wall_s: f64,
 }
 
+/// Where a trace's rows go: its file, or nowhere ([`Traces::discard`]).
+type Sink = Box<dyn std::io::Write + Send>;
+
 /// The CSV traces of a run directory (`steps.csv`, `haps.csv`, `episodes.csv`,
 /// `decisions.csv`) and the optional raw LLM log `llm.jsonl`.
 pub struct Traces {
-    steps: csv::Writer<File>,
-    haps: csv::Writer<File>,
-    episodes: csv::Writer<File>,
-    decisions: csv::Writer<File>,
+    steps: csv::Writer<Sink>,
+    haps: csv::Writer<Sink>,
+    episodes: csv::Writer<Sink>,
+    decisions: csv::Writer<Sink>,
     llm_log: Option<std::io::BufWriter<File>>,
 }
 
@@ -229,6 +232,14 @@ pub fn prepare_out_dir(dir: &Path) -> anyhow::Result<()> {
 /// Opens a CSV trace for writing; with `append`, rows go after the existing ones and the
 /// header is written only if the file is new or empty.
 pub fn open_csv(path: &Path, append: bool) -> anyhow::Result<csv::Writer<File>> {
+    let (file, header) = open_for_rows(path, append)?;
+    Ok(csv::WriterBuilder::new()
+        .has_headers(header)
+        .from_writer(file))
+}
+
+/// Opens a trace file; returns it and whether it needs a header (it has no rows yet).
+fn open_for_rows(path: &Path, append: bool) -> anyhow::Result<(File, bool)> {
     let has_rows = append
         && std::fs::metadata(path)
             .map(|m| m.len() > 0)
@@ -240,14 +251,19 @@ pub fn open_csv(path: &Path, append: bool) -> anyhow::Result<csv::Writer<File>> 
         .truncate(!append)
         .open(path)
         .with_context(|| format!("cannot create '{}'", path.display()))?;
-    Ok(csv::WriterBuilder::new()
-        .has_headers(!has_rows)
-        .from_writer(file))
+    Ok((file, !has_rows))
 }
 
-fn open(dir: &Path, name: &str, append: bool) -> anyhow::Result<csv::Writer<File>> {
+fn open(dir: &Path, name: &str, append: bool) -> anyhow::Result<csv::Writer<Sink>> {
     let path: PathBuf = dir.join(name);
-    open_csv(&path, append)
+    let (file, header) = open_for_rows(&path, append)?;
+    Ok(csv::WriterBuilder::new()
+        .has_headers(header)
+        .from_writer(Box::new(file) as Sink))
+}
+
+fn discarding() -> csv::Writer<Sink> {
+    csv::Writer::from_writer(Box::new(std::io::sink()) as Sink)
 }
 
 impl Traces {
@@ -266,6 +282,18 @@ impl Traces {
             decisions: open(dir, "decisions.csv", append)?,
             llm_log: None,
         })
+    }
+
+    /// Traces that write nothing, for a driver that wants the rewards but no files (a
+    /// Python env without `trace_dir`).
+    pub fn discard() -> Traces {
+        Traces {
+            steps: discarding(),
+            haps: discarding(),
+            episodes: discarding(),
+            decisions: discarding(),
+            llm_log: None,
+        }
     }
 
     /// Also writes every raw LLM request and reply to `llm.jsonl` in `dir`.

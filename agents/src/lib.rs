@@ -81,6 +81,13 @@ pub trait Policy {
         true
     }
 
+    /// Whether skylane commands this UAV (SUMO id `id`); a UAV it does not command is left
+    /// to SUMO's own models. Every UAV or none, unless a policy mixes the two (the Python
+    /// ego env flying its ego among SUMO-driven UAVs).
+    fn controls_uav(&self, _id: &str) -> bool {
+        self.controls_motion()
+    }
+
     /// Called before each episode with the episode's seed.
     fn begin_episode(&mut self, _episode: u64, _seed: u64) {}
 

@@ -1,10 +1,14 @@
 //! The co-simulation loop, as the seed paper's Fig. 1 draws it. An episode is a reset,
 //! then, every decision step:
 //!
-//! observe → decide → actuate → advance → score → record → terminate
+//! observe → decide → actuate → advance → associate → score → record → terminate
 //!
 //! Each stage is one method below over the episode's state ([`Episode`]); the UAV
-//! bookkeeping lives in [`swarm`], the running sums in [`stats`].
+//! bookkeeping lives in [`swarm`], the running sums in [`stats`]. [`EpisodeRunner::run`]
+//! drives a whole episode for the CLI; [`EpisodeRunner::begin`],
+//! [`EpisodeRunner::next_observation`], [`EpisodeRunner::decide`],
+//! [`EpisodeRunner::play`] and [`EpisodeRunner::finish`] are the same loop one step at a
+//! time, for drivers that get their actions from outside (the Python envs, [`crate::env`]).
 
 pub mod stats;
 pub mod swarm;
@@ -23,8 +27,8 @@ use nalgebra::Point3;
 
 use crate::scenario::{CollisionAction, EndOnCollision, Scenario};
 use crate::trace::{EpisodeRow, HapsRow, StepRow, Traces};
-pub use stats::EndReason;
-use stats::{EpisodeStats, UavTally};
+use stats::EpisodeStats;
+pub use stats::{EndReason, UavTally};
 use swarm::{Swarm, UavKey};
 
 /// SUMO's own message, prefixed with the config it rejected.
@@ -38,12 +42,17 @@ pub fn sumo_context(err: SimError, scenario: &Scenario) -> anyhow::Error {
     }
 }
 
-/// The state of one episode in progress: the step context every stage works on.
-struct Episode {
+/// The state of one episode in progress: the step context every stage works on. Its
+/// driver keeps it between steps; only the stages below change it.
+pub struct Episode {
     /// Episode index.
     index: u64,
-    /// Whether the policy commands the UAVs (false for the SUMO reference).
-    controls: bool,
+    /// The next decision step.
+    step: u32,
+    /// Set once a step ended the episode.
+    ended: bool,
+    /// When the episode began (for its wall time).
+    started: Instant,
     /// The UAVs.
     swarm: Swarm,
     /// Departures, arrivals and collisions of the latest advance.
@@ -56,29 +65,74 @@ struct Episode {
     stats: EpisodeStats,
 }
 
+impl Episode {
+    /// Episode index.
+    pub fn index(&self) -> u64 {
+        self.index
+    }
+
+    /// The UAVs of the episode.
+    pub fn swarm(&self) -> &Swarm {
+        &self.swarm
+    }
+
+    /// The HAPS after the latest association.
+    pub fn haps(&self) -> &HapsState {
+        &self.haps
+    }
+}
+
 /// What the policy decided for one step.
-struct Decision {
+#[derive(Clone, Debug)]
+pub struct Decision {
     /// The HAPS command (Idle off the meta-controller's cadence).
-    command: HapsCommand,
+    pub command: HapsCommand,
     /// One joint action per deciding UAV, in observation order.
-    actions: Vec<JointAction>,
+    pub actions: Vec<JointAction>,
 }
 
 /// One UAV's outcome of a step, as scored and recorded.
-struct ScoredUav {
-    key: UavKey,
-    /// State after the step (a collided UAV keeps its last state).
-    state: VehicleState,
+#[derive(Clone, Debug)]
+pub struct ScoredUav {
+    /// The UAV.
+    pub key: UavKey,
+    /// State after the step (a collided or arrived UAV keeps its last state).
+    pub state: VehicleState,
     /// Radio after the step; `None` once it left.
-    radio: Option<UavRadio>,
-    collided: bool,
-    tally: UavTally,
+    pub radio: Option<UavRadio>,
+    /// It collided during the step.
+    pub collided: bool,
+    /// It left the network during the step without colliding (reached its destination).
+    pub arrived: bool,
+    /// Its rewards and the rest of its share of the step's totals.
+    pub tally: UavTally,
 }
 
 /// What a step produced: per-UAV outcomes in observation order, and the HAPS reward.
-struct ScoredStep {
-    uavs: Vec<ScoredUav>,
-    r_meta: f64,
+#[derive(Clone, Debug)]
+pub struct ScoredStep {
+    /// One outcome per UAV that decided, in observation order.
+    pub uavs: Vec<ScoredUav>,
+    /// HAPS reward, eq. 13.
+    pub r_meta: f64,
+}
+
+/// One played step, as its driver sees it.
+#[derive(Clone, Debug)]
+pub struct StepReport {
+    /// Per-UAV outcomes and the HAPS reward.
+    pub scored: ScoredStep,
+    /// Why the step ended the episode, if it did.
+    pub end: Option<EndReason>,
+    /// The episode is over: it ended, or this was its last step.
+    pub done: bool,
+}
+
+impl StepReport {
+    /// The step's rewards and collisions in observation order, for the policy to learn from.
+    pub fn feedback(&self) -> StepFeedback {
+        feedback(&self.scored, self.done)
+    }
 }
 
 /// Runs one episode and writes its rows; returns the episode summary.
@@ -112,41 +166,24 @@ impl<'a> EpisodeRunner<'a> {
         episode: u64,
         seed: u64,
     ) -> anyhow::Result<EpisodeRow> {
-        let started = Instant::now();
-        let mut ep = self.reset(policy, episode, seed, &started)?;
-        for step in 0..self.scenario.episode.steps {
-            let Some(observation) = self.observe(&mut ep, step)? else {
-                ep.stats.end(EndReason::NoUavs);
-                break;
-            };
+        let mut ep = self.begin(policy, episode, seed)?;
+        while let Some(observation) = self.next_observation(&mut ep)? {
             let decision = self.decide(policy, &observation, &mut ep)?;
-            let invalid = self.actuate(&observation, &decision, &mut ep)?;
-            self.advance(&mut ep, self.scenario.substeps())?;
-            self.associate(&mut ep, &observation, &decision)?;
-            let outcome = self.score(&observation, &invalid, &mut ep)?;
-            self.record(&observation, &decision, &outcome, &mut ep)?;
-            let end = self.terminate(&mut ep);
-            let done = end.is_some() || step + 1 == self.scenario.episode.steps;
-            policy.feedback(&observation, &feedback(&outcome, done))?;
-            if let Some(reason) = end {
-                ep.stats.end(reason);
-                break;
-            }
+            let report = self.play(&*policy, &observation, &decision, &mut ep)?;
+            policy.feedback(&observation, &report.feedback())?;
         }
-        let row = ep.stats.finish(&ep.swarm, started.elapsed().as_secs_f64());
-        self.traces.episode(&row)?;
-        Ok(row)
+        self.finish(ep)
     }
 
     /// Starts SUMO and the radio for the episode, lets the t = 0 departures in and
     /// associates them, so the first observation carries radio state.
-    fn reset(
+    pub fn begin(
         &mut self,
         policy: &mut dyn Policy,
         index: u64,
         seed: u64,
-        started: &Instant,
     ) -> anyhow::Result<Episode> {
+        let started = Instant::now();
         let scenario = self.scenario;
         self.sim
             .start(&scenario.sumo_args(seed))
@@ -154,11 +191,10 @@ impl<'a> EpisodeRunner<'a> {
         let reset_s = started.elapsed().as_secs_f64();
         self.radio.reset(seed);
         policy.begin_episode(index, seed);
-        let controls = policy.controls_motion();
         let mut swarm = Swarm::default();
         let mut events = StepEvents::default();
         // One SUMO step inserts the vehicles departing at t = 0.
-        let sim_time = self.advance_traffic(&mut swarm, &mut events, controls, 1)?;
+        let sim_time = self.advance_traffic(&mut swarm, &mut events, &*policy, 1)?;
         if swarm.is_empty() {
             bail!(
                 "no vehicle of type '{}' entered the network at the start of the episode",
@@ -172,13 +208,62 @@ impl<'a> EpisodeRunner<'a> {
         swarm.attach_radio(initial.uavs);
         Ok(Episode {
             index,
-            controls,
+            step: 0,
+            ended: false,
+            started,
             swarm,
             events,
             haps: initial.haps,
             sim_time,
             stats: EpisodeStats::new(index, seed, policy.name(), reset_s),
         })
+    }
+
+    /// The observation the next step decides on; `None` once the episode is over (it
+    /// ended, ran its `episode.steps`, or no UAV is left flying).
+    pub fn next_observation(&mut self, ep: &mut Episode) -> anyhow::Result<Option<Observation>> {
+        if ep.ended || ep.step >= self.scenario.episode.steps {
+            return Ok(None);
+        }
+        let observation = self.observe(ep, ep.step)?;
+        if observation.is_none() {
+            ep.stats.end(EndReason::NoUavs);
+            ep.ended = true;
+        }
+        Ok(observation)
+    }
+
+    /// Plays the decided step: actuate → advance → associate → score → record →
+    /// terminate. `policy` says which UAVs that enter during the step skylane commands.
+    pub fn play(
+        &mut self,
+        policy: &dyn Policy,
+        observation: &Observation,
+        decision: &Decision,
+        ep: &mut Episode,
+    ) -> anyhow::Result<StepReport> {
+        let invalid = self.actuate(observation, decision, ep)?;
+        self.advance(ep, policy, self.scenario.substeps())?;
+        self.associate(ep, observation, decision)?;
+        let scored = self.score(observation, &invalid, ep)?;
+        self.record(observation, decision, &scored, ep)?;
+        let end = self.terminate(ep);
+        ep.step += 1;
+        let done = end.is_some() || ep.step == self.scenario.episode.steps;
+        if let Some(reason) = end {
+            ep.stats.end(reason);
+            ep.ended = true;
+        }
+        Ok(StepReport { scored, end, done })
+    }
+
+    /// Writes the episode's row to `episodes.csv` and returns it.
+    pub fn finish(&mut self, ep: Episode) -> anyhow::Result<EpisodeRow> {
+        let row = ep
+            .stats
+            .finish(&ep.swarm, ep.started.elapsed().as_secs_f64());
+        self.traces.episode(&row)?;
+        Ok(row)
     }
 
     /// What every flying UAV and the HAPS look like now; `None` when no UAV flies.
@@ -246,7 +331,7 @@ impl<'a> EpisodeRunner<'a> {
 
     /// The meta-controller on its slower cadence, then one joint action per UAV; LLM
     /// decision records go to `decisions.csv` as they come.
-    fn decide(
+    pub fn decide(
         &mut self,
         policy: &mut dyn Policy,
         observation: &Observation,
@@ -281,17 +366,15 @@ impl<'a> EpisodeRunner<'a> {
         Ok(Decision { command, actions })
     }
 
-    /// Sends each UAV's transport action to SUMO; returns, per UAV, whether the action
-    /// could not take effect. The SUMO reference sends nothing.
+    /// Sends each commanded UAV's transport action to SUMO; returns, per UAV, whether the
+    /// action could not take effect. UAVs left to SUMO (all of them for the SUMO
+    /// reference) get nothing.
     fn actuate(
         &mut self,
         observation: &Observation,
         decision: &Decision,
         ep: &mut Episode,
     ) -> anyhow::Result<Vec<bool>> {
-        if !ep.controls {
-            return Ok(vec![false; decision.actions.len()]);
-        }
         observation
             .uavs
             .iter()
@@ -309,6 +392,9 @@ impl<'a> EpisodeRunner<'a> {
     ) -> anyhow::Result<bool> {
         let levels = &self.scenario.motion.target_speeds_mps;
         let uav = swarm.get_mut(seen.key);
+        if !uav.controlled {
+            return Ok(false);
+        }
         match action {
             TransportAction::Idle => Ok(false),
             TransportAction::Faster | TransportAction::Slower => {
@@ -342,8 +428,13 @@ impl<'a> EpisodeRunner<'a> {
     }
 
     /// Advances the episode's traffic by one decision interval.
-    fn advance(&mut self, ep: &mut Episode, substeps: u32) -> anyhow::Result<()> {
-        ep.sim_time = self.advance_traffic(&mut ep.swarm, &mut ep.events, ep.controls, substeps)?;
+    fn advance(
+        &mut self,
+        ep: &mut Episode,
+        policy: &dyn Policy,
+        substeps: u32,
+    ) -> anyhow::Result<()> {
+        ep.sim_time = self.advance_traffic(&mut ep.swarm, &mut ep.events, policy, substeps)?;
         Ok(())
     }
 
@@ -353,7 +444,7 @@ impl<'a> EpisodeRunner<'a> {
         &mut self,
         swarm: &mut Swarm,
         events: &mut StepEvents,
-        controls: bool,
+        policy: &dyn Policy,
         substeps: u32,
     ) -> anyhow::Result<f64> {
         swarm.begin_step();
@@ -365,7 +456,7 @@ impl<'a> EpisodeRunner<'a> {
         }
         self.sim.refresh_vehicles(events)?;
         for id in &events.departed {
-            self.admit(id, swarm, controls)?;
+            self.admit(id, swarm, policy)?;
         }
         for id in &events.arrived {
             swarm.arrived(id);
@@ -386,14 +477,16 @@ impl<'a> EpisodeRunner<'a> {
         Ok(sim_time)
     }
 
-    /// Takes a departed vehicle under control if it is a UAV: safety checks off, physics
-    /// on, so commanded speeds respect accel/decel but nothing stops a UAV from running
-    /// into another; its target speed starts at the level nearest its speed.
-    fn admit(&mut self, id: &str, swarm: &mut Swarm, controls: bool) -> anyhow::Result<()> {
+    /// Takes a departed vehicle under control if it is a UAV the policy commands: safety
+    /// checks off, physics on, so commanded speeds respect accel/decel but nothing stops
+    /// a UAV from running into another; its target speed starts at the level nearest its
+    /// speed.
+    fn admit(&mut self, id: &str, swarm: &mut Swarm, policy: &dyn Policy) -> anyhow::Result<()> {
         let scenario = self.scenario;
         if self.sim.vehicle_type(id)? != scenario.sumo.uav_type {
             return Ok(());
         }
+        let controls = policy.controls_uav(id);
         let lookahead = scenario.sumo.leader_lookahead_m;
         self.sim.track(id, lookahead)?;
         let levels = &scenario.motion.target_speeds_mps;
@@ -408,7 +501,7 @@ impl<'a> EpisodeRunner<'a> {
             level = nearest_level(levels, probe[0].speed);
             self.sim.set_speed(id, levels[level])?;
         }
-        swarm.admit(id, level);
+        swarm.admit(id, level, controls);
         Ok(())
     }
 
@@ -497,6 +590,7 @@ impl<'a> EpisodeRunner<'a> {
             key,
             radio,
             collided,
+            arrived: !flying && !collided,
             tally: UavTally {
                 speed: state.speed,
                 r_tran,

@@ -17,6 +17,8 @@ pub struct Uav {
     pub id: String,
     /// Index of its current target speed in the scenario's speed levels.
     pub level: usize,
+    /// skylane commands it (false: SUMO's own models drive it).
+    pub controlled: bool,
     /// Lane changes SUMO was asked to carry out.
     pub lane_change_requests: u32,
     /// Decision steps it took part in.
@@ -51,13 +53,15 @@ pub struct Swarm {
 }
 
 impl Swarm {
-    /// Adds a UAV that just entered, flying at speed level `level`.
-    pub fn admit(&mut self, id: &str, level: usize) -> UavKey {
+    /// Adds a UAV that just entered, flying at speed level `level`, commanded by skylane
+    /// when `controlled`.
+    pub fn admit(&mut self, id: &str, level: usize, controlled: bool) -> UavKey {
         let key = UavKey(self.uavs.len() as u32);
         self.uavs.push(Uav {
             key,
             id: id.to_string(),
             level,
+            controlled,
             lane_change_requests: 0,
             steps: 0,
             in_network: true,
