@@ -27,11 +27,15 @@ pub struct Cell {
 }
 
 impl Cell {
-    /// Directory of the cell under the grid's output directory.
+    /// Directory of the cell under the grid's output directory (a `python:` policy's
+    /// colons become underscores).
     pub fn dir(&self, out: &Path) -> PathBuf {
         out.join("cells").join(format!(
             "{}-u{}-s{}-seed{}",
-            self.policy, self.uavs, self.stations, self.seed
+            self.policy.replace(':', "_"),
+            self.uavs,
+            self.stations,
+            self.seed
         ))
     }
 }

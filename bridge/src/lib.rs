@@ -14,7 +14,7 @@ mod python;
 
 pub use modes::{LaneChangeMode, LaneChangeUse, SpeedMode, TraciLaneChangeSafety};
 pub use pysumo::{DEFAULT_TRACI_TIMEOUT, LibsumoSim, TraciSim};
-pub use python::VENV_ENV;
+pub use python::{VENV_ENV, ensure_interpreter};
 
 /// Everything that can go wrong while driving SUMO.
 #[derive(Debug, thiserror::Error)]

@@ -20,10 +20,16 @@ pub const VENV_ENV: &str = "SKYLANE_VENV";
 static INTERPRETER: OnceLock<Result<PathBuf, String>> = OnceLock::new();
 
 /// Initialises Python from the project venv once per process; later calls return the
-/// venv that was used (or the same error).
-pub(crate) fn ensure_interpreter() -> Result<&'static Path, SimError> {
+/// venv that was used (or the same error). Inside a Python process (skylane's extension
+/// module) the interpreter is already running: it is used as it is, with its own
+/// `sys.path`, and its `sys.prefix` is returned.
+pub fn ensure_interpreter() -> Result<&'static Path, SimError> {
     INTERPRETER
         .get_or_init(|| {
+            // SAFETY: Py_IsInitialized may be called at any time, even before Python starts.
+            if unsafe { pyo3::ffi::Py_IsInitialized() } != 0 {
+                return host_prefix();
+            }
             let venv = locate_venv()?;
             init_from_venv(&venv)?;
             Ok(venv)
@@ -69,6 +75,17 @@ fn locate_venv() -> Result<PathBuf, String> {
     ))
 }
 
+/// `sys.prefix` of the Python process skylane was imported into.
+fn host_prefix() -> Result<PathBuf, String> {
+    use pyo3::prelude::*;
+    Python::attach(|py| {
+        py.import("sys")
+            .and_then(|sys| sys.getattr("prefix"))
+            .and_then(|prefix| prefix.extract::<PathBuf>())
+            .map_err(|err| format!("cannot read sys.prefix: {err}"))
+    })
+}
+
 fn init_from_venv(venv: &Path) -> Result<(), String> {
     use pyo3::ffi;
     let executable = CString::new(venv.join("bin/python").as_os_str().as_bytes())
@@ -78,9 +95,6 @@ fn init_from_venv(venv: &Path) -> Result<(), String> {
     // initialisation API, and the GIL is released at the end so pyo3 can attach from
     // any thread.
     unsafe {
-        if ffi::Py_IsInitialized() != 0 {
-            return Err("Python was initialised before skylane could point it at the venv".into());
-        }
         let mut config = std::mem::MaybeUninit::<ffi::PyConfig>::uninit();
         ffi::PyConfig_InitPythonConfig(config.as_mut_ptr());
         let mut config = config.assume_init();

@@ -7,6 +7,7 @@
 
 mod builtin;
 mod keep_lane;
+pub mod python;
 
 use std::path::Path;
 
@@ -125,13 +126,32 @@ pub fn trainable_names() -> Vec<&'static str> {
 pub fn help_table() -> String {
     REGISTRY
         .iter()
+        .chain([&python::ENTRY])
         .map(|entry| format!("  {:<13} {}", entry.name, entry.summary))
         .collect::<Vec<_>>()
         .join("\n")
 }
 
-/// The entry of a policy, or a one-line error listing the known names.
+/// The encoder parameters the scenario's own users of `encoder` give it, so a Python env's
+/// or policy's vectors equal theirs: the DDQN's for `rl`, the LLM memories' otherwise.
+pub fn encoder_params(scenario: &Scenario, encoder: &str) -> agents::encoder::EncoderParams {
+    let config = &scenario.agents;
+    if encoder == agents::encoder::RlEncoder::NAME {
+        agents::encoder::EncoderParams {
+            neighbours: config.ddqn.neighbours,
+            ..agents::encoder::EncoderParams::default()
+        }
+    } else {
+        config.llm.observation.encoder_params()
+    }
+}
+
+/// The entry of a policy, or a one-line error listing the known names. Every
+/// `python:package.module:Class` shares [`python::ENTRY`].
 pub fn lookup(name: &str) -> anyhow::Result<&'static PolicyEntry> {
+    if let Some(spec) = python::PythonSpec::parse(name) {
+        return spec.map(|_| &python::ENTRY);
+    }
     REGISTRY
         .iter()
         .find(|entry| entry.name == name)
@@ -155,6 +175,9 @@ pub fn for_run(
     checkpoint: Option<&Path>,
 ) -> anyhow::Result<Box<dyn Policy>> {
     let entry = lookup(name)?;
+    if let (Some(Ok(spec)), None) = (python::PythonSpec::parse(name), checkpoint) {
+        return python::build(&spec, ctx);
+    }
     match (entry.build, checkpoint) {
         (Build::Fixed(build) | Build::Memory(build), None) => build(ctx),
         (Build::Fixed(_) | Build::Memory(_), Some(dir)) => bail!(
