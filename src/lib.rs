@@ -3,6 +3,7 @@
 //! dispatches.
 
 pub mod cli;
+pub mod env;
 pub mod eval;
 pub mod figures;
 pub mod memory_learner;

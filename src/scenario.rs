@@ -611,3 +611,42 @@ pub fn count_uav_demand(files: &[PathBuf], uav_type: &str) -> anyhow::Result<usi
     }
     Ok(count)
 }
+
+/// The ids of the UAVs (vType `uav_type`) the demand files can bring, in file order: each
+/// vehicle and trip, and each vehicle of a flow with a `number` (SUMO names them
+/// `<flow>.<i>`). A flow without a `number` has no fixed set of ids and is refused.
+pub fn uav_ids_in_demand(files: &[PathBuf], uav_type: &str) -> anyhow::Result<Vec<String>> {
+    let mut ids = Vec::new();
+    for file in files {
+        let text = std::fs::read_to_string(file)
+            .with_context(|| format!("cannot read demand file '{}'", file.display()))?;
+        let doc = roxmltree::Document::parse(&text).map_err(|err| {
+            anyhow::anyhow!("demand file '{}' is not valid XML: {err}", file.display())
+        })?;
+        let uavs = doc
+            .descendants()
+            .filter(|node| node.attribute("type") == Some(uav_type));
+        for node in uavs {
+            let id = node.attribute("id").unwrap_or_default();
+            match node.tag_name().name() {
+                "vehicle" | "trip" => ids.push(id.to_string()),
+                "flow" => ids.extend(flow_ids(node, id, file)?),
+                _ => {}
+            }
+        }
+    }
+    Ok(ids)
+}
+
+fn flow_ids(node: roxmltree::Node, id: &str, file: &Path) -> anyhow::Result<Vec<String>> {
+    let number: usize = node
+        .attribute("number")
+        .and_then(|n| n.parse().ok())
+        .with_context(|| {
+            format!(
+                "flow '{id}' in '{}' has no 'number', so its UAVs have no fixed ids; give it one",
+                file.display()
+            )
+        })?;
+    Ok((0..number).map(|i| format!("{id}.{i}")).collect())
+}

@@ -1,0 +1,230 @@
+"""PettingZoo and Gymnasium envs over skylane's Rust engine (``skylane._native.Engine``).
+
+Observations are float32 vectors from a named state encoder (``rl`` by default: the
+features the DDQN baseline sees). Actions are ``Discrete(15)`` joint actions, index
+``transport * 3 + telecom`` with transport in (LANE_LEFT, IDLE, LANE_RIGHT, FASTER,
+SLOWER) and telecom in (t1, t2, t3): see ``skylane.ACTIONS``. A UAV's reward is the seed
+paper's r_tran + r_tele (eqs. 14-15) with the scenario's weights; ``infos`` carry each
+term, the serving station and its kind, SINR, rate, weighted rate and handover.
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from ._native import ACTIONS, Engine
+
+_RENDER_SIZE = (640, 240)
+
+
+def default_scenario() -> pathlib.Path:
+    """``$SKYLANE_SCENARIO``, else the bundled aerial-highway scenario of a skylane checkout
+    above this package or above the working directory; pass ``scenario=`` to use your own."""
+    explicit = os.environ.get("SKYLANE_SCENARIO")
+    if explicit:
+        return pathlib.Path(explicit)
+    starts = [pathlib.Path(__file__).resolve(), pathlib.Path.cwd().resolve()]
+    for start in starts:
+        for parent in [start, *start.parents]:
+            candidate = parent / "sumo-scenarios" / "aerial-highway"
+            if (candidate / "scenario.toml").is_file():
+                return candidate
+    raise FileNotFoundError(
+        "no skylane scenario found (no sumo-scenarios/aerial-highway above this package or the "
+        "working directory); pass scenario='path/to/scenario.toml' or set SKYLANE_SCENARIO"
+    )
+
+
+def _observation(raw: bytes) -> np.ndarray:
+    return np.frombuffer(raw, dtype=np.float32).copy()
+
+
+def _frame(engine: Engine) -> np.ndarray:
+    width, height = _RENDER_SIZE
+    raw = engine.render(width, height)
+    return np.frombuffer(raw, dtype=np.uint8).reshape(height, width, 3).copy()
+
+
+class _SeedSequence:
+    """Episode seeds as ``skylane run`` numbers them: a reset's seed, then seed + 1, ...
+    A reset without a seed before any seed uses the scenario's (its base seed + episode)."""
+
+    def __init__(self) -> None:
+        self._next: int | None = None
+
+    def take(self, seed: int | None) -> int | None:
+        if seed is not None:
+            if seed < 0:
+                raise ValueError(f"seed must be non-negative, got {seed}")
+            self._next = seed
+        chosen = self._next
+        if self._next is not None:
+            self._next += 1
+        return chosen
+
+
+class SkylaneParallelEnv(ParallelEnv):
+    """Every controlled UAV is an agent; agents appear as SUMO inserts UAVs and leave as
+    they collide or arrive. ``meta`` picks the HAPS meta-controller that runs inside:
+    ``none``, ``rule`` or ``llm`` (the scenario's ``[agents.llm]`` server)."""
+
+    metadata = {"name": "skylane_parallel_v0", "render_modes": ["rgb_array"], "render_fps": 1}
+
+    def __init__(
+        self,
+        scenario: str | os.PathLike | None = None,
+        demand: str | os.PathLike | None = None,
+        stations: int | None = None,
+        seed: int | None = None,
+        encoder: str = "rl",
+        meta: str = "none",
+        max_steps: int | None = None,
+        render_mode: str | None = None,
+        trace_dir: str | os.PathLike | None = None,
+    ) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode={render_mode!r}: skylane renders 'rgb_array' only")
+        self.render_mode = render_mode
+        self._engine = Engine(
+            str(scenario or default_scenario()),
+            demand=None if demand is None else str(demand),
+            stations=stations,
+            seed=seed,
+            encoder=encoder,
+            max_steps=max_steps,
+            trace_dir=None if trace_dir is None else str(trace_dir),
+            meta=meta,
+        )
+        self.possible_agents = list(self._engine.possible_agents)
+        self.agents: list[str] = []
+        box = spaces.Box(-np.inf, np.inf, shape=(self._engine.observation_size,), dtype=np.float32)
+        self.observation_spaces = {agent: box for agent in self.possible_agents}
+        self.action_spaces = {agent: spaces.Discrete(len(ACTIONS)) for agent in self.possible_agents}
+        self.max_steps = self._engine.max_steps
+        self._seeds = _SeedSequence()
+
+    def observation_space(self, agent: str) -> spaces.Space:
+        return self.observation_spaces[agent]
+
+    def action_space(self, agent: str) -> spaces.Space:
+        return self.action_spaces[agent]
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        agents, _done, _episode = self._engine.reset(self._seeds.take(seed))
+        self.agents = [agent[0] for agent in agents]
+        observations = {agent[0]: _observation(agent[1]) for agent in agents}
+        infos = {agent[0]: agent[5] for agent in agents}
+        return observations, infos
+
+    def step(self, actions: dict[str, Any]):
+        agents, done, episode = self._engine.step({agent: int(action) for agent, action in actions.items()})
+        observations, rewards, terminations, truncations, infos = {}, {}, {}, {}, {}
+        for agent_id, raw, reward, terminated, truncated, info in agents:
+            observations[agent_id] = _observation(raw)
+            rewards[agent_id] = reward
+            terminations[agent_id] = terminated
+            truncations[agent_id] = truncated
+            infos[agent_id] = info
+        self.agents = [] if done else [a for a in observations if not (terminations[a] or truncations[a])]
+        self.last_episode = episode
+        return observations, rewards, terminations, truncations, infos
+
+    def render(self):
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() without render_mode='rgb_array' draws nothing")
+            return None
+        return _frame(self._engine)
+
+    def close(self) -> None:
+        self._engine.close()
+
+
+class SkylaneEgoEnv(gymnasium.Env):
+    """highway-env's style: the agent drives the ego UAV (the demand's first UAV unless
+    ``ego`` names one); the other UAVs fly the built-in policy ``others`` (``rule``,
+    ``sumo``, ``random``, ...). The episode ends when the ego collides or arrives
+    (terminated) or at the step limit or another UAV's collision (truncated)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 1}
+
+    def __init__(
+        self,
+        scenario: str | os.PathLike | None = None,
+        demand: str | os.PathLike | None = None,
+        stations: int | None = None,
+        seed: int | None = None,
+        encoder: str = "rl",
+        others: str = "rule",
+        ego: str | None = None,
+        max_steps: int | None = None,
+        render_mode: str | None = None,
+        trace_dir: str | os.PathLike | None = None,
+    ) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode={render_mode!r}: skylane renders 'rgb_array' only")
+        self.render_mode = render_mode
+        self._engine = Engine(
+            str(scenario or default_scenario()),
+            demand=None if demand is None else str(demand),
+            stations=stations,
+            seed=seed,
+            encoder=encoder,
+            max_steps=max_steps,
+            trace_dir=None if trace_dir is None else str(trace_dir),
+            ego=ego,
+            others=others,
+        )
+        self.ego = self._engine.ego
+        self.observation_space = spaces.Box(
+            -np.inf, np.inf, shape=(self._engine.observation_size,), dtype=np.float32
+        )
+        self.action_space = spaces.Discrete(len(ACTIONS))
+        self._seeds = _SeedSequence()
+        self._last_observation = np.zeros(self.observation_space.shape, dtype=np.float32)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        agents, _done, _episode = self._engine.reset(self._seeds.take(seed))
+        ego = self._ego_of(agents)
+        self._last_observation = _observation(ego[1])
+        return self._last_observation, ego[5]
+
+    def step(self, action):
+        agents, _done, episode = self._engine.step({self.ego: int(action)})
+        _, raw, reward, terminated, truncated, info = self._ego_of(agents)
+        self._last_observation = _observation(raw)
+        if episode is not None:
+            info = dict(info, episode_row=episode)
+        return self._last_observation, reward, terminated, truncated, info
+
+    def _ego_of(self, agents):
+        for agent in agents:
+            if agent[0] == self.ego:
+                return agent
+        raise RuntimeError(f"the ego UAV '{self.ego}' is not in the engine's answer")
+
+    def render(self):
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() without render_mode='rgb_array' draws nothing")
+            return None
+        return _frame(self._engine)
+
+    def close(self) -> None:
+        self._engine.close()
+
+
+def parallel_env(**kwargs) -> SkylaneParallelEnv:
+    """A PettingZoo ``ParallelEnv`` (see :class:`SkylaneParallelEnv` for the arguments)."""
+    return SkylaneParallelEnv(**kwargs)
+
+
+def ego_env(**kwargs) -> SkylaneEgoEnv:
+    """A Gymnasium ``Env`` (see :class:`SkylaneEgoEnv` for the arguments)."""
+    return SkylaneEgoEnv(**kwargs)

@@ -1,0 +1,211 @@
+//! `skylane._native`: the Rust engine ([`skylane::env::Env`]) as a Python class. The
+//! PettingZoo and Gymnasium envs in `skylane/envs.py` wrap it; nothing of the loop, the
+//! channel or the rewards is written again in Python. libsumo is imported through the
+//! interpreter that imported this module: nothing is embedded.
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+
+use pyo3::create_exception;
+use pyo3::exceptions::PyRuntimeError;
+use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyDict, PyList};
+use skylane::env::{AgentInfo, AgentStep, Env, EnvConfig, EnvMode, EnvStep, MetaKind};
+
+create_exception!(
+    _native,
+    SkylaneError,
+    PyRuntimeError,
+    "A skylane error: bad input (scenario, arguments, actions) or a SUMO failure, in one line."
+);
+
+/// An anyhow error as a one-line `SkylaneError`.
+fn to_py(err: anyhow::Error) -> PyErr {
+    SkylaneError::new_err(skylane::cli::one_line(&err))
+}
+
+/// The engine of one env. Only one may be open per process (libsumo's rule).
+#[pyclass(unsendable, module = "skylane._native")]
+struct Engine {
+    env: Env,
+}
+
+#[pymethods]
+impl Engine {
+    /// Opens the scenario and claims this process's libsumo; `ego` or `others` given
+    /// makes an ego engine, else a parallel one with `meta` inside.
+    #[new]
+    #[pyo3(signature = (scenario, demand=None, stations=None, seed=None, encoder="rl", max_steps=None, trace_dir=None, meta="none", ego=None, others=None))]
+    #[allow(clippy::too_many_arguments)] // mirrors the Python keyword arguments one to one
+    fn new(
+        scenario: PathBuf,
+        demand: Option<PathBuf>,
+        stations: Option<usize>,
+        seed: Option<u64>,
+        encoder: &str,
+        max_steps: Option<u32>,
+        trace_dir: Option<PathBuf>,
+        meta: &str,
+        ego: Option<String>,
+        others: Option<String>,
+    ) -> PyResult<Self> {
+        let mode = match others {
+            Some(others) => EnvMode::Ego { ego, others },
+            None if ego.is_some() => {
+                return Err(SkylaneError::new_err(
+                    "ego= needs others= (rule, sumo, random)",
+                ));
+            }
+            None => EnvMode::Parallel {
+                meta: meta.parse::<MetaKind>().map_err(to_py)?,
+            },
+        };
+        let config = EnvConfig {
+            scenario,
+            demand,
+            stations,
+            seed,
+            encoder: encoder.to_string(),
+            max_steps,
+            trace_dir,
+            mode,
+        };
+        Ok(Engine {
+            env: Env::new(&config).map_err(to_py)?,
+        })
+    }
+
+    /// Every UAV the demand can bring.
+    #[getter]
+    fn possible_agents(&self) -> Vec<String> {
+        self.env.possible_agents().to_vec()
+    }
+
+    /// The ego UAV's id (ego engines), else `None`.
+    #[getter]
+    fn ego(&self) -> Option<String> {
+        self.env.ego().map(str::to_string)
+    }
+
+    /// Length of every observation vector.
+    #[getter]
+    fn observation_size(&self) -> usize {
+        self.env.observation_size()
+    }
+
+    /// Decision steps per episode.
+    #[getter]
+    fn max_steps(&self) -> u32 {
+        self.env.scenario().episode.steps
+    }
+
+    /// Starts an episode; returns `(agents, done, episode)` as `step` does.
+    #[pyo3(signature = (seed=None))]
+    fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> PyResult<Bound<'py, PyAny>> {
+        let answer = self.env.reset(seed).map_err(to_py)?;
+        answer_to_py(py, &answer)
+    }
+
+    /// Plays one step with `{agent: action index}`; returns `(agents, done, episode)`:
+    /// `agents` a list of `(id, observation bytes, reward, terminated, truncated, info)`,
+    /// `episode` the `episodes.csv` row as a dict once `done`.
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: HashMap<String, usize>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let answer = self.env.step(&actions).map_err(to_py)?;
+        answer_to_py(py, &answer)
+    }
+
+    /// The current state as `height x width x 3` RGB bytes.
+    fn render<'py>(
+        &self,
+        py: Python<'py>,
+        width: u32,
+        height: u32,
+    ) -> PyResult<Bound<'py, PyBytes>> {
+        let frame = self.env.render(width, height).map_err(to_py)?;
+        Ok(PyBytes::new(py, &frame))
+    }
+
+    /// Ends the episode in progress and releases SUMO (and libsumo for another env).
+    fn close(&mut self) -> PyResult<()> {
+        self.env.close().map_err(to_py)
+    }
+}
+
+fn answer_to_py<'py>(py: Python<'py>, answer: &EnvStep) -> PyResult<Bound<'py, PyAny>> {
+    let agents = PyList::empty(py);
+    for agent in &answer.agents {
+        agents.append(agent_to_py(py, agent)?)?;
+    }
+    // The row as episodes.csv has it, every field by name.
+    let episode = match &answer.episode {
+        Some(row) => {
+            let text =
+                serde_json::to_string(row).map_err(|err| SkylaneError::new_err(err.to_string()))?;
+            Some(py.import("json")?.call_method1("loads", (text,))?)
+        }
+        None => None,
+    };
+    Ok((agents, answer.done, episode).into_pyobject(py)?.into_any())
+}
+
+fn agent_to_py<'py>(py: Python<'py>, agent: &AgentStep) -> PyResult<Bound<'py, PyAny>> {
+    let bytes: Vec<u8> = agent
+        .observation
+        .iter()
+        .flat_map(|value| value.to_ne_bytes())
+        .collect();
+    Ok((
+        agent.id.as_str(),
+        PyBytes::new(py, &bytes),
+        agent.reward,
+        agent.terminated,
+        agent.truncated,
+        info_to_py(py, &agent.info)?,
+    )
+        .into_pyobject(py)?
+        .into_any())
+}
+
+fn info_to_py<'py>(py: Python<'py>, info: &AgentInfo) -> PyResult<Bound<'py, PyDict>> {
+    let dict = PyDict::new(py);
+    dict.set_item("r_tran", info.r_tran)?;
+    dict.set_item("r_tele", info.r_tele)?;
+    dict.set_item("r_meta", info.r_meta)?;
+    dict.set_item("serving", info.serving)?;
+    dict.set_item("serving_kind", info.serving_kind.as_deref())?;
+    dict.set_item("sinr_db", info.sinr_db)?;
+    dict.set_item("rate_mbps", info.rate_mbps)?;
+    dict.set_item("wr_mbps", info.wr_mbps)?;
+    dict.set_item("handover", info.handover.as_str())?;
+    dict.set_item("position", info.position.to_vec())?;
+    dict.set_item("speed", info.speed)?;
+    dict.set_item("lane", info.lane)?;
+    dict.set_item("invalid", info.invalid)?;
+    dict.set_item("collided", info.collided)?;
+    Ok(dict)
+}
+
+/// The 15 joint actions in index order, as `(transport, telecom)` names.
+fn action_names() -> Vec<(String, String)> {
+    (0..agents::JointAction::COUNT)
+        .map(|index| {
+            let action = agents::JointAction::from_index(index);
+            (action.transport.to_string(), action.telecom.to_string())
+        })
+        .collect()
+}
+
+#[pymodule]
+fn _native(module: &Bound<'_, PyModule>) -> PyResult<()> {
+    // skylane's Python calls (libsumo) go through this very interpreter.
+    bridge::ensure_interpreter().map_err(|err| SkylaneError::new_err(err.to_string()))?;
+    module.add_class::<Engine>()?;
+    module.add("SkylaneError", module.py().get_type::<SkylaneError>())?;
+    module.add("ACTIONS", action_names())?;
+    module.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,182 @@
+"""The Python envs against real SUMO: API conformance (PettingZoo, Gymnasium), determinism,
+equality with the CLI's traces, one env per process, subprocess vector envs, rendering.
+
+Run by tests/python_api.rs (cargo test), which passes the CLI binary as SKYLANE_BIN.
+"""
+
+import contextlib
+import csv
+import os
+import pathlib
+import subprocess
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from pettingzoo.test import parallel_api_test
+
+import skylane
+
+STEPS = 8
+
+
+@contextlib.contextmanager
+def opened(env):
+    try:
+        yield env
+    finally:
+        env.close()
+
+
+def cli_binary() -> str:
+    binary = os.environ.get("SKYLANE_BIN")
+    if not binary or not pathlib.Path(binary).is_file():
+        pytest.fail("SKYLANE_BIN must name the built skylane binary (tests/python_api.rs sets it)")
+    return binary
+
+
+def test_parallel_env_passes_pettingzoo_api_test():
+    with opened(skylane.parallel_env(max_steps=STEPS, meta="rule")) as env:
+        parallel_api_test(env, num_cycles=3 * STEPS)
+
+
+def test_ego_env_passes_gymnasium_check_env():
+    with opened(skylane.ego_env(max_steps=STEPS, others="rule")) as env:
+        check_env(env, skip_render_check=True)
+
+
+def rollout(env, seed, actions_per_step):
+    """Observations and rewards of one episode with fixed action choices."""
+    observations, _ = env.reset(seed=seed)
+    trace = [sorted((agent, obs.tolist()) for agent, obs in observations.items())]
+    for step in range(STEPS):
+        if not env.agents:
+            break
+        actions = {agent: actions_per_step[step % len(actions_per_step)] for agent in env.agents}
+        observations, rewards, *_ = env.step(actions)
+        trace.append(sorted(rewards.items()))
+        trace.append(sorted((agent, obs.tolist()) for agent, obs in observations.items()))
+    return trace
+
+
+def test_the_same_seed_gives_the_same_observations_and_rewards():
+    with opened(skylane.parallel_env(max_steps=STEPS)) as env:
+        first = rollout(env, 5, [9, 4, 0, 13])
+        second = rollout(env, 5, [9, 4, 0, 13])
+        other = rollout(env, 6, [9, 4, 0, 13])
+    assert first == second
+    assert first != other, "another seed gives another episode"
+
+
+def read_rows(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def joint_index(row):
+    transport = ["LANE_LEFT", "IDLE", "LANE_RIGHT", "FASTER", "SLOWER"].index(row["action"])
+    telecom = ["t1", "t2", "t3"].index(row["telecom"])
+    index = transport * 3 + telecom
+    assert skylane.ACTIONS[index] == (row["action"], row["telecom"])
+    return index
+
+
+def test_replaying_the_clis_random_actions_gives_the_clis_traces(tmp_path):
+    seed = 17
+    cli_out = tmp_path / "cli"
+    subprocess.run(
+        [cli_binary(), "run", "--policy", "random", "--seed", str(seed), "--episodes", "1",
+         "--out", str(cli_out)],
+        check=True, capture_output=True,
+    )
+    cli_steps = read_rows(cli_out / "steps.csv")
+    by_step = {}
+    for row in cli_steps:
+        by_step.setdefault(int(row["step"]), []).append(row)
+    env_out = tmp_path / "env"
+    with opened(skylane.parallel_env(seed=seed, trace_dir=env_out)) as env:
+        env.reset(seed=seed)
+        for step in sorted(by_step):
+            rows = by_step[step]
+            assert sorted(env.agents) == sorted(row["uav"] for row in rows), f"step {step}"
+            _, rewards, _, _, infos = env.step({row["uav"]: joint_index(row) for row in rows})
+            for row in rows:
+                uav = row["uav"]
+                assert infos[uav]["r_tran"] == float(row["r_tran"]), (step, uav)
+                assert infos[uav]["r_tele"] == float(row["r_tele"]), (step, uav)
+                assert rewards[uav] == float(row["r_tran"]) + float(row["r_tele"]), (step, uav)
+                x, y, _ = infos[uav]["position"]
+                assert (x, y) == (float(row["x"]), float(row["y"])), (step, uav)
+        assert not env.agents, "the CLI's episode ended here too"
+    # One engine, not two: the env's own traces are the CLI's, byte for byte.
+    for name in ["steps.csv", "haps.csv"]:
+        assert (env_out / name).read_bytes() == (cli_out / name).read_bytes(), name
+
+
+def test_a_second_env_in_one_process_is_refused_with_the_reason_and_the_fix():
+    with opened(skylane.parallel_env(max_steps=STEPS)):
+        with pytest.raises(skylane.SkylaneError) as refused:
+            skylane.ego_env(max_steps=STEPS)
+    message = str(refused.value)
+    assert "one simulation per process" in message and "AsyncVectorEnv" in message
+    # Closing the first frees libsumo for the next.
+    with opened(skylane.ego_env(max_steps=STEPS)) as env:
+        env.reset(seed=1)
+
+
+def make_ego(seed):
+    return lambda: skylane.ego_env(max_steps=STEPS, seed=seed)
+
+
+def test_two_envs_in_two_subprocesses_run_at_once():
+    vector = gymnasium.vector.AsyncVectorEnv([make_ego(3), make_ego(4)])
+    try:
+        observations, _ = vector.reset(seed=[3, 4])
+        vector_rewards = []
+        for _ in range(3):
+            observations, rewards, *_ = vector.step(np.array([9, 9]))
+            vector_rewards.append(rewards.tolist())
+    finally:
+        vector.close()
+    # Each subprocess ran the same episode a lone env runs on its seed.
+    for column, seed in enumerate([3, 4]):
+        with opened(skylane.ego_env(max_steps=STEPS, seed=seed)) as env:
+            env.reset(seed=seed)
+            alone = [env.step(9)[1] for _ in range(3)]
+        assert [rewards[column] for rewards in vector_rewards] == alone
+
+
+def test_rgb_array_render_draws_a_frame():
+    with opened(skylane.parallel_env(max_steps=STEPS, render_mode="rgb_array")) as env:
+        env.reset(seed=2)
+        frame = env.render()
+    assert frame.shape == (240, 640, 3) and frame.dtype == np.uint8
+    colours = {tuple(pixel) for pixel in frame.reshape(-1, 3)[::7]}
+    assert len(colours) > 3, "roads, stations and UAVs are drawn"
+
+
+def test_bad_arguments_are_one_line_errors():
+    with pytest.raises(skylane.SkylaneError, match="meta='oracle'"):
+        skylane.parallel_env(meta="oracle")
+    with pytest.raises(skylane.SkylaneError, match="unknown state encoder"):
+        skylane.parallel_env(encoder="pixels")
+    with opened(skylane.parallel_env(max_steps=STEPS)) as env:
+        env.reset(seed=1)
+        with pytest.raises(skylane.SkylaneError, match="out of range"):
+            env.step({agent: 15 for agent in env.agents})
+        with pytest.raises(skylane.SkylaneError, match="no action for agent"):
+            env.step({})
+
+
+def test_ego_among_sumo_driven_uavs_is_the_only_one_commanded():
+    with opened(skylane.ego_env(max_steps=STEPS, others="sumo")) as env:
+        _, info = env.reset(seed=3)
+        speeds = [info["speed"]]
+        for _ in range(4):
+            _, reward, terminated, truncated, info = env.step(9)  # FASTER, t1
+            speeds.append(info["speed"])
+            assert np.isfinite(reward)
+            if terminated or truncated:
+                break
+    assert speeds[-1] > speeds[0], f"the ego accelerates on FASTER: {speeds}"
