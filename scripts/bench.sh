@@ -11,7 +11,9 @@
 #   eval:    grid throughput with --jobs 1 vs 2 (separate processes).
 #   channel: per-step link evaluation (all UAV x station pairs) vs a numpy-vectorised
 #            implementation of the same formulas, with an agreement check.
-# Usage: scripts/bench.sh [loop|loop-vs REV|channel|llm|train|eval|all]   (default all)
+#   python:  skylane.parallel_env step throughput vs the Rust CLI loop and vs a plain-Python
+#            libsumo env (sumo-rl style), replaying the same random actions at 5 and 40 UAVs.
+# Usage: scripts/bench.sh [loop|loop-vs REV|channel|llm|train|eval|python|all]   (default all)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -81,6 +83,25 @@ base = statistics.median(map(float, sys.argv[2].split()))
 mine = statistics.median(map(float, sys.argv[3].split()))
 print(f"{sys.argv[1]:<6} {'median':<6} {base:>14.0f} {mine:>14.0f} {mine / base:>10.2f}")
 PY
+    done
+fi
+
+if [[ "$what" == python || "$what" == all ]]; then
+    echo "== Python env: decision steps/s on the same episodes and actions (random policy, traces written)"
+    work="$(mktemp -d)"
+    trap 'rm -rf "$work"' EXIT
+    cargo build --release --quiet --bin skylane -p channel --example bench_links
+    "$target/release/examples/bench_links" --dump "$work/dump.json" > /dev/null
+    printf '%-6s %8s %12s %12s %14s %10s %14s\n' uavs steps rust-cli python-env plain-python env/cli env/plain-py
+    for uavs in 5 40; do
+        episodes=40
+        "$target/release/skylane" run --policy random --episodes "$episodes" \
+            --demand sumo-scenarios/aerial-highway/uavs-$uavs.rou.xml --out "$work/cli-$uavs" > /dev/null
+        json="$(OMP_NUM_THREADS=1 "$py" scripts/bench_env.py "$uavs" "$work/cli-$uavs" "$work/dump.json")"
+        cli=$(field "$json" cli_steps_per_s) env=$(field "$json" env_steps_per_s)
+        plain=$(field "$json" plain_python_steps_per_s)
+        printf '%-6s %8s %12.0f %12.0f %14.0f %10s %14s\n' "$uavs" "$(field "$json" decision_steps)" \
+            "$cli" "$env" "$plain" "$(ratio "$env" "$cli")" "$(ratio "$env" "$plain")"
     done
 fi
 

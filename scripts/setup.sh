@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Creates the project's Python environment (.venv) with SUMO and libsumo from the package
-# index, pinned in scripts/requirements.txt, and installs the local LLM server and model
+# index, pinned in scripts/requirements.txt, builds and installs skylane's own Python
+# package (python/) into it with maturin, and installs the local LLM server and model
 # (scripts/setup-llm.sh), and Xvfb and ImageMagick for the GUI test with apt-get when they
 # are missing. Idempotent: a second run only checks stamps and tools.
 #
@@ -53,17 +54,44 @@ fi
 # used by another checkout (a CI clone, a worktree) would hand this one that checkout's
 # builds, agents' baked-in prompts path included. Rebuild the workspace's own crates
 # (dependencies stay cached) whenever the checkout using the directory changes.
-target="${CARGO_TARGET_DIR:-$root/target}"
-checkout_stamp="$target/.skylane-checkout"
-if [[ -d "$target" && "$(cat "$checkout_stamp" 2>/dev/null)" != "$root" ]]; then
-    echo "setup: $target was last built from another checkout; rebuilding the workspace crates"
-    (cd "$root" && cargo clean --quiet -p skylane -p agents -p channel -p bridge)
-fi
-mkdir -p "$target"
-echo "$root" > "$checkout_stamp"
+claim_target() {
+    local target="$1" stamp="$1/.skylane-checkout"
+    if [[ -d "$target" && "$(cat "$stamp" 2>/dev/null)" != "$root" ]]; then
+        echo "setup: $target was last built from another checkout; rebuilding the workspace crates"
+        (cd "$root" && CARGO_TARGET_DIR="$target" cargo clean --quiet \
+            -p skylane -p agents -p channel -p bridge -p skylane-python)
+    fi
+    mkdir -p "$target"
+    echo "$root" > "$stamp"
+}
+claim_target "${CARGO_TARGET_DIR:-$root/target}"
 
-# Sanity: libsumo imports and the real sumo binary exists.
+# skylane's Python package (python/): maturin builds a release wheel, pip installs it into
+# .venv. Its own target directory keeps maturin's extension-module build from evicting the
+# CLI's artifacts. Rebuilt only when a source it is made of changes.
+python_target="$cache/target-python"
+claim_target "$python_target"
+package_stamp="$venv/.skylane-python-stamp"
+package_want="$(cd "$root" && find Cargo.toml Cargo.lock build.rs src agents channel bridge python \
+    -type f \( -name '*.rs' -o -name '*.toml' -o -name '*.py' -o -name '*.lock' -o -name '*.txt' \) \
+    -not -path 'python/tests/*' -print0 | sort -z | xargs -0 sha256sum | sha256sum | cut -d' ' -f1)"
+if [[ -f "$package_stamp" && "$(cat "$package_stamp")" == "$package_want" ]] \
+    && "$venv/bin/python" -c 'import skylane' 2>/dev/null; then
+    echo "setup: the skylane Python package is up to date"
+else
+    echo "setup: building the skylane Python package (maturin, release; minutes on a fresh machine)"
+    wheels="$cache/wheels"
+    mkdir -p "$wheels"
+    rm -f "$wheels"/skylane-*.whl
+    CARGO_TARGET_DIR="$python_target" "$venv/bin/maturin" build --release --quiet \
+        --manifest-path "$root/python/Cargo.toml" --interpreter "$venv/bin/python" --out "$wheels"
+    "$venv/bin/pip" install --quiet --disable-pip-version-check --no-deps --force-reinstall \
+        "$wheels"/skylane-*.whl
+    echo "$package_want" > "$package_stamp"
+fi
+
+# Sanity: libsumo and skylane import and the real sumo binary exists.
 "$venv/bin/python" - <<'PY'
-import libsumo, sumolib
+import libsumo, skylane, sumolib
 sumolib.checkBinary("sumo")
 PY
