@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Trains the CleanRL-style JAX DQN of examples/python/train_dqn.py on the Python ego env,
 # compares it with a random agent on the same held-out seeds, and draws its learning
-# curve with `skylane plot`. Writes results/python-dqn/ (train.csv, eval.csv,
+# curve with `skylane plot`. Writes results/python-dqn/ (train.csv, heldout.csv,
 # learning_*.png). Takes train_dqn.py's flags, e.g. --total-steps 3000.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"

@@ -163,8 +163,8 @@ pub struct EnvStep {
 /// progress.
 pub struct Env {
     resolved: Resolved,
-    /// SUMO; `None` once closed, which releases this process's libsumo.
-    sim: Option<LibsumoSim>,
+    /// SUMO, claimed at the first reset.
+    sim: SimSlot,
     radio: RadioEngine,
     traces: Traces,
     driver: Driver,
@@ -177,8 +177,8 @@ pub struct Env {
 }
 
 impl Env {
-    /// Resolves the scenario exactly as `skylane run` does, claims this process's libsumo
-    /// and builds the policy that runs inside the env.
+    /// Resolves the scenario exactly as `skylane run` does and builds the policy that runs
+    /// inside the env; the first reset claims this process's libsumo.
     pub fn new(config: &EnvConfig) -> anyhow::Result<Env> {
         let mut resolved = ScenarioArgs {
             scenario: config.scenario.clone(),
@@ -210,10 +210,9 @@ impl Env {
             }
             None => Traces::discard(),
         };
-        let sim = LibsumoSim::new().map_err(one_env_per_process)?;
         Ok(Env {
             resolved,
-            sim: Some(sim),
+            sim: SimSlot::Unopened,
             radio,
             traces,
             driver,
@@ -252,7 +251,7 @@ impl Env {
         let index = self.next_index;
         self.next_index += 1;
         let seed = seed.unwrap_or(self.resolved.scenario.episode.seed + index);
-        let sim = self.sim.as_mut().context(CLOSED)?;
+        let sim = self.sim.open()?;
         let mut stepper = runner(&self.resolved, sim, &mut self.radio, &mut self.traces);
         let mut episode = stepper.begin(&mut self.driver, index, seed)?;
         let observation = stepper.next_observation(&mut episode)?;
@@ -290,7 +289,7 @@ impl Env {
             self.observation = Some(observation);
             return Err(err);
         }
-        let sim = self.sim.as_mut().context(CLOSED)?;
+        let sim = self.sim.get()?;
         let mut stepper = runner(&self.resolved, sim, &mut self.radio, &mut self.traces);
         let decision = stepper.decide(&mut self.driver, &observation, &mut episode)?;
         let report = stepper.play(&self.driver, &observation, &decision, &mut episode)?;
@@ -306,7 +305,7 @@ impl Env {
             agents.extend(self.newcomers(&observation, next, &episode));
         }
         let row = if done {
-            let sim = self.sim.as_mut().context(CLOSED)?;
+            let sim = self.sim.get()?;
             Some(runner(&self.resolved, sim, &mut self.radio, &mut self.traces).finish(episode)?)
         } else {
             self.episode = Some(episode);
@@ -338,14 +337,14 @@ impl Env {
     pub fn close(&mut self) -> anyhow::Result<()> {
         let finished = self.abandon_episode();
         // Dropping the simulation closes SUMO and frees libsumo for another env.
-        self.sim = None;
+        self.sim = SimSlot::Closed;
         finished
     }
 
     /// Writes the row of an episode left unfinished by a reset or a close.
     fn abandon_episode(&mut self) -> anyhow::Result<()> {
         self.observation = None;
-        if let (Some(episode), Some(sim)) = (self.episode.take(), self.sim.as_mut()) {
+        if let (Some(episode), Ok(sim)) = (self.episode.take(), self.sim.get()) {
             runner(&self.resolved, sim, &mut self.radio, &mut self.traces).finish(episode)?;
         }
         Ok(())
@@ -423,8 +422,36 @@ impl Drop for Env {
     }
 }
 
-/// What a call on a closed env answers.
-const CLOSED: &str = "the env is closed";
+/// An env's SUMO. libsumo is claimed at the first reset, not when the env is built, so an
+/// env can be built (and copied, as vector-env wrappers do) in a process that never steps
+/// it, and each worker process claims its own.
+enum SimSlot {
+    /// Not claimed yet.
+    Unopened,
+    /// Claimed and started.
+    Open(LibsumoSim),
+    /// Closed for good.
+    Closed,
+}
+
+impl SimSlot {
+    /// The simulation, claiming this process's libsumo the first time.
+    fn open(&mut self) -> anyhow::Result<&mut LibsumoSim> {
+        if matches!(self, SimSlot::Unopened) {
+            *self = SimSlot::Open(LibsumoSim::new().map_err(one_env_per_process)?);
+        }
+        self.get()
+    }
+
+    /// The simulation once claimed.
+    fn get(&mut self) -> anyhow::Result<&mut LibsumoSim> {
+        match self {
+            SimSlot::Open(sim) => Ok(sim),
+            SimSlot::Unopened => bail!("the env has not been reset yet; call reset() first"),
+            SimSlot::Closed => bail!("the env is closed"),
+        }
+    }
+}
 
 fn runner<'a>(
     resolved: &'a Resolved,

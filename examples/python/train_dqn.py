@@ -6,7 +6,7 @@ held-out seeds.
     .venv/bin/python examples/python/train_dqn.py --out results/python-dqn
 
 Writes OUT/train.csv (one row per training episode, the columns `skylane plot` reads),
-OUT/eval.csv (the held-out episodes of both agents) and prints the comparison;
+OUT/heldout.csv (the held-out episodes of both agents) and prints the comparison;
 `skylane plot OUT` then draws the learning curve (OUT/learning_total.png).
 """
 
@@ -167,7 +167,7 @@ def main() -> None:
         random = evaluate(env, lambda obs: int(rng.integers(env.action_space.n)), seeds)
     finally:
         env.close()
-    with open(args.out / "eval.csv", "w", newline="") as f:
+    with open(args.out / "heldout.csv", "w", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(["policy", "seed", "total_reward"])
         writer.writerows([("jax-dqn", s, r) for s, r in zip(seeds, dqn)])

@@ -52,6 +52,24 @@ def _frame(engine: Engine) -> np.ndarray:
     return np.frombuffer(raw, dtype=np.uint8).reshape(height, width, 3).copy()
 
 
+def _arguments(scope: dict) -> dict:
+    """An env's constructor arguments, from its ``locals()`` at the top of ``__init__``."""
+    return {name: value for name, value in scope.items() if name not in ("self", "__class__")}
+
+
+def _rebuild(cls, arguments):
+    return cls(**arguments)
+
+
+class _Picklable:
+    """Pickling an env gives a fresh env with the same arguments (SUMO is not copied):
+    vector wrappers (gymnasium's AsyncVectorEnv, SuperSuit's concat_vec_envs_v1) copy envs
+    and send them to worker processes, where each claims libsumo at its first reset."""
+
+    def __reduce__(self):
+        return (_rebuild, (type(self), self._arguments))
+
+
 class _SeedSequence:
     """Episode seeds as ``skylane run`` numbers them: a reset's seed, then seed + 1, ...
     A reset without a seed before any seed uses the scenario's (its base seed + episode)."""
@@ -70,7 +88,7 @@ class _SeedSequence:
         return chosen
 
 
-class SkylaneParallelEnv(ParallelEnv):
+class SkylaneParallelEnv(_Picklable, ParallelEnv):
     """Every controlled UAV is an agent; agents appear as SUMO inserts UAVs and leave as
     they collide or arrive. ``meta`` picks the HAPS meta-controller that runs inside:
     ``none``, ``rule`` or ``llm`` (the scenario's ``[agents.llm]`` server)."""
@@ -89,6 +107,7 @@ class SkylaneParallelEnv(ParallelEnv):
         render_mode: str | None = None,
         trace_dir: str | os.PathLike | None = None,
     ) -> None:
+        self._arguments = _arguments(locals())
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode={render_mode!r}: skylane renders 'rgb_array' only")
         self.render_mode = render_mode
@@ -146,7 +165,7 @@ class SkylaneParallelEnv(ParallelEnv):
         self._engine.close()
 
 
-class SkylaneEgoEnv(gymnasium.Env):
+class SkylaneEgoEnv(_Picklable, gymnasium.Env):
     """highway-env's style: the agent drives the ego UAV (the demand's first UAV unless
     ``ego`` names one); the other UAVs fly the built-in policy ``others`` (``rule``,
     ``sumo``, ``random``, ...). The episode ends when the ego collides or arrives
@@ -167,6 +186,7 @@ class SkylaneEgoEnv(gymnasium.Env):
         render_mode: str | None = None,
         trace_dir: str | os.PathLike | None = None,
     ) -> None:
+        self._arguments = _arguments(locals())
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode={render_mode!r}: skylane renders 'rgb_array' only")
         self.render_mode = render_mode

@@ -115,9 +115,13 @@ def test_replaying_the_clis_random_actions_gives_the_clis_traces(tmp_path):
 
 
 def test_a_second_env_in_one_process_is_refused_with_the_reason_and_the_fix():
-    with opened(skylane.parallel_env(max_steps=STEPS)):
-        with pytest.raises(skylane.SkylaneError) as refused:
-            skylane.ego_env(max_steps=STEPS)
+    with opened(skylane.parallel_env(max_steps=STEPS)) as first:
+        first.reset(seed=1)
+        # An env claims libsumo at its first reset, so building a second one is allowed
+        # (vector wrappers copy envs); stepping it is not.
+        with opened(skylane.ego_env(max_steps=STEPS)) as second:
+            with pytest.raises(skylane.SkylaneError) as refused:
+                second.reset(seed=1)
     message = str(refused.value)
     assert "one simulation per process" in message and "AsyncVectorEnv" in message
     # Closing the first frees libsumo for the next.
@@ -145,6 +149,24 @@ def test_two_envs_in_two_subprocesses_run_at_once():
             env.reset(seed=seed)
             alone = [env.step(9)[1] for _ in range(3)]
         assert [rewards[column] for rewards in vector_rewards] == alone
+
+
+def test_supersuit_vector_env_runs_one_env_per_worker_process():
+    import supersuit
+
+    env = supersuit.black_death_v3(skylane.parallel_env(max_steps=STEPS))
+    vector = supersuit.concat_vec_envs_v1(
+        supersuit.pettingzoo_env_to_vec_env_v1(env), 2, num_cpus=2, base_class="gymnasium"
+    )
+    try:
+        observations, _ = vector.reset(seed=7)
+        # 2 copies x 5 UAVs, one row each.
+        assert observations.shape == (10, env.observation_space("uav0").shape[0])
+        for _ in range(3):
+            observations, rewards, *_ = vector.step(np.full(10, 9))
+        assert np.isfinite(rewards).all()
+    finally:
+        vector.close()
 
 
 def test_rgb_array_render_draws_a_frame():
