@@ -90,7 +90,8 @@ if [[ "$what" == python || "$what" == all ]]; then
     echo "== Python env: decision steps/s on the same episodes and actions (random policy, traces written)"
     work="$(mktemp -d)"
     trap 'rm -rf "$work"' EXIT
-    cargo build --release --quiet --bin skylane -p channel --example bench_links
+    cargo build --release --quiet --bin skylane
+    cargo build --release --quiet -p channel --example bench_links
     "$target/release/examples/bench_links" --dump "$work/dump.json" > /dev/null
     printf '%-6s %8s %12s %12s %14s %10s %14s\n' uavs steps rust-cli python-env plain-python env/cli env/plain-py
     for uavs in 5 40; do
