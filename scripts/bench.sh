@@ -12,7 +12,7 @@
 #   channel: per-step link evaluation (all UAV x station pairs) vs a numpy-vectorised
 #            implementation of the same formulas, with an agreement check.
 #   python:  skylane.parallel_env step throughput vs the Rust CLI loop and vs a plain-Python
-#            libsumo env (sumo-rl style), replaying the same random actions at 5 and 40 UAVs.
+#            libsumo env (sumo-rl style), replaying the CLI's rule actions at 5 and 40 UAVs.
 # Usage: scripts/bench.sh [loop|loop-vs REV|channel|llm|train|eval|python|all]   (default all)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -87,22 +87,32 @@ PY
 fi
 
 if [[ "$what" == python || "$what" == all ]]; then
-    echo "== Python env: decision steps/s on the same episodes and actions (random policy, traces written)"
+    echo "== Python env: decision steps/s over whole episodes, the same episodes and actions (the CLI's rule run, replayed), traces written"
     work="$(mktemp -d)"
     trap 'rm -rf "$work"' EXIT
     cargo build --release --quiet --bin skylane
     cargo build --release --quiet -p channel --example bench_links
-    "$target/release/examples/bench_links" --dump "$work/dump.json" > /dev/null
+    "$target/release/examples/bench_links" --dump "$work/dump.json" > /dev/null 2>&1
     printf '%-6s %8s %12s %12s %14s %10s %14s\n' uavs steps rust-cli python-env plain-python env/cli env/plain-py
+    # BENCH_ROUNDS rounds (default 3) of all three, each round on the same episodes; the
+    # medians of the per-round ratios are the result, as a busy machine moves single rounds.
+    rounds="${BENCH_ROUNDS:-3}"
     for uavs in 5 40; do
-        episodes=40
-        "$target/release/skylane" run --policy random --episodes "$episodes" \
-            --demand sumo-scenarios/aerial-highway/uavs-$uavs.rou.xml --out "$work/cli-$uavs" > /dev/null
-        json="$(OMP_NUM_THREADS=1 "$py" scripts/bench_env.py "$uavs" "$work/cli-$uavs" "$work/dump.json")"
-        cli=$(field "$json" cli_steps_per_s) env=$(field "$json" env_steps_per_s)
-        plain=$(field "$json" plain_python_steps_per_s)
-        printf '%-6s %8s %12.0f %12.0f %14.0f %10s %14s\n' "$uavs" "$(field "$json" decision_steps)" \
-            "$cli" "$env" "$plain" "$(ratio "$env" "$cli")" "$(ratio "$env" "$plain")"
+        episodes=$(( uavs == 5 ? 40 : 10 ))
+        cli_ratios=() plain_ratios=()
+        for round in $(seq "$rounds"); do
+            "$target/release/skylane" run --policy rule --episodes "$episodes" \
+                --demand sumo-scenarios/aerial-highway/uavs-$uavs.rou.xml --out "$work/cli-$uavs" > /dev/null
+            json="$(OMP_NUM_THREADS=1 "$py" scripts/bench_env.py "$uavs" "$work/cli-$uavs" "$work/dump.json")"
+            cli=$(field "$json" cli_steps_per_s) env=$(field "$json" env_steps_per_s)
+            plain=$(field "$json" plain_python_steps_per_s)
+            cli_ratios+=("$(ratio "$env" "$cli")") plain_ratios+=("$(ratio "$env" "$plain")")
+            printf '%-6s %8s %12.0f %12.0f %14.0f %10s %14s\n' "$uavs" "$(field "$json" decision_steps)" \
+                "$cli" "$env" "$plain" "${cli_ratios[-1]}" "${plain_ratios[-1]}"
+        done
+        "$py" -c 'import statistics, sys; a, b = sys.argv[1].split(), sys.argv[2].split()
+print(f"{sys.argv[3]:<6} median of {len(a)} rounds: env/cli {statistics.median(map(float, a)):.2f}, env/plain-python {statistics.median(map(float, b)):.2f}")' \
+            "${cli_ratios[*]}" "${plain_ratios[*]}" "$uavs"
     done
 fi
 

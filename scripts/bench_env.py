@@ -1,10 +1,11 @@
 """`scripts/bench.sh python`: decision steps per second of skylane's ParallelEnv against the
 Rust CLI loop and a plain-Python libsumo env, all on the very same episodes and actions.
 
-The CLI ran `skylane run --policy random` first (its traces in CLI_DIR). This script
-replays the actions of its steps.csv through `skylane.parallel_env` (writing the same
-traces) and through the plain-Python env of bench_env_python.py, timing only the steps
-(resets aside, as the CLI's time is its episodes' wall time minus their reset time).
+The CLI ran `skylane run --policy rule` first (its traces in CLI_DIR). This script replays
+the actions of its steps.csv through `skylane.parallel_env` (writing the same traces) and
+through the plain-Python env of bench_env_python.py. All three are timed over whole
+episodes, resets included: the CLI by its episodes' `wall_s`, the envs around their
+`reset()` and `step()` calls. The CLI's time also holds the rule policy's decisions.
 
 Usage: bench_env.py UAVS CLI_DIR DUMP; prints one JSON line.
 """
@@ -45,7 +46,7 @@ def cli_steps_per_s(cli_dir):
     with open(cli_dir / "episodes.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     steps = sum(int(r["steps"]) for r in rows)
-    seconds = sum(float(r["wall_s"]) - float(r["reset_s"]) for r in rows)
+    seconds = sum(float(r["wall_s"]) for r in rows)
     return steps, steps / seconds
 
 
@@ -54,12 +55,12 @@ def time_skylane_env(uavs, episodes, trace_dir):
     try:
         seconds, steps = 0.0, 0
         for episode in episodes.values():
+            started = time.perf_counter()
             env.reset(seed=episode["seed"])
             for actions in episode["steps"]:
-                started = time.perf_counter()
                 env.step(actions)
-                seconds += time.perf_counter() - started
-                steps += 1
+            seconds += time.perf_counter() - started
+            steps += len(episode["steps"])
         return steps, steps / seconds
     finally:
         env.close()
@@ -68,7 +69,7 @@ def time_skylane_env(uavs, episodes, trace_dir):
 def sumo_args(uavs, seed):
     return ["-c", str(SCENARIO / "aerial-highway.sumocfg"), "--route-files", str(SCENARIO / f"uavs-{uavs}.rou.xml"),
             "--step-length", "0.1", "--collision.action", "remove", "--collision.mingap-factor", "0",
-            "--no-step-log", "true", "--seed", str(seed)]
+            "--no-step-log", "true", "--no-warnings", "true", "--seed", str(seed)]
 
 
 def time_plain_env(uavs, episodes, dump):
@@ -80,15 +81,13 @@ def time_plain_env(uavs, episodes, dump):
         try:
             seconds, steps = 0.0, 0
             for episode in episodes.values():
+                started = time.perf_counter()
                 env.reset(sumo_args(uavs, episode["seed"]))
                 for actions in episode["steps"]:
-                    # The CLI's actions for UAVs this env still flies (it removes the same
-                    # collided UAVs, so they agree but for rare corner cases).
-                    present = {u: a for u, a in actions.items() if u in env.uavs}
-                    started = time.perf_counter()
-                    env.step(present)
-                    seconds += time.perf_counter() - started
-                    steps += 1
+                    # The CLI's actions for the UAVs this env still flies.
+                    env.step({u: a for u, a in actions.items() if u in env.uavs})
+                seconds += time.perf_counter() - started
+                steps += len(episode["steps"])
             return steps, steps / seconds
         finally:
             env.close()

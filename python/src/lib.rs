@@ -6,10 +6,10 @@
 use std::collections::HashMap;
 use std::path::PathBuf;
 
-use pyo3::create_exception;
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList};
+use pyo3::{create_exception, intern};
 use skylane::env::{AgentInfo, AgentStep, Env, EnvConfig, EnvMode, EnvStep, MetaKind};
 
 create_exception!(
@@ -172,20 +172,20 @@ fn agent_to_py<'py>(py: Python<'py>, agent: &AgentStep) -> PyResult<Bound<'py, P
 
 fn info_to_py<'py>(py: Python<'py>, info: &AgentInfo) -> PyResult<Bound<'py, PyDict>> {
     let dict = PyDict::new(py);
-    dict.set_item("r_tran", info.r_tran)?;
-    dict.set_item("r_tele", info.r_tele)?;
-    dict.set_item("r_meta", info.r_meta)?;
-    dict.set_item("serving", info.serving)?;
-    dict.set_item("serving_kind", info.serving_kind.as_deref())?;
-    dict.set_item("sinr_db", info.sinr_db)?;
-    dict.set_item("rate_mbps", info.rate_mbps)?;
-    dict.set_item("wr_mbps", info.wr_mbps)?;
-    dict.set_item("handover", info.handover.as_str())?;
-    dict.set_item("position", info.position.to_vec())?;
-    dict.set_item("speed", info.speed)?;
-    dict.set_item("lane", info.lane)?;
-    dict.set_item("invalid", info.invalid)?;
-    dict.set_item("collided", info.collided)?;
+    dict.set_item(intern!(py, "r_tran"), info.r_tran)?;
+    dict.set_item(intern!(py, "r_tele"), info.r_tele)?;
+    dict.set_item(intern!(py, "r_meta"), info.r_meta)?;
+    dict.set_item(intern!(py, "serving"), info.serving)?;
+    dict.set_item(intern!(py, "serving_kind"), info.serving_kind.as_deref())?;
+    dict.set_item(intern!(py, "sinr_db"), info.sinr_db)?;
+    dict.set_item(intern!(py, "rate_mbps"), info.rate_mbps)?;
+    dict.set_item(intern!(py, "wr_mbps"), info.wr_mbps)?;
+    dict.set_item(intern!(py, "handover"), info.handover.as_str())?;
+    dict.set_item(intern!(py, "position"), info.position.to_vec())?;
+    dict.set_item(intern!(py, "speed"), info.speed)?;
+    dict.set_item(intern!(py, "lane"), info.lane)?;
+    dict.set_item(intern!(py, "invalid"), info.invalid)?;
+    dict.set_item(intern!(py, "collided"), info.collided)?;
     Ok(dict)
 }
 
