@@ -429,7 +429,7 @@ enum SimSlot {
     /// Not claimed yet.
     Unopened,
     /// Claimed and started.
-    Open(LibsumoSim),
+    Open(Box<LibsumoSim>),
     /// Closed for good.
     Closed,
 }
@@ -438,7 +438,7 @@ impl SimSlot {
     /// The simulation, claiming this process's libsumo the first time.
     fn open(&mut self) -> anyhow::Result<&mut LibsumoSim> {
         if matches!(self, SimSlot::Unopened) {
-            *self = SimSlot::Open(LibsumoSim::new().map_err(one_env_per_process)?);
+            *self = SimSlot::Open(Box::new(LibsumoSim::new().map_err(one_env_per_process)?));
         }
         self.get()
     }
