@@ -4,7 +4,10 @@
 //! once. A finished cell leaves a `DONE` marker, so an interrupted grid resumes where it
 //! stopped.
 
+pub mod slurm;
+
 use std::collections::BTreeMap;
+use std::ffi::OsString;
 use std::fmt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -12,6 +15,10 @@ use std::time::Duration;
 
 use anyhow::{Context, bail};
 use serde::Serialize;
+
+/// The marker a cell's directory gets once its run ended well; only such cells count
+/// as done, under either executor.
+pub const DONE: &str = "DONE";
 
 /// One cell of the grid.
 #[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -123,42 +130,62 @@ impl Grid {
     }
 }
 
+impl Grid {
+    /// The demand file of a UAV count, checked to exist.
+    fn demand(&self, uavs: usize) -> anyhow::Result<PathBuf> {
+        let demand = self.demand_dir.join(format!("uavs-{uavs}.rou.xml"));
+        if !demand.is_file() {
+            bail!(
+                "--uavs {uavs}: the scenario has no demand file '{}'",
+                demand.display()
+            );
+        }
+        Ok(demand)
+    }
+
+    /// The `skylane run` arguments every cell shares: the resolved scenario, the episodes
+    /// and the forwarded run options.
+    pub fn common_args(&self) -> Vec<OsString> {
+        let mut args: Vec<OsString> = vec!["run".into(), "--scenario".into()];
+        args.push(self.scenario.clone().into());
+        args.extend(["--episodes".into(), self.episodes.to_string().into()]);
+        args.extend(self.extra_args.iter().map(OsString::from));
+        args
+    }
+
+    /// The `skylane run` arguments of one cell, after [`Grid::common_args`] and before
+    /// its `--out`: demand, policy, stations, seed and checkpoint.
+    pub fn cell_args(&self, cell: &Cell) -> anyhow::Result<Vec<OsString>> {
+        let seed = self.seed_base + 1000 * cell.seed;
+        let mut args: Vec<OsString> = vec!["--policy".into(), cell.policy.clone().into()];
+        args.extend(["--demand".into(), self.demand(cell.uavs)?.into()]);
+        args.extend(["--stations".into(), cell.stations.to_string().into()]);
+        args.extend(["--seed".into(), seed.to_string().into()]);
+        if let Some(root) = &self.checkpoint_root {
+            let checkpoint = root.join(&cell.policy);
+            // A policy without its directory gets none and fails in its own run, which
+            // names the missing checkpoint; the other cells still run.
+            if checkpoint.is_dir() {
+                args.extend(["--checkpoint".into(), checkpoint.into()]);
+            }
+        }
+        Ok(args)
+    }
+}
+
 fn spawn(exe: &Path, grid: &Grid, cell: &Cell, dir: &Path) -> anyhow::Result<Child> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create '{}'", dir.display()))?;
     let log = std::fs::File::create(dir.join("run.log"))
         .with_context(|| format!("cannot create '{}'", dir.join("run.log").display()))?;
-    let demand = grid.demand_dir.join(format!("uavs-{}.rou.xml", cell.uavs));
-    if !demand.is_file() {
-        bail!(
-            "--uavs {}: the scenario has no demand file '{}'",
-            cell.uavs,
-            demand.display()
-        );
-    }
-    let seed = grid.seed_base + 1000 * cell.seed;
     let mut command = Command::new(exe);
     if let Some(key) = &grid.api_key.0 {
         command.env(crate::cli::config::API_KEY_VAR, key);
     }
     command
-        .arg("run")
-        .arg("--scenario")
-        .arg(&grid.scenario)
-        .arg("--demand")
-        .arg(&demand)
-        .args(["--policy", &cell.policy])
-        .args(["--stations", &cell.stations.to_string()])
-        .args(["--episodes", &grid.episodes.to_string()])
-        .args(["--seed", &seed.to_string()])
+        .args(grid.common_args())
+        .args(grid.cell_args(cell)?)
         .arg("--out")
         .arg(dir)
-        .args(
-            grid.checkpoint_root
-                .iter()
-                .filter(|root| root.join(&cell.policy).is_dir())
-                .flat_map(|root| [PathBuf::from("--checkpoint"), root.join(&cell.policy)]),
-        )
-        .args(&grid.extra_args)
         .stdout(log.try_clone()?)
         .stderr(log)
         .stdin(Stdio::null())
@@ -178,6 +205,7 @@ pub fn run_grid(
     }
     let exe = std::env::current_exe().context("cannot locate the skylane executable")?;
     let mut pending = pending_cells(grid, out, &mut progress)?;
+    pending.reverse();
     let ran = pending.len();
     let mut running: Vec<(Cell, Child)> = Vec::new();
     while !pending.is_empty() || !running.is_empty() {
@@ -198,25 +226,23 @@ pub fn run_grid(
     Ok(ran)
 }
 
-/// The cells without a `DONE` marker, last first (they are popped); reports the others
-/// as done before.
-fn pending_cells(
+/// The cells without a `DONE` marker, in grid order; reports the others as done before.
+pub fn pending_cells(
     grid: &Grid,
     out: &Path,
     progress: &mut impl FnMut(&Cell, bool),
 ) -> anyhow::Result<Vec<Cell>> {
-    let mut pending: Vec<Cell> = grid
+    let pending: Vec<Cell> = grid
         .cells()?
         .into_iter()
         .filter(|cell| {
-            let done = cell.dir(out).join("DONE").is_file();
+            let done = cell.dir(out).join(DONE).is_file();
             if done {
                 progress(cell, true);
             }
             !done
         })
         .collect();
-    pending.reverse();
     Ok(pending)
 }
 
@@ -238,7 +264,7 @@ fn reap_finished(
         let (cell, _) = running.swap_remove(index);
         let dir = cell.dir(out);
         if status.success() {
-            std::fs::write(dir.join("DONE"), b"")?;
+            std::fs::write(dir.join(DONE), b"")?;
             progress(&cell, false);
         } else if failure.is_none() {
             failure = Some(anyhow::anyhow!(

@@ -176,3 +176,46 @@ fn checkpoint_for_a_policy_without_weights_is_refused() {
     ]));
     assert!(line.contains("no weights"), "{line}");
 }
+
+#[test]
+fn slurm_grids_refuse_node_local_output_and_stray_flags() {
+    let line = user_error(&skylane(&[
+        "eval",
+        "--executor",
+        "slurm",
+        "--out",
+        "/tmp/skylane-grid",
+    ]));
+    assert!(
+        line.contains("/tmp") && line.contains("every node shares"),
+        "{line}"
+    );
+    assert!(
+        !std::path::Path::new("/tmp/skylane-grid/scenario.toml").exists(),
+        "refused before writing anything"
+    );
+
+    let line = user_error(&skylane(&[
+        "eval",
+        "--slurm-partition",
+        "gpu",
+        "--out",
+        "runs/x",
+    ]));
+    assert!(
+        line.contains("--slurm-partition needs --executor slurm"),
+        "{line}"
+    );
+
+    let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("bad-slurm");
+    let line = user_error(&skylane(&[
+        "eval",
+        "--executor",
+        "slurm",
+        "--llm-server",
+        "per-task",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(line.contains("--llm-model-path"), "{line}");
+}

@@ -9,6 +9,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use super::args::{CountList, LlmArgs, checkpoint_root_help, count_list};
 use super::config::env_fallbacks;
+use super::slurm::{Executor, SlurmArgs};
 use crate::eval::{CellApiKey, Grid};
 use crate::policies::lookup;
 use crate::scenario::Scenario;
@@ -44,12 +45,21 @@ pub struct EvalArgs {
     /// Base seed; overrides the scenario's episode.seed.
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Cells run at once, each its own process with its own SUMO.
+    /// Cells run at once, each its own process with its own SUMO (with Slurm: the array's
+    /// %P, tasks running at once).
     #[arg(long, default_value_t = 1)]
     pub jobs: usize,
-    /// Output directory: eval.csv, summary.csv, scenario.toml and cells/.
+    /// Output directory: eval.csv, summary.csv, scenario.toml and cells/ (with Slurm also
+    /// slurm/: the script, the job id and the task logs). With --executor slurm it must be
+    /// on a filesystem every node shares; /tmp is refused.
     #[arg(long, default_value = "runs/eval")]
     pub out: PathBuf,
+    /// Where the cells run: local processes, or one Slurm job array.
+    #[arg(long, value_enum, default_value_t = Executor::Local)]
+    pub executor: Executor,
+    /// Slurm executor settings.
+    #[command(flatten, next_help_heading = "Slurm executor")]
+    pub slurm: SlurmArgs,
     /// Checkpoint root (help generated from the registry).
     #[arg(long = "checkpoint-root", help = checkpoint_root_help())]
     pub checkpoint: Option<PathBuf>,
@@ -76,21 +86,22 @@ impl EvalArgs {
         if self.jobs == 0 {
             bail!("--jobs must be at least 1");
         }
-        Ok(())
+        self.slurm.check(self.executor, &self.out)
     }
 
     /// The grid the cells run, loading the resolved scenario.
     fn grid(&self, scenario: &Scenario) -> Grid {
+        // Absolute, so a Slurm task finds them from wherever it starts.
         Grid {
-            scenario: self.out.join(RESOLVED_SCENARIO),
-            demand_dir: Grid::demand_dir_of(&self.scenario),
+            scenario: absolute(&self.out.join(RESOLVED_SCENARIO)),
+            demand_dir: absolute(&Grid::demand_dir_of(&self.scenario)),
             policies: self.policies.clone(),
             uavs: self.uavs.0.clone(),
             stations: self.stations.0.clone(),
             episodes: self.episodes,
             seeds: self.seeds,
             seed_base: self.seed.unwrap_or(scenario.episode.seed),
-            checkpoint_root: self.checkpoint.clone(),
+            checkpoint_root: self.checkpoint.as_deref().map(absolute),
             // A run option, not a scenario setting: the one flag forwarded by name.
             extra_args: if self.llm.llm_log {
                 vec!["--llm-log".into()]
@@ -125,25 +136,19 @@ pub fn eval(args: EvalArgs) -> anyhow::Result<()> {
     let cells = grid.cells()?;
     prepare_out_dir(&args.out)?;
     write_resolved(&scenario, &grid.scenario)?;
-    let bar = ProgressBar::new(cells.len() as u64).with_style(
-        ProgressStyle::with_template(
-            "{spinner} cell {pos}/{len} [{elapsed_precise}] eta {eta} {msg}",
-        )
-        .expect("static template"),
-    );
     let started = Instant::now();
-    let ran = crate::eval::run_grid(&grid, &args.out, args.jobs, |cell, skipped| {
-        bar.set_message(format!(
-            "{} {} uavs {} stations seed {}{}",
-            cell.policy,
-            cell.uavs,
-            cell.stations,
-            cell.seed,
-            if skipped { " (done before)" } else { "" }
-        ));
-        bar.inc(1);
-    })?;
-    bar.finish_and_clear();
+    let ran = match args.executor {
+        Executor::Local => run_local(&grid, &args, cells.len())?,
+        // Absolute, as the script names it to tasks that start elsewhere.
+        Executor::Slurm if args.slurm.slurm_dry_run => {
+            let job = args.slurm.job(args.jobs)?;
+            return super::slurm::dry_run(&grid, &absolute(&args.out), &job);
+        }
+        Executor::Slurm => {
+            let job = args.slurm.job(args.jobs)?;
+            super::slurm::run(&grid, &absolute(&args.out), &job)?
+        }
+    };
     let rows = crate::eval::aggregate(&grid, &args.out)?;
     println!(
         "{} cells ({ran} run now, {} done before) in {:.1} s with {} job(s); {rows} episode rows",
@@ -158,6 +163,29 @@ pub fn eval(args: EvalArgs) -> anyhow::Result<()> {
         args.out.join("summary.csv").display()
     );
     Ok(())
+}
+
+/// Runs the missing cells as local processes with a progress bar; returns how many ran.
+fn run_local(grid: &Grid, args: &EvalArgs, total: usize) -> anyhow::Result<usize> {
+    let bar = ProgressBar::new(total as u64).with_style(
+        ProgressStyle::with_template(
+            "{spinner} cell {pos}/{len} [{elapsed_precise}] eta {eta} {msg}",
+        )
+        .expect("static template"),
+    );
+    let ran = crate::eval::run_grid(grid, &args.out, args.jobs, |cell, skipped| {
+        bar.set_message(format!(
+            "{} {} uavs {} stations seed {}{}",
+            cell.policy,
+            cell.uavs,
+            cell.stations,
+            cell.seed,
+            if skipped { " (done before)" } else { "" }
+        ));
+        bar.inc(1);
+    })?;
+    bar.finish_and_clear();
+    Ok(ran)
 }
 
 #[cfg(test)]

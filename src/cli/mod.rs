@@ -9,6 +9,7 @@ pub mod eval;
 pub mod probe;
 pub mod run;
 pub mod session;
+pub mod slurm;
 pub mod summary;
 pub mod train;
 
@@ -51,9 +52,13 @@ pub enum Command {
     Coverage(probe::CoverageArgs),
     /// Run a grid of policies x UAV counts x station counts x seeds and summarise it.
     ///
-    /// Every cell is a separate `skylane run` process; --jobs of them run in parallel.
-    /// Cells already done are skipped, so an interrupted grid resumes. Writes eval.csv
-    /// (one row per cell x episode) and summary.csv (means with 95% confidence intervals).
+    /// Every cell is a separate `skylane run` process; --jobs of them run in parallel, on
+    /// this machine or (--executor slurm) as one Slurm job array. Cells already done are
+    /// skipped, so an interrupted grid resumes. Writes eval.csv (one row per cell x
+    /// episode) and summary.csv (means with 95% confidence intervals).
+    ///
+    /// On Slurm, --out (and the skylane binary, its .venv and any model) must be on a
+    /// filesystem every node shares; /tmp is refused.
     ///
     /// Example: skylane eval --policies sumo,rule --uavs 5,20 --stations 5,10 --jobs 2
     Eval(eval::EvalArgs),
