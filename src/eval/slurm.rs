@@ -541,7 +541,7 @@ pub fn check_finished(job: &str, out: &Path, tasks: &[Task]) -> anyhow::Result<(
         return Ok(());
     }
     bail!(
-        "{} of {} submitted cells did not finish: {}; the others are done, and a rerun of the same command submits only the missing cells",
+        "{} of {} submitted cells did not finish: {}; every finished cell is kept, and a rerun of the same command submits only the missing ones",
         unfinished.len(),
         tasks.len(),
         unfinished.join("; ")
@@ -553,11 +553,10 @@ fn unfinished_cell(job: &str, out: &Path, id: usize, cell: &Cell) -> String {
     let dir = cell.dir(out);
     let name = dir.file_name().unwrap_or_default().display().to_string();
     match std::fs::read_to_string(dir.join(FAILED)) {
-        Ok(marker) => format!(
-            "cell {name} failed ({}): {}",
-            marker.trim(),
-            super::last_log_line(&dir)
-        ),
+        Ok(marker) => match super::last_log_line(&dir) {
+            last if last.is_empty() => format!("cell {name} failed ({})", marker.trim()),
+            last => format!("cell {name} failed ({}): {last}", marker.trim()),
+        },
         Err(_) => format!(
             "cell {name} ended without a marker (cancelled before it started, or killed with its node); log {}",
             out.join(SLURM_DIR)
