@@ -9,9 +9,12 @@
 #   train:   `skylane train --policy ddqn` at 5 UAVs (episodes/s, decision steps/s) vs
 #            `skylane run --policy rule` on the same seeds: the cost of learning per step.
 #   eval:    grid throughput with --jobs 1 vs 2 (separate processes).
+#   slurm:   the same grid with --executor slurm on the local cluster (scripts/slurm-local.sh,
+#            root) vs --executor local, both --jobs 2, in alternating rounds (BENCH_ROUNDS,
+#            default 2; BENCH_SLURM_EPISODES episodes per cell, default 400). Not in `all`.
 #   channel: per-step link evaluation (all UAV x station pairs) vs a numpy-vectorised
 #            implementation of the same formulas, with an agreement check.
-# Usage: scripts/bench.sh [loop|loop-vs REV|channel|llm|train|eval|all]   (default all)
+# Usage: scripts/bench.sh [loop|loop-vs REV|channel|llm|train|eval|slurm|all]   (default all)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -162,4 +165,61 @@ if [[ "$what" == eval || "$what" == all ]]; then
     done
     rm -rf "$work"
     printf 'jobs 1: %.1f s   jobs 2: %.1f s   speed-up: %sx (ideal 2.00x on 2 cores)\n' "$t1" "$t2" "$(ratio "$t1" "$t2")"
+fi
+
+if [[ "$what" == slurm ]]; then
+    episodes="${BENCH_SLURM_EPISODES:-400}"
+    rounds="${BENCH_ROUNDS:-2}"
+    echo "== eval grid on the local Slurm cluster vs the local executor: 8 cells x $episodes episodes, --jobs 2 both, $rounds rounds"
+    cargo build --release --quiet
+    scripts/slurm-local.sh start > /dev/null
+    # Not under /tmp: the Slurm executor refuses node-local directories.
+    work="$(realpath -m "$target")/bench-slurm"
+    grid=(--policies rule,random --uavs 10,40 --stations 5,10 --seeds 1 --episodes "$episodes" --jobs 2)
+    # The tasks run at slurmd's niceness, whatever this shell's is: the local cells get the
+    # same, or a niced bench would hand Slurm the advantage. Each task also runs in its own
+    # session, so with the kernel's autogroup scheduling it gets its own CPU share against
+    # the machine's other processes: compare on a quiet machine (the load is printed).
+    nice_slurm="$(ps -o ni= -p "$(cat /run/skylane-slurm/slurmd.pid)" | tr -d ' ')"
+    as_slurmd=(nice -n "$((nice_slurm - $(nice)))")
+    echo "   both executors at nice $nice_slurm (slurmd's); load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
+    printf '%-6s %10s %10s %14s\n' round local-s slurm-s slurm/local
+    total_local=0 total_slurm=0
+    for round in $(seq "$rounds"); do
+        # Odd rounds run local first, even rounds Slurm first, so a machine that gets
+        # busier or quieter during a round favours neither.
+        order=(local slurm)
+        (( round % 2 )) || order=(slurm local)
+        for executor in "${order[@]}"; do
+            rm -rf "$work/$executor"
+            start=$(date +%s.%N)
+            "${as_slurmd[@]}" "$target/release/skylane" eval "${grid[@]}" --executor "$executor" \
+                --out "$work/$executor" > /dev/null
+            end=$(date +%s.%N)
+            eval "t_$executor=$("$py" -c "print($end - $start)")"
+        done
+        printf '%-6s %10.1f %10.1f %14s   (load average after: %s)\n' "$round" "$t_local" "$t_slurm" \
+            "$(ratio "$t_local" "$t_slurm")" "$(cut -d' ' -f1 /proc/loadavg)"
+        total_local=$("$py" -c "print($total_local + $t_local)")
+        total_slurm=$("$py" -c "print($total_slurm + $t_slurm)")
+    done
+    "$py" - "$work" <<'PY'
+import csv, sys
+rows = lambda e: [{k: v for k, v in r.items() if k not in ("reset_s", "wall_s")}
+                  for r in csv.DictReader(open(f"{sys.argv[1]}/{e}/eval.csv"))]
+print("eval.csv, wall times aside:", "identical" if rows("local") == rows("slurm") else "DIFFERENT")
+PY
+    printf 'all rounds: local %.1f s, slurm %.1f s; Slurm throughput / local: %sx (goal 0.90x)\n' \
+        "$total_local" "$total_slurm" "$(ratio "$total_local" "$total_slurm")"
+    # The scheduler's own cost, free of CPU contention: tasks that only sleep.
+    mkdir -p "$work/sleep"
+    start=$(date +%s.%N)
+    # Polled like eval polls (sbatch --wait backs off to many seconds between checks).
+    job="$(sbatch --parsable --array=0-7%2 --output="$work/sleep/%a.log" --wrap 'sleep 3')"
+    while [[ -n "$(squeue --noheader --jobs "$job" 2> /dev/null)" ]]; do sleep 0.5; done
+    end=$(date +%s.%N)
+    t_sleep=$("$py" -c "print($end - $start)")
+    printf 'scheduler overhead: 8 tasks of sleep 3 s, 2 at a time, took %.1f s against 12.0 s: %.2f s per wave of 2 tasks\n' \
+        "$t_sleep" "$("$py" -c "print(($t_sleep - 12) / 4)")"
+    rm -rf "$work"
 fi

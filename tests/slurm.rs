@@ -297,7 +297,7 @@ fn a_dry_run_writes_a_per_task_llm_script_and_submits_nothing() {
         "#SBATCH --export=ALL",
         "trap finish EXIT",
         "trap 'exit 143' TERM",
-        r#"if "$llm_server" start; then llm_started=1; break; fi"#,
+        r#""$llm_server" start && break"#,
         r#"if [[ -n "${llm_started:-}" ]]; then "$llm_server" stop || true; fi"#,
         r#"args+=(--llm-base-url "http://127.0.0.1:$SKYLANE_LLM_PORT/v1")"#,
         &format!("export SKYLANE_LLM_MODEL_PATH={}", model.display()),

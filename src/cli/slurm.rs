@@ -83,7 +83,15 @@ impl SlurmArgs {
                     "--llm-server per-task needs --llm-model-path FILE on a filesystem every node shares"
                 )
             }
-            (LlmServer::PerTask, Some(model)) => check_model(model),
+            (LlmServer::PerTask, Some(model)) => {
+                check_model(model)?;
+                match &self.llama_server {
+                    Some(server) if !server.is_file() => {
+                        bail!("--llama-server '{}' does not exist", server.display())
+                    }
+                    _ => Ok(()),
+                }
+            }
             (LlmServer::Shared, _) => Ok(()),
         }
     }

@@ -306,7 +306,8 @@ export SKYLANE_LLM_THREADS="${{SLURM_CPUS_PER_TASK:-${{SKYLANE_LLM_THREADS:-2}}}
 for attempt in 1 2 3 4 5; do
     # A port another process took first makes llm-server.sh refuse; try another.
     export SKYLANE_LLM_PORT=$((20000 + RANDOM % 30000))
-    if "$llm_server" start; then llm_started=1; break; fi
+    llm_started=1 # from here on finish() stops it, also if the task ends during start-up
+    "$llm_server" start && break
     ((attempt < 5)) || exit 1
 done
 args+=(--llm-base-url "http://127.0.0.1:$SKYLANE_LLM_PORT/v1")
