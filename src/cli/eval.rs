@@ -54,15 +54,15 @@ pub struct EvalArgs {
     /// on a filesystem every node shares; /tmp is refused.
     #[arg(long, default_value = "runs/eval")]
     pub out: PathBuf,
-    /// Where the cells run: local processes, or one Slurm job array.
-    #[arg(long, value_enum, default_value_t = Executor::Local)]
-    pub executor: Executor,
-    /// Slurm executor settings.
-    #[command(flatten, next_help_heading = "Slurm executor")]
-    pub slurm: SlurmArgs,
     /// Checkpoint root (help generated from the registry).
     #[arg(long = "checkpoint-root", help = checkpoint_root_help())]
     pub checkpoint: Option<PathBuf>,
+    /// Where the cells run: local processes, or one Slurm job array.
+    #[arg(long, value_enum, default_value_t = Executor::Local)]
+    pub executor: Executor,
+    /// Slurm executor settings (last: the help heading applies to what follows).
+    #[command(flatten, next_help_heading = "Slurm executor")]
+    pub slurm: SlurmArgs,
 }
 
 impl EvalArgs {
