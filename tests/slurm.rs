@@ -336,8 +336,18 @@ fn a_per_task_llm_server_serves_its_cell_and_is_stopped_after_it() {
         model.display()
     );
     let dir = work_dir("per-task");
-    // One LLM decision, the meta-controller's first: the CPU model is slow.
-    let scenario = scenario_copy(&dir, &[("steps = 30", "steps = 2")]);
+    // One LLM decision, the meta-controller's first: the CPU model is slow, and on a
+    // loaded machine its cold prompt can take longer than the default 30 s deadline.
+    let scenario = scenario_copy(
+        &dir,
+        &[
+            ("steps = 30", "steps = 2"),
+            (
+                "[episode]",
+                "[agents.llm.client]\nbatch_deadline_s = 240.0\n\n[episode]",
+            ),
+        ],
+    );
     let out = dir.join("grid");
     let grid = [
         "--scenario",
@@ -353,7 +363,7 @@ fn a_per_task_llm_server_serves_its_cell_and_is_stopped_after_it() {
         "--seeds",
         "1",
         "--llm-timeout",
-        "60",
+        "240",
     ];
     let stdout = ok(&eval(
         &grid,
