@@ -262,7 +262,7 @@ fn last_log_line(dir: &Path) -> String {
 }
 
 /// Metrics aggregated in `summary.csv`, by their `episodes.csv` column names.
-pub const METRICS: [&str; 7] = [
+pub const METRICS: [&str; 8] = [
     "total_reward",
     "transport_reward",
     "telecom_reward",
@@ -270,6 +270,7 @@ pub const METRICS: [&str; 7] = [
     "collision_rate",
     "steps",
     "mean_speed",
+    "shield_override_rate",
 ];
 
 /// Per (policy, UAVs, stations): one row of [`METRICS`] values per episode.

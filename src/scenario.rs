@@ -137,6 +137,51 @@ impl Default for MotionSection {
     }
 }
 
+/// Which safety shield runs between a policy's decision and SUMO (`--shield`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum ShieldMode {
+    /// No shield: every action goes to SUMO as chosen (the seed paper's setting).
+    #[default]
+    None,
+    /// Mask the transport actions that a time-to-collision and gap prediction finds
+    /// unsafe over the next decision interval (`src/sim/shield.rs`).
+    Ttc,
+}
+
+impl std::fmt::Display for ShieldMode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            ShieldMode::None => "none",
+            ShieldMode::Ttc => "ttc",
+        })
+    }
+}
+
+/// `[shield]`: the safety shield and its thresholds (`src/sim/shield.rs` documents the
+/// prediction; the note of issue 12 justifies the defaults).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ShieldSection {
+    /// Which shield runs; `--shield` overrides it.
+    pub mode: ShieldMode,
+    /// τ: an action is unsafe if it brings the time-to-collision with a neighbour under
+    /// this at any SUMO sub-step of the decision interval (s).
+    pub ttc_s: f64,
+    /// g: an action is unsafe if it brings a bumper-to-bumper gap under this (m).
+    pub min_gap_m: f64,
+}
+
+impl Default for ShieldSection {
+    fn default() -> Self {
+        Self {
+            mode: ShieldMode::None,
+            ttc_s: 2.0,
+            min_gap_m: 2.0,
+        }
+    }
+}
+
 /// `[agents]`: parameters of the policies. The component sections below are shared by
 /// several policies (`rule` drives `rule`, `rule-meta` and `rule-llmmeta`, ...); a policy
 /// with settings of its own has an `[agents.<name>]` section that its registry entry
@@ -250,6 +295,8 @@ pub struct Scenario {
     pub channel: channel::ChannelConfig,
     /// Policy parameters.
     pub agents: AgentsSection,
+    /// The safety shield between decide and actuate.
+    pub shield: ShieldSection,
     /// Where the file was read from (not part of the file).
     #[serde(skip)]
     pub path: PathBuf,
@@ -384,7 +431,27 @@ impl Scenario {
         if self.episode.steps == 0 {
             bail!("{where_}: episode.steps must be at least 1");
         }
+        self.validate_shield()?;
         self.validate_motion()
+    }
+
+    /// Checks `[shield]`.
+    fn validate_shield(&self) -> anyhow::Result<()> {
+        let where_ = self.path.display();
+        let shield = &self.shield;
+        if !(shield.ttc_s > 0.0 && shield.ttc_s.is_finite()) {
+            bail!(
+                "{where_}: shield.ttc_s must be a positive number of seconds, got {}",
+                shield.ttc_s
+            );
+        }
+        if !(shield.min_gap_m >= 0.0 && shield.min_gap_m.is_finite()) {
+            bail!(
+                "{where_}: shield.min_gap_m must be a number of metres >= 0, got {}",
+                shield.min_gap_m
+            );
+        }
+        Ok(())
     }
 
     /// Checks `[motion]`.

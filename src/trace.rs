@@ -4,12 +4,14 @@
 use std::fs::File;
 use std::path::{Path, PathBuf};
 
-use agents::{HapsCommand, TelecomAction, TransportAction};
+use agents::{ActionMask, HapsCommand, TelecomAction, TransportAction};
 use anyhow::Context;
 use channel::{HandoverKind, StationKind};
 use serde::{Serialize, Serializer};
 
+use crate::scenario::ShieldMode;
 use crate::sim::EndReason;
+use crate::sim::shield::Override;
 
 /// Writes a value as its `Display` text, the form the traces have always used.
 fn display<T: std::fmt::Display, S: Serializer>(value: &T, s: S) -> Result<S::Ok, S::Error> {
@@ -80,6 +82,17 @@ pub struct StepRow<'a> {
     pub r_tran: f64,
     /// Telecom reward, eq. 15.
     pub r_tele: f64,
+    /// The transport actions the safety shield allowed (`LIRFS`, `-` where masked).
+    #[serde(serialize_with = "display")]
+    pub shield_mask: ActionMask,
+    /// The transport action the policy chose; `action` is what SUMO was told.
+    #[serde(serialize_with = "display")]
+    pub shield_chosen: TransportAction,
+    /// What the shield did: none, substituted or brake.
+    #[serde(serialize_with = "display")]
+    pub shield_override: Override,
+    /// Even the shield's emergency brake was predicted to collide.
+    pub shield_unavoidable: bool,
 }
 
 /// The HAPS over one decision step (`haps.csv`).
@@ -160,6 +173,15 @@ pub struct EpisodeRow {
     pub reset_s: f64,
     /// Wall time of the episode, reset included (s).
     pub wall_s: f64,
+    /// The safety shield the episode ran under.
+    #[serde(serialize_with = "display")]
+    pub shield: ShieldMode,
+    /// UAV-steps whose action the shield changed.
+    pub shield_overrides: u32,
+    /// shield_overrides / UAV-steps.
+    pub shield_override_rate: f64,
+    /// UAV-steps where even the shield's brake was predicted to collide.
+    pub shield_unavoidable: u32,
 }
 
 /// Where an LLM decision was made; `decisions.csv` is this followed by the

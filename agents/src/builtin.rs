@@ -187,6 +187,7 @@ mod tests {
             leader_speed: None,
             target_speed: speed,
             radio: Default::default(),
+            allowed: Default::default(),
         }
     }
 

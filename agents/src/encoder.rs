@@ -315,6 +315,7 @@ mod tests {
             leader_speed: None,
             target_speed: 10.0,
             radio: RadioObservation::default(),
+            allowed: Default::default(),
         }
     }
 

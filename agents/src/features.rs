@@ -90,6 +90,7 @@ mod tests {
             leader_speed: None,
             target_speed: 10.0,
             radio: Default::default(),
+            allowed: Default::default(),
         }
     }
 

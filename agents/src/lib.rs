@@ -21,7 +21,7 @@ mod observation;
 pub mod rl;
 mod stats;
 
-pub use action::{JointAction, TransportAction};
+pub use action::{ActionMask, JointAction, TransportAction};
 pub use builtin::{RandomPolicy, RuleConfig, RulePolicy, SumoPolicy};
 pub use channel::{HapsCommand, TelecomAction, UavKey};
 pub use encoder::{EncoderError, StateEncoder, build_encoder};

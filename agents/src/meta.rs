@@ -216,6 +216,7 @@ mod tests {
                 offloaded,
                 ..Default::default()
             },
+            allowed: Default::default(),
         }
     }
 

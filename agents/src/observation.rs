@@ -2,6 +2,8 @@
 
 use channel::{StationKind, UavKey};
 
+use crate::ActionMask;
+
 /// Radio state of one UAV from the previous step's association.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RadioObservation {
@@ -55,6 +57,9 @@ pub struct UavObservation {
     pub target_speed: f64,
     /// Radio state.
     pub radio: RadioObservation,
+    /// The transport actions the safety shield allows this step (all without one); a
+    /// policy that respects it never has its choice overridden.
+    pub allowed: ActionMask,
 }
 
 /// HAPS state visible to the meta-controller.

@@ -32,6 +32,7 @@ fn observation(step: u32, uavs: u32, env: &mut ChaCha8Rng) -> Observation {
                     leader_speed: None,
                     target_speed: 15.0,
                     radio: Default::default(),
+                    allowed: Default::default(),
                 }
             })
             .collect(),

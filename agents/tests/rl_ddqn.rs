@@ -29,6 +29,7 @@ fn uav(key: u32, lane: i32) -> UavObservation {
         leader_speed: None,
         target_speed: 15.0,
         radio: Default::default(),
+        allowed: Default::default(),
     }
 }
 

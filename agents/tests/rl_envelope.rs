@@ -67,6 +67,7 @@ fn uav(key: u32) -> UavObservation {
         leader_speed: None,
         target_speed: 15.0,
         radio: Default::default(),
+        allowed: Default::default(),
     }
 }
 

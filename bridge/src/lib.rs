@@ -90,6 +90,19 @@ pub struct VehicleState {
     pub leader: Option<Leader>,
 }
 
+/// A vType's longitudinal limits and size, as SUMO holds them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TypeLimits {
+    /// Largest acceleration (m/s²).
+    pub accel: f64,
+    /// Largest deceleration, positive (m/s²).
+    pub decel: f64,
+    /// Length (m).
+    pub length_m: f64,
+    /// Gap kept to the leader when stopped (m); SUMO's leader gaps exclude it.
+    pub min_gap_m: f64,
+}
+
 /// A collision as SUMO reports it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Collision {
@@ -152,6 +165,10 @@ pub trait TrafficSim {
     ) -> Result<(), SimError>;
     /// The vType id of a vehicle.
     fn vehicle_type(&self, id: &str) -> Result<String, SimError>;
+    /// The acceleration and deceleration limits, length and minGap of a vType.
+    fn type_limits(&mut self, type_id: &str) -> Result<TypeLimits, SimError>;
+    /// The speed of any vehicle in the network (m/s), tracked or not.
+    fn speed(&self, id: &str) -> Result<f64, SimError>;
     /// Number of lanes on the edge a lane belongs to.
     fn lane_count(&mut self, lane_id: &str) -> Result<i32, SimError>;
     /// Commands a target speed (m/s); how it is reached depends on the speed mode.

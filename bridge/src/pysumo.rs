@@ -12,7 +12,7 @@ use pyo3::types::{PyDict, PyTuple};
 use crate::python::ensure_interpreter;
 use crate::{
     Backend, Collision, LaneChangeMode, Leader, SimError, SpeedMode, StepEvents, TrafficSim,
-    VehicleState,
+    TypeLimits, VehicleState,
 };
 
 /// Set while a [`LibsumoSim`] exists: libsumo holds one simulation per process, and a
@@ -76,6 +76,10 @@ struct PyApi {
     lane_edge: Py<PyAny>,
     version: Py<PyAny>,
     edge_lane_count: Py<PyAny>,
+    type_accel: Py<PyAny>,
+    type_decel: Py<PyAny>,
+    type_length: Py<PyAny>,
+    type_min_gap: Py<PyAny>,
 }
 
 impl PyApi {
@@ -84,6 +88,7 @@ impl PyApi {
         let vehicle = root.getattr("vehicle")?;
         let lane = root.getattr("lane")?;
         let edge = root.getattr("edge")?;
+        let vehicletype = root.getattr("vehicletype")?;
         let get = |obj: &Bound<'_, PyAny>, name: &str| obj.getattr(name).map(Bound::unbind);
         Ok(Self {
             simulation_step: get(root, "simulationStep")?,
@@ -108,6 +113,10 @@ impl PyApi {
             lane_edge: get(&lane, "getEdgeID")?,
             version: get(root, "getVersion")?,
             edge_lane_count: get(&edge, "getLaneNumber")?,
+            type_accel: get(&vehicletype, "getAccel")?,
+            type_decel: get(&vehicletype, "getDecel")?,
+            type_length: get(&vehicletype, "getLength")?,
+            type_min_gap: get(&vehicletype, "getMinGap")?,
         })
     }
 }
@@ -373,6 +382,22 @@ macro_rules! delegate_common {
         }
         fn lane_count(&mut self, lane_id: &str) -> Result<i32, SimError> {
             self.session.lane_count(lane_id)
+        }
+        fn type_limits(&mut self, type_id: &str) -> Result<TypeLimits, SimError> {
+            self.session.call(|py, api| {
+                let read =
+                    |f: &Py<PyAny>| -> PyResult<f64> { f.call1(py, (type_id,))?.extract(py) };
+                Ok(TypeLimits {
+                    accel: read(&api.type_accel)?,
+                    decel: read(&api.type_decel)?,
+                    length_m: read(&api.type_length)?,
+                    min_gap_m: read(&api.type_min_gap)?,
+                })
+            })
+        }
+        fn speed(&self, id: &str) -> Result<f64, SimError> {
+            self.session
+                .call(|py, api| api.speed.call1(py, (id,))?.extract(py))
         }
         fn set_speed(&mut self, id: &str, speed: f64) -> Result<(), SimError> {
             self.session

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::bail;
 
 use crate::policies::{REGISTRY, help_table, trainable_names};
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, ShieldMode};
 
 /// The scenario and its per-run overrides, shared by `run` and `train`.
 #[derive(clap::Args, Debug, Clone)]
@@ -26,6 +26,10 @@ pub struct ScenarioArgs {
     /// scenario's channel.n_tbs.
     #[arg(long)]
     pub stations: Option<usize>,
+    /// Safety shield between the policy and SUMO; overrides the scenario's shield.mode
+    /// (default none, the seed paper's setting).
+    #[arg(long, value_enum)]
+    pub shield: Option<ShieldMode>,
 }
 
 /// LLM server and memory settings shared by run, train and eval; they override the

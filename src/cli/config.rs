@@ -120,6 +120,9 @@ impl ScenarioArgs {
         if let Some(seed) = self.seed {
             scenario.episode.seed = seed;
         }
+        if let Some(shield) = self.shield {
+            scenario.shield.mode = shield;
+        }
         if let Some(stations) = self.stations {
             let channel = &mut scenario.channel;
             channel.n_tbs = stations;

@@ -11,7 +11,7 @@ use super::args::{CountList, LlmArgs, checkpoint_root_help, count_list};
 use super::config::env_fallbacks;
 use crate::eval::{CellApiKey, Grid};
 use crate::policies::lookup;
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, ShieldMode};
 use crate::trace::prepare_out_dir;
 
 /// File name of the resolved scenario in eval's output directory.
@@ -53,6 +53,9 @@ pub struct EvalArgs {
     /// Checkpoint root (help generated from the registry).
     #[arg(long = "checkpoint-root", help = checkpoint_root_help())]
     pub checkpoint: Option<PathBuf>,
+    /// Safety shield for every cell; overrides the scenario's shield.mode (default none).
+    #[arg(long, value_enum)]
+    pub shield: Option<ShieldMode>,
 }
 
 impl EvalArgs {
@@ -60,6 +63,9 @@ impl EvalArgs {
     fn resolve(&self) -> anyhow::Result<Scenario> {
         let mut scenario = Scenario::read_with(&self.scenario, &env_fallbacks())?;
         self.llm.apply(&mut scenario)?;
+        if let Some(shield) = self.shield {
+            scenario.shield.mode = shield;
+        }
         scenario.validate()?;
         Ok(scenario)
     }

@@ -1,11 +1,13 @@
 //! The table `skylane run` prints: per-episode means of the episodes it ran.
 
+use crate::scenario::ShieldMode;
 use crate::trace::EpisodeRow;
 
 /// Prints the summary table of `rows`, run by `policy` in `wall_s` seconds.
 pub fn print(policy: &str, rows: &[EpisodeRow], wall_s: f64) {
     let mut table = motion_and_radio(rows);
     table.extend(llm(rows, wall_s));
+    table.extend(shield(rows));
     println!(
         "policy {policy}: {} episode(s) in {wall_s:.2} s",
         rows.len()
@@ -48,6 +50,25 @@ fn motion_and_radio(rows: &[EpisodeRow]) -> Vec<(&'static str, String)> {
         ),
         ("reset (s)", format!("{:.3}", mean(&|r| r.reset_s))),
         ("wall time (s)", format!("{:.3}", mean(&|r| r.wall_s))),
+    ]
+}
+
+/// The safety shield's overrides; nothing when it was off.
+fn shield(rows: &[EpisodeRow]) -> Vec<(&'static str, String)> {
+    if rows.iter().all(|r| r.shield == ShieldMode::None) {
+        return Vec::new();
+    }
+    let n = rows.len().max(1) as f64;
+    let mean = |f: &dyn Fn(&EpisodeRow) -> f64| rows.iter().map(f).sum::<f64>() / n;
+    vec![
+        (
+            "shield override rate",
+            format!("{:.4}", mean(&|r| r.shield_override_rate)),
+        ),
+        (
+            "shield unavoidable",
+            format!("{:.2}", mean(&|r| f64::from(r.shield_unavoidable))),
+        ),
     ]
 }
 

@@ -128,6 +128,7 @@ mod tests {
             leader_speed: None,
             target_speed,
             radio: Default::default(),
+            allowed: Default::default(),
         }
     }
 

@@ -6,6 +6,7 @@
 //! Each stage is one method below over the episode's state ([`Episode`]); the UAV
 //! bookkeeping lives in [`swarm`], the running sums in [`stats`].
 
+pub mod shield;
 pub mod stats;
 pub mod swarm;
 
@@ -54,6 +55,8 @@ struct Episode {
     sim_time: f64,
     /// Running sums for `episodes.csv`.
     stats: EpisodeStats,
+    /// The safety shield's state and this step's verdicts.
+    shield: shield::Shield,
 }
 
 /// What the policy decided for one step.
@@ -73,6 +76,8 @@ struct ScoredUav {
     radio: Option<UavRadio>,
     collided: bool,
     tally: UavTally,
+    /// What the safety shield did to its choice.
+    verdict: shield::Verdict,
 }
 
 /// What a step produced: per-UAV outcomes in observation order, and the HAPS reward.
@@ -115,11 +120,13 @@ impl<'a> EpisodeRunner<'a> {
         let started = Instant::now();
         let mut ep = self.reset(policy, episode, seed, &started)?;
         for step in 0..self.scenario.episode.steps {
-            let Some(observation) = self.observe(&mut ep, step)? else {
+            let Some(mut observation) = self.observe(&mut ep, step)? else {
                 ep.stats.end(EndReason::NoUavs);
                 break;
             };
-            let decision = self.decide(policy, &observation, &mut ep)?;
+            self.shield_masks(&mut ep, &mut observation)?;
+            let mut decision = self.decide(policy, &observation, &mut ep)?;
+            self.shield(&mut ep, &observation, &mut decision)?;
             let invalid = self.actuate(&observation, &decision, &mut ep)?;
             self.advance(&mut ep, self.scenario.substeps())?;
             self.associate(&mut ep, &observation, &decision)?;
@@ -177,7 +184,8 @@ impl<'a> EpisodeRunner<'a> {
             events,
             haps: initial.haps,
             sim_time,
-            stats: EpisodeStats::new(index, seed, policy.name(), reset_s),
+            stats: EpisodeStats::new(index, seed, policy.name(), scenario.shield.mode, reset_s),
+            shield: shield::Shield::default(),
         })
     }
 
@@ -241,6 +249,8 @@ impl<'a> EpisodeRunner<'a> {
                 .radio
                 .as_ref()
                 .map_or_else(RadioObservation::default, radio_observation),
+            // Everything until the shield's mask stage says otherwise.
+            allowed: Default::default(),
         })
     }
 
@@ -314,6 +324,8 @@ impl<'a> EpisodeRunner<'a> {
             TransportAction::Faster | TransportAction::Slower => {
                 let next = if action == TransportAction::Faster {
                     (uav.level + 1).min(levels.len() - 1)
+                } else if std::mem::take(&mut uav.brake) {
+                    0
                 } else {
                     uav.level.saturating_sub(1)
                 };
@@ -442,7 +454,8 @@ impl<'a> EpisodeRunner<'a> {
     ) -> anyhow::Result<ScoredStep> {
         let mut uavs = Vec::with_capacity(observation.uavs.len());
         for (n, seen) in observation.uavs.iter().enumerate() {
-            uavs.push(self.score_uav(seen, invalid[n], ep)?);
+            let verdict = ep.shield.verdict(n).copied().context("no shield verdict")?;
+            uavs.push(self.score_uav(seen, invalid[n], verdict, ep)?);
         }
         let haps = &ep.haps;
         let r_meta = channel::meta_reward(
@@ -461,6 +474,7 @@ impl<'a> EpisodeRunner<'a> {
         &self,
         seen: &UavObservation,
         invalid: bool,
+        verdict: shield::Verdict,
         ep: &mut Episode,
     ) -> anyhow::Result<ScoredUav> {
         let rewards = &self.scenario.channel.rewards;
@@ -503,8 +517,11 @@ impl<'a> EpisodeRunner<'a> {
                 r_tele,
                 invalid,
                 handover,
+                shield_override: verdict.action.changed(),
+                shield_unavoidable: verdict.unavoidable,
             },
             state,
+            verdict,
         })
     }
 
@@ -572,6 +589,10 @@ impl<'a> EpisodeRunner<'a> {
             handover: uav.tally.handover,
             r_tran: uav.tally.r_tran,
             r_tele: uav.tally.r_tele,
+            shield_mask: uav.verdict.mask,
+            shield_chosen: uav.verdict.chosen,
+            shield_override: uav.verdict.action,
+            shield_unavoidable: uav.verdict.unavoidable,
         }
     }
 

@@ -2,6 +2,7 @@
 
 use serde::Serialize;
 
+use crate::scenario::ShieldMode;
 use crate::trace::EpisodeRow;
 
 /// Why an episode ended.
@@ -31,6 +32,10 @@ pub struct UavTally {
     pub invalid: bool,
     /// Handover made this step.
     pub handover: channel::HandoverKind,
+    /// The safety shield changed its action.
+    pub shield_override: bool,
+    /// Even the shield's brake was predicted to collide.
+    pub shield_unavoidable: bool,
 }
 
 /// Running sums of one episode, turned into its [`EpisodeRow`] at the end.
@@ -44,7 +49,7 @@ pub struct EpisodeStats {
 
 impl EpisodeStats {
     /// Empty sums for episode `episode` of `policy`; `reset_s` is the time SUMO took to start.
-    pub fn new(episode: u64, seed: u64, policy: &str, reset_s: f64) -> Self {
+    pub fn new(episode: u64, seed: u64, policy: &str, shield: ShieldMode, reset_s: f64) -> Self {
         Self {
             row: EpisodeRow {
                 episode,
@@ -71,6 +76,10 @@ impl EpisodeStats {
                 llm_p95_ms: None,
                 reset_s,
                 wall_s: 0.0,
+                shield,
+                shield_overrides: 0,
+                shield_override_rate: 0.0,
+                shield_unavoidable: 0,
             },
             speed_sum: 0.0,
             speed_count: 0,
@@ -94,6 +103,8 @@ impl EpisodeStats {
             self.speed_sum += uav.speed;
             self.speed_count += 1;
             self.row.invalid_actions += u32::from(uav.invalid);
+            self.row.shield_overrides += u32::from(uav.shield_override);
+            self.row.shield_unavoidable += u32::from(uav.shield_unavoidable);
             match uav.handover {
                 channel::HandoverKind::Horizontal => self.row.horizontal_handovers += 1,
                 channel::HandoverKind::Vertical => self.row.vertical_handovers += 1,
@@ -128,6 +139,7 @@ impl EpisodeStats {
         row.collided_uavs = swarm.collided_total();
         row.collision_rate = swarm.collided_total() as f64 / swarm.len().max(1) as f64;
         row.lane_changes = swarm.lane_change_requests();
+        row.shield_override_rate = f64::from(row.shield_overrides) / self.speed_count.max(1) as f64;
         self.llm_latencies_ms.sort_by(f64::total_cmp);
         row.llm_p50_ms = agents::percentile(&self.llm_latencies_ms, 0.50);
         row.llm_p95_ms = agents::percentile(&self.llm_latencies_ms, 0.95);

@@ -31,6 +31,8 @@ pub struct Uav {
     pub radio: Option<UavRadio>,
     /// Altitude in the latest observation, for the next one's vertical speed.
     pub observed_z: Option<f64>,
+    /// Set by the safety shield: this step's SLOWER brakes to the lowest level.
+    pub brake: bool,
 }
 
 /// The UAVs of one episode and the collisions seen so far.
@@ -65,6 +67,7 @@ impl Swarm {
             previous_state: None,
             radio: None,
             observed_z: None,
+            brake: false,
         });
         self.key_of.insert(id.to_string(), key);
         key
