@@ -244,3 +244,30 @@ fn configs_reject_unknown_keys_and_bad_values() {
     });
     assert!(matches!(bad, Err(agents::rl::RlError::InvalidConfig(_))));
 }
+
+#[test]
+fn acting_keeps_to_the_shield_mask_while_exploring_and_greedy() {
+    // Only IDLE and SLOWER allowed: every pick, random (ε = 1 at the start of training)
+    // or greedy (evaluation), must be one of their six joint actions.
+    let allowed = agents::ActionMask::NONE
+        .with(TransportAction::Idle)
+        .with(TransportAction::Slower);
+    let masked = |key| UavObservation {
+        allowed,
+        ..uav(key, 2)
+    };
+    let o = observation(0, (0..8).map(masked).collect());
+    for training in [true, false] {
+        let mut p = DdqnPolicy::new(fast_config()).unwrap();
+        p.set_training(training);
+        p.begin_episode(0, 0);
+        for _ in 0..20 {
+            for action in p.decide(&o).unwrap() {
+                assert!(
+                    allowed.allows(action.transport),
+                    "{action:?} outside the mask"
+                );
+            }
+        }
+    }
+}

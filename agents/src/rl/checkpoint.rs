@@ -375,6 +375,11 @@ impl StateFile {
             .collect())
     }
 
+    /// Whether the file holds an array of this name (arrays added later are optional).
+    pub fn has(&self, name: &str) -> bool {
+        SafeTensors::deserialize(&self.bytes).is_ok_and(|st| st.tensor(name).is_ok())
+    }
+
     /// A u8 array with exactly this shape.
     pub fn u8(&self, name: &str, shape: &[usize]) -> Result<Vec<u8>, RlError> {
         self.view(name, Dtype::U8, shape)

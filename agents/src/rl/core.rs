@@ -19,10 +19,10 @@ use rand_chacha::ChaCha8Rng;
 use super::checkpoint::{self, Array, Arrays, Counters, Manifest, ReplayMeta, RngState, StateFile};
 use super::config::LearnerParams;
 use super::net::{Adam, DEVICE, Mlp};
-use super::replay::{OBJECTIVES, Replay};
+use super::replay::{ALL_ACTIONS, OBJECTIVES, Replay};
 use super::{RlError, TrainStats};
 use crate::encoder::{EncoderParams, RlEncoder, StateEncoder, build_encoder};
-use crate::{Observation, StepFeedback, UavKey};
+use crate::{ActionMask, JointAction, Observation, StepFeedback, UavKey};
 
 /// A decision waiting for its reward.
 struct Decided {
@@ -122,12 +122,34 @@ impl Core {
         Ok(Tensor::from_vec(data, (rows, cols), &DEVICE)?)
     }
 
-    /// Picks one action per row: uniformly at random with probability ε, otherwise the
-    /// argmax of `score(rows)` (called only when some row acts greedily). While training,
-    /// one uniform draw per row whatever the outcome keeps the RNG stream predictable.
+    /// The actions `mask` allows, as bits over this network's outputs: the shield masks
+    /// transport actions, so a head over telecom actions alone is never masked.
+    pub fn mask_bits(&self, mask: ActionMask) -> u32 {
+        if self.n_actions == JointAction::COUNT {
+            u32::from(mask.joint_bits())
+        } else {
+            ALL_ACTIONS
+        }
+    }
+
+    /// Each UAV's mask of `observation`, as [`Core::mask_bits`].
+    pub fn masks(&self, observation: &Observation) -> Vec<u32> {
+        observation
+            .uavs
+            .iter()
+            .map(|u| self.mask_bits(u.allowed))
+            .collect()
+    }
+
+    /// Picks one action per row among those its mask allows: uniformly at random with
+    /// probability ε, otherwise the masked argmax of `score(rows)` (called only when some
+    /// row acts greedily). While training, one uniform draw per row whatever the outcome
+    /// keeps the RNG stream predictable; with every action allowed the draws and picks
+    /// are exactly those of an unmasked learner.
     pub fn select(
         &mut self,
         rows: usize,
+        masks: &[u32],
         score: impl FnOnce(&Core) -> Result<Vec<f32>, RlError>,
     ) -> Result<Vec<u32>, RlError> {
         let eps = self.epsilon();
@@ -138,22 +160,21 @@ impl Core {
         } else {
             vec![false; rows]
         };
-        let mut actions: Vec<u32> = explore
-            .iter()
-            .map(|&e| {
-                if e {
-                    self.rng.random_range(0..self.n_actions as u32)
-                } else {
-                    0
-                }
-            })
-            .collect();
+        let a = self.n_actions;
+        let mut actions: Vec<u32> = Vec::with_capacity(rows);
+        for (row, &e) in explore.iter().enumerate() {
+            let allowed = allowed_actions(masks[row], a);
+            actions.push(if e {
+                allowed[self.rng.random_range(0..allowed.len())] as u32
+            } else {
+                0
+            });
+        }
         if explore.iter().any(|e| !e) {
             let scores = score(self)?;
-            let a = self.n_actions;
             for (row, action) in actions.iter_mut().enumerate() {
                 if !explore[row] {
-                    *action = argmax(&scores[row * a..(row + 1) * a]) as u32;
+                    *action = masked_argmax(&scores[row * a..(row + 1) * a], masks[row]) as u32;
                 }
             }
         }
@@ -174,7 +195,12 @@ impl Core {
             .map(|(i, u)| (u.key, i))
             .collect();
         for (key, p) in std::mem::take(&mut self.pending) {
-            let next = index.get(&key).map(|&i| states[i].as_slice());
+            let next = index.get(&key).map(|&i| {
+                (
+                    states[i].as_slice(),
+                    self.mask_bits(observation.uavs[i].allowed),
+                )
+            });
             self.push(&p.state, p.action, p.reward, next);
         }
     }
@@ -243,7 +269,7 @@ impl Core {
         state: &[f32],
         action: u32,
         reward: [f32; OBJECTIVES],
-        next: Option<&[f32]>,
+        next: Option<(&[f32], u32)>,
     ) {
         self.replay.push(state, action, reward, next);
         self.counters.transitions += 1;
@@ -343,6 +369,11 @@ impl Core {
             Array::F32(&r.rewards),
         ));
         arrays.push(("replay.dones".into(), vec![n], Array::U8(&r.dones)));
+        arrays.push((
+            "replay.next_masks".into(),
+            vec![n],
+            Array::U32(&r.next_masks),
+        ));
         let manifest = Manifest::new(
             policy,
             self.state_len,
@@ -467,6 +498,12 @@ impl Core {
             actions: file.u32("replay.actions", &[n])?,
             rewards: file.f32("replay.rewards", &[n, OBJECTIVES])?,
             dones: file.u8("replay.dones", &[n])?,
+            // Checkpoints from before the shield hold no masks: they allowed everything.
+            next_masks: if file.has("replay.next_masks") {
+                file.u32("replay.next_masks", &[n])?
+            } else {
+                vec![ALL_ACTIONS; n]
+            },
             head: rm.head,
         };
         if replay.actions.iter().any(|&a| a as usize >= self.n_actions) {
@@ -500,6 +537,37 @@ impl Core {
     }
 }
 
+/// The action indices below `n` that `mask` allows; all of them when it allows none, so a
+/// learner always has something to pick.
+pub(crate) fn allowed_actions(mask: u32, n: usize) -> Vec<usize> {
+    let allowed: Vec<usize> = (0..n).filter(|&a| allows(mask, a)).collect();
+    if allowed.is_empty() {
+        (0..n).collect()
+    } else {
+        allowed
+    }
+}
+
+/// Whether bit `action` of `mask` is set.
+pub(crate) fn allows(mask: u32, action: usize) -> bool {
+    action >= 32 || mask & (1 << action) != 0
+}
+
+/// [`argmax`] over the values whose action `mask` allows (over all when it allows none).
+pub(crate) fn masked_argmax(values: &[f32], mask: u32) -> usize {
+    if mask == ALL_ACTIONS {
+        return argmax(values);
+    }
+    let allowed = allowed_actions(mask, values.len());
+    let mut best = allowed[0];
+    for &i in &allowed {
+        if values[i] > values[best] || values[best].is_nan() {
+            best = i;
+        }
+    }
+    best
+}
+
 /// Index of the largest value; the first one on ties, NaN never wins.
 pub(crate) fn argmax(values: &[f32]) -> usize {
     let mut best = 0;
@@ -509,4 +577,20 @@ pub(crate) fn argmax(values: &[f32]) -> usize {
         }
     }
     best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn masked_argmax_skips_masked_actions_and_matches_argmax_unmasked() {
+        let q = [0.5, 3.0, 1.0, 2.0];
+        assert_eq!(masked_argmax(&q, ALL_ACTIONS), argmax(&q));
+        assert_eq!(masked_argmax(&q, 0b1111), 1);
+        assert_eq!(masked_argmax(&q, 0b1101), 3);
+        // A mask that allows nothing falls back to every action.
+        assert_eq!(masked_argmax(&q, 0), 1);
+        assert_eq!(allowed_actions(0b1010, 4), vec![1, 3]);
+    }
 }

@@ -11,7 +11,7 @@ use std::path::Path;
 use candle_core::{DType, Tensor};
 
 use super::config::{ActionSpace, DdqnConfig};
-use super::core::{Core, argmax};
+use super::core::{Core, masked_argmax};
 use super::net::DEVICE;
 use super::replay::OBJECTIVES;
 use super::{RlError, TrainStats, Trainable};
@@ -98,6 +98,7 @@ impl DdqnPolicy {
             &q_next_target,
             &rewards,
             &batch.dones,
+            &batch.next_masks,
             a,
             core.p.gamma,
         );
@@ -133,13 +134,15 @@ fn huber(d: &Tensor, delta: f64) -> Result<Tensor, RlError> {
     Ok(((quad.sqr()? * 0.5)? + (linear * delta)?)?.mean_all()?)
 }
 
-/// Double DQN targets y = r + γ(1 − done)·Q_target(s', argmax_a Q_online(s', a)).
+/// Double DQN targets y = r + γ(1 − done)·Q_target(s', argmax_a Q_online(s', a)), the
+/// argmax taken over the actions the shield allowed in s' (`next_masks`, bit per action).
 /// Q arrays are row-major `[batch][action]`; the first action wins ties.
 pub(crate) fn double_dqn_targets(
     q_next_online: &[f32],
     q_next_target: &[f32],
     rewards: &[f32],
     dones: &[bool],
+    next_masks: &[u32],
     n_actions: usize,
     gamma: f32,
 ) -> Vec<f32> {
@@ -152,7 +155,7 @@ pub(crate) fn double_dqn_targets(
                 return r;
             }
             let row = j * n_actions..(j + 1) * n_actions;
-            let best = argmax(&q_next_online[row.clone()]);
+            let best = masked_argmax(&q_next_online[row.clone()], next_masks[j]);
             r + gamma * q_next_target[row][best]
         })
         .collect()
@@ -171,7 +174,10 @@ impl Policy for DdqnPolicy {
         let states = self.core.states(observation);
         self.core.before_decide(observation, &states);
         let n = states.len();
-        let actions = self.core.select(n, |core| forward_with(core, &states))?;
+        let masks = self.core.masks(observation);
+        let actions = self
+            .core
+            .select(n, &masks, |core| forward_with(core, &states))?;
         let joint = actions.iter().map(|&a| self.to_joint(a)).collect();
         self.core.after_decide(observation, states, &actions);
         Ok(joint)
@@ -235,8 +241,22 @@ mod tests {
         // Row 1: terminal, y = r = −1.
         let online = [0.1, 0.2, 0.9, 5.0, 0.0, 0.0];
         let target = [10.0, 0.0, 4.0, 7.0, 7.0, 7.0];
-        let y = double_dqn_targets(&online, &target, &[1.0, -1.0], &[false, true], 3, 0.5);
+        let all = [u32::MAX; 2];
+        let y = double_dqn_targets(&online, &target, &[1.0, -1.0], &[false, true], &all, 3, 0.5);
         assert_eq!(y, vec![3.0, -1.0]);
+        // Action 2 masked in s': the online net's best allowed is 1, valued 0 by the
+        // target, so y = 1 + 0.5·0 = 1.
+        let masked = [0b011, u32::MAX];
+        let y = double_dqn_targets(
+            &online,
+            &target,
+            &[1.0, -1.0],
+            &[false, true],
+            &masked,
+            3,
+            0.5,
+        );
+        assert_eq!(y, vec![1.0, -1.0]);
     }
 
     #[test]

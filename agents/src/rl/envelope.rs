@@ -15,9 +15,9 @@ use candle_core::Tensor;
 use rand::Rng;
 
 use super::config::{EnvelopeConfig, normalise_preference};
-use super::core::Core;
+use super::core::{Core, allowed_actions};
 use super::net::DEVICE;
-use super::replay::OBJECTIVES;
+use super::replay::{ALL_ACTIONS, OBJECTIVES};
 use super::{RlError, TrainStats, Trainable};
 use crate::{JointAction, Observation, Policy, StepFeedback, UavKey};
 
@@ -113,11 +113,12 @@ impl EnvelopePolicy {
         };
         let next = Core::matrix(pair(&batch.next_states), rows)?;
         let q_next = core.target.forward(&next)?.flatten_all()?.to_vec1()?;
-        let y = envelope_targets(
+        let y = masked_envelope_targets(
             &q_next,
             &prefs,
             &batch.rewards,
             &batch.dones,
+            &batch.next_masks,
             a,
             core.p.gamma,
         );
@@ -207,6 +208,21 @@ pub fn envelope_targets(
     n_actions: usize,
     gamma: f32,
 ) -> Vec<[f32; 2]> {
+    let all = vec![ALL_ACTIONS; dones.len()];
+    masked_envelope_targets(q_next, preferences, rewards, dones, &all, n_actions, gamma)
+}
+
+/// [`envelope_targets`] with the envelope's max taken over the actions the shield
+/// allowed in s' only (`next_masks`, one bit per action and transition).
+pub(crate) fn masked_envelope_targets(
+    q_next: &[f32],
+    preferences: &[[f32; 2]],
+    rewards: &[[f32; 2]],
+    dones: &[bool],
+    next_masks: &[u32],
+    n_actions: usize,
+    gamma: f32,
+) -> Vec<[f32; 2]> {
     let per = preferences.len() * n_actions * OBJECTIVES;
     assert_eq!(
         q_next.len(),
@@ -221,7 +237,11 @@ pub fn envelope_targets(
             let mut best = [0.0f32; OBJECTIVES];
             if !done {
                 let mut best_score = f32::NEG_INFINITY;
-                for q in block.chunks_exact(OBJECTIVES) {
+                let allowed = allowed_actions(next_masks[j], n_actions);
+                for (c, q) in block.chunks_exact(OBJECTIVES).enumerate() {
+                    if !allowed.contains(&(c % n_actions)) {
+                        continue;
+                    }
                     let score = w[0] * q[0] + w[1] * q[1];
                     if score > best_score {
                         best_score = score;
@@ -253,7 +273,8 @@ impl Policy for EnvelopePolicy {
             .iter()
             .map(|u| self.preference_of(u.key))
             .collect();
-        let actions = self.core.select(states.len(), |core| {
+        let masks = self.core.masks(observation);
+        let actions = self.core.select(states.len(), &masks, |core| {
             let q = forward_with(core, &states, &prefs)?;
             // Scalarise each row's vector Q-values with that row's preference.
             Ok(q.chunks_exact(OBJECTIVES)

@@ -1,4 +1,6 @@
-//! Uniform experience replay: a ring buffer of (s, a, r, s', done) with a 2-vector reward.
+//! Uniform experience replay: a ring buffer of (s, a, r, s', done) with a 2-vector reward,
+//! and the actions the safety shield allowed in s' (all without a shield), so the target
+//! maximises over those only.
 //!
 //! Both objectives (transport, telecom) are always stored, so the scalar DDQN (which
 //! weights them), the telecom-only head and Envelope MOQ-learning share one format.
@@ -8,6 +10,9 @@ use rand_chacha::ChaCha8Rng;
 
 /// Reward components per transition: (transport, telecom).
 pub(crate) const OBJECTIVES: usize = 2;
+
+/// A successor mask that allows every action.
+pub(crate) const ALL_ACTIONS: u32 = u32::MAX;
 
 /// Fixed-capacity ring buffer, stored column-wise so a checkpoint is a few flat tensors.
 #[derive(Clone, Debug, PartialEq)]
@@ -19,6 +24,8 @@ pub(crate) struct Replay {
     pub actions: Vec<u32>,
     pub rewards: Vec<f32>,
     pub dones: Vec<u8>,
+    /// Bit a set when action a was allowed in the successor state.
+    pub next_masks: Vec<u32>,
     /// Slot the next push overwrites once the buffer is full.
     pub head: usize,
 }
@@ -30,6 +37,7 @@ pub(crate) struct Batch {
     pub actions: Vec<u32>,
     pub rewards: Vec<[f32; OBJECTIVES]>,
     pub dones: Vec<bool>,
+    pub next_masks: Vec<u32>,
 }
 
 impl Replay {
@@ -43,6 +51,7 @@ impl Replay {
             actions: Vec::new(),
             rewards: Vec::new(),
             dones: Vec::new(),
+            next_masks: Vec::new(),
             head: 0,
         }
     }
@@ -59,9 +68,11 @@ impl Replay {
         state: &[f32],
         action: u32,
         reward: [f32; OBJECTIVES],
-        next: Option<&[f32]>,
+        next: Option<(&[f32], u32)>,
     ) {
         let s = self.state_len;
+        let next_mask = next.map_or(ALL_ACTIONS, |(_, mask)| mask);
+        let next = next.map(|(state, _)| state);
         debug_assert_eq!(state.len(), s);
         let zeros;
         let next_state = match next {
@@ -77,6 +88,7 @@ impl Replay {
             self.actions.push(action);
             self.rewards.extend_from_slice(&reward);
             self.dones.push(u8::from(next.is_none()));
+            self.next_masks.push(next_mask);
             self.head = self.len() % self.capacity;
         } else {
             let i = self.head;
@@ -85,6 +97,7 @@ impl Replay {
             self.actions[i] = action;
             self.rewards[i * OBJECTIVES..(i + 1) * OBJECTIVES].copy_from_slice(&reward);
             self.dones[i] = u8::from(next.is_none());
+            self.next_masks[i] = next_mask;
             self.head = (i + 1) % self.capacity;
         }
     }
@@ -98,6 +111,7 @@ impl Replay {
             actions: Vec::with_capacity(batch),
             rewards: Vec::with_capacity(batch),
             dones: Vec::with_capacity(batch),
+            next_masks: Vec::with_capacity(batch),
         };
         for _ in 0..batch {
             let i = rng.random_range(0..self.len());
@@ -111,6 +125,7 @@ impl Replay {
                 self.rewards[i * OBJECTIVES + 1],
             ]);
             out.dones.push(self.dones[i] != 0);
+            out.next_masks.push(self.next_masks[i]);
         }
         out
     }
@@ -134,7 +149,7 @@ impl Replay {
                     self.rewards[i * OBJECTIVES],
                     self.rewards[i * OBJECTIVES + 1],
                 ],
-                (!done).then_some(next),
+                (!done).then_some((next, self.next_masks[i])),
             );
         }
         out
@@ -148,7 +163,12 @@ mod tests {
     fn filled(capacity: usize, pushes: u32) -> Replay {
         let mut r = Replay::new(capacity, 1);
         for a in 0..pushes {
-            r.push(&[a as f32], a, [a as f32, 0.0], Some(&[a as f32 + 1.0]));
+            r.push(
+                &[a as f32],
+                a,
+                [a as f32, 0.0],
+                Some((&[a as f32 + 1.0], ALL_ACTIONS)),
+            );
         }
         r
     }
