@@ -139,6 +139,14 @@ fn every_fault_completes_the_run_and_counts_every_fallback() {
     }
 }
 
+/// The server's base URL ending in `/v1` exactly once: scripts/llm-server.sh sets
+/// SKYLANE_LLM_URL with `/v1` already, and a second one answers 404 to every request.
+fn base_url(url: &str) -> String {
+    let url = url.trim_end_matches('/');
+    let url = url.strip_suffix("/v1").unwrap_or(url);
+    format!("{url}/v1")
+}
+
 #[test]
 fn real_local_server_decisions_are_parsed_or_counted() {
     let url = std::env::var("SKYLANE_LLM_URL").expect(
@@ -146,8 +154,7 @@ fn real_local_server_decisions_are_parsed_or_counted() {
          scripts/test.sh, or `scripts/llm-server.sh with cargo test --test llm`",
     );
     let dir = tempfile::tempdir().unwrap();
-    let (dh, decisions, eh, episodes) =
-        run_against(&format!("{}/v1", url.trim_end_matches('/')), dir.path(), 2);
+    let (dh, decisions, eh, episodes) = run_against(&base_url(&url), dir.path(), 2);
     assert_eq!(decisions.len(), 11, "5 UAVs x 2 steps + 1 meta decision");
     let fell_back = column(&dh, "fell_back");
     let fallbacks = decisions.iter().filter(|r| &r[fell_back] == "true").count();
@@ -382,5 +389,114 @@ fn llm_ddqn_executes_its_ddqn_telecom_choice_and_refuses_a_ddqn_checkpoint() {
     assert!(
         refused.contains("'ddqn' policy, not 'llm-ddqn'"),
         "{refused}"
+    );
+}
+
+/// Five UAVs packed so that the shield masks something at once: uav0 at 20 m/s closes on
+/// a slow uav1 in its lane, with uav2 and uav3 level with it in the lanes on either side.
+const PACKED_DEMAND: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<routes>
+    <vType id="uav" vClass="passenger" carFollowModel="IDM" laneChangeModel="LC2013"
+           length="2.0" width="2.0" minGap="5.0" accel="2.5" decel="4.5" emergencyDecel="9.0"
+           maxSpeed="20.0" desiredMaxSpeed="20.0" speedFactor="1.0" speedDev="0.0" tau="1.0" delta="4"/>
+    <route id="along" edges="corridor"/>
+    <vehicle id="uav0" type="uav" route="along" depart="0.00" departLane="1" departPos="100" departSpeed="20"/>
+    <vehicle id="uav1" type="uav" route="along" depart="0.00" departLane="1" departPos="140" departSpeed="5"/>
+    <vehicle id="uav2" type="uav" route="along" depart="0.00" departLane="2" departPos="101" departSpeed="20"/>
+    <vehicle id="uav3" type="uav" route="along" depart="0.00" departLane="0" departPos="99" departSpeed="20"/>
+    <vehicle id="uav4" type="uav" route="along" depart="0.00" departLane="3" departPos="300" departSpeed="15"/>
+</routes>
+"#;
+
+#[test]
+fn real_local_server_decides_within_the_shield_mask() {
+    let url = std::env::var("SKYLANE_LLM_URL").expect(
+        "SKYLANE_LLM_URL is not set: this test needs the real local llama-server; run it through \
+         scripts/test.sh, or `scripts/llm-server.sh with cargo test --test llm`",
+    );
+    let dir = tempfile::tempdir().unwrap();
+    // A busy shared machine can take minutes for a step's replies: the deadline is
+    // lifted so that the test sees the server's answers, not its own timeouts.
+    let lenient = "time_gap_s = 2.0\n\n[agents.llm.client]\nbatch_deadline_s = 600.0";
+    let scenario = scenario_copy(
+        dir.path(),
+        &[("steps = 30", "steps = 2"), ("time_gap_s = 2.0", lenient)],
+    );
+    let demand = dir.path().join("packed.rou.xml");
+    std::fs::write(&demand, PACKED_DEMAND).unwrap();
+    let out = dir.path().join("out");
+    ok(&skylane(&[
+        "run",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--demand",
+        demand.to_str().unwrap(),
+        "--policy",
+        "llm-llm",
+        "--shield",
+        "ttc",
+        "--llm-base-url",
+        &base_url(&url),
+        "--llm-timeout",
+        "300",
+        "--memory",
+        dir.path().join("memory.jsonl").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    let (sh, steps) = read_csv(&out.join("steps.csv"));
+    let (dh, decisions) = read_csv(&out.join("decisions.csv"));
+    let (mask, chosen) = (column(&sh, "shield_mask"), column(&sh, "shield_chosen"));
+    let masked = steps.iter().filter(|r| &r[mask] != "LIRFS").count();
+    assert!(masked > 0, "the packed start masks some action");
+    // Every UAV decision, as the LLM made it, lies in the mask its UAV decided under.
+    let uav_decisions: Vec<_> = decisions
+        .iter()
+        .filter(|r| &r[column(&dh, "level")] == "uav")
+        .collect();
+    assert_eq!(
+        uav_decisions.len(),
+        steps.len(),
+        "one decision per UAV-step"
+    );
+    let mut answered_masked = 0;
+    for (decision, step) in uav_decisions.iter().zip(&steps) {
+        assert_eq!(decision[column(&dh, "uav")], step[column(&sh, "uav")]);
+        let transport: agents::TransportAction = decision[column(&dh, "action")]
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert_eq!(transport.as_str(), &step[chosen]);
+        assert!(
+            step[mask].contains(transport.letter()),
+            "{} chose {transport} outside its mask {}",
+            &step[column(&sh, "uav")],
+            &step[mask]
+        );
+        // A reply the masked schema had broken would be a rejected or garbled fallback;
+        // a busy server's timeouts are not the mask's doing (and fall back within it).
+        let reason = &decision[column(&dh, "reason")];
+        assert!(
+            !reason.starts_with("rejected") && !reason.starts_with("garbled"),
+            "{} fell back because of its reply: {reason}",
+            &step[column(&sh, "uav")]
+        );
+        if &decision[column(&dh, "fell_back")] == "false" && &step[mask] != "LIRFS" {
+            answered_masked += 1;
+        }
+    }
+    assert!(
+        answered_masked > 0,
+        "the server answered no UAV under a mask (all timed out?)"
+    );
+    // The memory records the mask of every masked step.
+    let memory = std::fs::read_to_string(dir.path().join("memory.jsonl")).unwrap();
+    assert_eq!(memory.matches("\"allowed\"").count(), masked);
+    eprintln!(
+        "shielded llm-llm: {} UAV decisions, {masked} under a mask ({answered_masked} of them \
+         answered by the server), all within it",
+        uav_decisions.len()
     );
 }

@@ -86,6 +86,7 @@ fn bench_memory(builder: &UavPromptBuilder, rng: &mut ChaCha8Rng) -> ExperienceM
             },
             reward: rng.random_range(-1.5..1.5),
             collided: rng.random_bool(0.05),
+            allowed: None,
         })
         .expect("bench experiences are valid");
     }
@@ -128,7 +129,7 @@ fn print_prompt() -> Result<(), Box<dyn std::error::Error>> {
         prompt.system, prompt.user
     );
     let client = LlmClient::new(LlmConfig::default())?;
-    let req = client.uav_request(prompt);
+    let req = client.uav_request(prompt, agents::ActionMask::ALL);
     let body = serde_json::json!({
         "model": client.config().model,
         "messages": [
@@ -199,7 +200,7 @@ fn calibrate(
         timeout_s: 300.0,
         ..base.clone()
     })?;
-    let (reply, _) = rt.block_on(client.chat(&client.uav_request(prompt)));
+    let (reply, _) = rt.block_on(client.chat(&client.uav_request(prompt, agents::ActionMask::ALL)));
     let reply = reply.map_err(|e| format!("calibration request failed: {e}"))?;
     match (reply.prompt_tokens, reply.server_prompt_ms) {
         (Some(n), Some(ms)) if ms > 0.0 => Ok(f64::from(n) / ms * 1000.0),
@@ -273,8 +274,9 @@ fn step_bench(args: &[String]) -> Result<(), Box<dyn std::error::Error>> {
     );
     // Warm every slot's prefix cache once, as any running simulation would have; the naive
     // loop asks the server not to use it.
-    let warm =
-        rt.block_on(concurrent.decide_uavs(step_prompts(&structured, &mem, base.max_in_flight, 1)));
+    let warm = rt.block_on(
+        concurrent.decide_uavs(step_prompts(&structured, &mem, base.max_in_flight, 1), &[]),
+    );
     for d in &warm {
         if let Err(reason) = &d.outcome {
             println!("warm-up fell back: {reason}");
@@ -304,12 +306,13 @@ fn step_bench(args: &[String]) -> Result<(), Box<dyn std::error::Error>> {
         for round in 0..rounds {
             let seed = SEED + n as u64 + 1000 * round as u64;
             let t0 = Instant::now();
-            let res = rt.block_on(concurrent.decide_uavs(step_prompts(&structured, &mem, n, seed)));
+            let res =
+                rt.block_on(concurrent.decide_uavs(step_prompts(&structured, &mem, n, seed), &[]));
             let a = report("concurrent+cache+schema", n, &res, t0.elapsed(), pp_rate);
             if naive_too {
                 let prompts = step_prompts(&free, &mem, n, seed);
                 let t0 = Instant::now();
-                let res = rt.block_on(naive.decide_uavs(prompts));
+                let res = rt.block_on(naive.decide_uavs(prompts, &[]));
                 let b = report("naive sequential free-form", n, &res, t0.elapsed(), pp_rate);
                 if b.decisions_per_s > 0.0 {
                     println!(
@@ -376,6 +379,7 @@ fn memory_bench(args: &[String]) -> Result<(), Box<dyn std::error::Error>> {
                     action: 0u8,
                     reward,
                     collided: false,
+                    allowed: None,
                 })?;
             }
             let blocks_good = Blocks::new(&flat_good, dim);

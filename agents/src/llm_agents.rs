@@ -12,12 +12,13 @@ use crate::encoder::{GridEncoder, HapsSummaryEncoder, StateEncoder, build_encode
 use crate::llm::memory::{Experience, ExperienceMemory, MemoryConfig, Verdict};
 use crate::llm::prompt::{
     Link, MetaPromptBuilder, MetaUavRow, MetaView, ObservationConfig, PromptConfig,
-    UavPromptBuilder,
+    UavPromptBuilder, allowed_actions_text,
 };
 use crate::llm::{Decided, LlmClient, LlmConfig, MetaAction, UavDecision};
 use crate::meta::MetaController;
 use crate::{
-    DecisionLog, HapsCommand, JointAction, Observation, Policy, StepFeedback, TelecomAction, UavKey,
+    ActionMask, DecisionLog, HapsCommand, JointAction, Observation, Policy, StepFeedback,
+    TelecomAction, UavKey,
 };
 use channel::StationKind;
 
@@ -235,6 +236,19 @@ fn memory_encoder(
         .with_context(|| format!("agents.llm.{field}"))
 }
 
+/// What a UAV does without a usable reply: IDLE+t1, or SLOWER+t1 when the shield masks
+/// IDLE (SLOWER, its brake, is always allowed), so a fallback never breaks the mask.
+fn fallback(allowed: ActionMask) -> UavDecision {
+    if allowed.allows(crate::TransportAction::Idle) {
+        UavDecision::FALLBACK
+    } else {
+        UavDecision {
+            transport: crate::TransportAction::Slower,
+            ..UavDecision::FALLBACK
+        }
+    }
+}
+
 /// One LLM agent per UAV (seed paper §UAV Motion and Telecommunication Action Phase).
 pub struct LlmUavPolicy {
     connection: Connection,
@@ -244,8 +258,9 @@ pub struct LlmUavPolicy {
     /// The state the memory stores and recalls by.
     encoder: Box<dyn StateEncoder>,
     memory: ExperienceMemory<UavDecision>,
-    /// What each UAV decided last step, completed into an experience by `feedback`.
-    pending: HashMap<UavKey, (Vec<f32>, UavDecision)>,
+    /// What each UAV decided last step and under which mask, completed into an
+    /// experience by `feedback`.
+    pending: HashMap<UavKey, (Vec<f32>, UavDecision, ActionMask)>,
     last_verdict: HashMap<UavKey, Verdict>,
     records: Vec<DecisionRecord>,
     /// Weights of (transport, telecom) reward in an experience's reward: (1, 1) when the
@@ -292,7 +307,7 @@ impl LlmUavPolicy {
     /// was done, not what was asked. Call it right after `decide` on the same observation.
     pub fn executed_telecom(&mut self, observation: &Observation, telecom: &[TelecomAction]) {
         for (uav, &action) in observation.uavs.iter().zip(telecom) {
-            let Some((_, decision)) = self.pending.get_mut(&uav.key) else {
+            let Some((_, decision, _)) = self.pending.get_mut(&uav.key) else {
                 continue;
             };
             decision.telecom = action;
@@ -327,12 +342,17 @@ impl Policy for LlmUavPolicy {
             let grid = self.grid.grid(&self.grid.view(observation, ego));
             let state = self.encoder.encode(observation, ego);
             let verdict = self.last_verdict.get(&uav.key).copied();
-            prompts.push(
+            let mut prompt =
                 self.prompts
-                    .build_with_memory(&grid, &state, &self.memory, verdict)?,
-            );
+                    .build_with_memory(&grid, &state, &self.memory, verdict)?;
+            if let Some(text) = allowed_actions_text(uav.allowed) {
+                prompt.user.push('\n');
+                prompt.user.push_str(&text);
+            }
+            prompts.push(prompt);
             states.push(state);
         }
+        let masks: Vec<ActionMask> = observation.uavs.iter().map(|u| u.allowed).collect();
         let raw: Vec<Option<RawExchange>> = prompts
             .iter()
             .map(|p| {
@@ -346,12 +366,12 @@ impl Policy for LlmUavPolicy {
         let connection = &self.connection;
         let results = connection
             .runtime
-            .block_on(connection.client.decide_uavs(prompts));
+            .block_on(connection.client.decide_uavs(prompts, &masks));
         let mut actions = Vec::with_capacity(results.len());
         for (((uav, decided), state), mut raw) in
             observation.uavs.iter().zip(&results).zip(states).zip(raw)
         {
-            let decision = decided.decision_or(UavDecision::FALLBACK);
+            let decision = decided.decision_or(fallback(uav.allowed));
             if let Some(raw) = raw.as_mut() {
                 raw.reply = decided.reply.as_ref().map(|r| r.content.clone());
             }
@@ -364,7 +384,7 @@ impl Policy for LlmUavPolicy {
                 decided,
                 raw,
             ));
-            self.pending.insert(uav.key, (state, decision));
+            self.pending.insert(uav.key, (state, decision, uav.allowed));
             actions.push(JointAction {
                 transport: decision.transport,
                 telecom: decision.telecom,
@@ -379,7 +399,7 @@ impl Policy for LlmUavPolicy {
         feedback: &StepFeedback,
     ) -> anyhow::Result<()> {
         for uav in &observation.uavs {
-            let Some((state, action)) = self.pending.remove(&uav.key) else {
+            let Some((state, action, allowed)) = self.pending.remove(&uav.key) else {
                 continue;
             };
             let [w_transport, w_telecom] = self.memory_weights;
@@ -392,6 +412,7 @@ impl Policy for LlmUavPolicy {
                 action,
                 reward,
                 collided,
+                allowed: (!allowed.is_all()).then_some(allowed),
             };
             let verdict = store(&mut self.memory, experience, "UAV")?;
             self.last_verdict.insert(uav.key, verdict);
@@ -528,6 +549,7 @@ impl MetaController for LlmMeta {
                 action,
                 reward: feedback.meta_reward,
                 collided: false,
+                allowed: None,
             };
             self.last_verdict = Some(store(&mut self.memory, experience, "meta")?);
         }

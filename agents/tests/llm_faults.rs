@@ -188,7 +188,7 @@ async fn run_batch(
     let bound = cfg.batch_deadline() + Duration::from_millis(500);
     let client = LlmClient::new(cfg).unwrap();
     let t0 = Instant::now();
-    let results = client.decide_uavs(prompts(n)).await;
+    let results = client.decide_uavs(prompts(n), &[]).await;
     let wall = t0.elapsed();
     assert!(wall < bound, "batch took {wall:?}, bound {bound:?}");
     assert_eq!(results.len(), n);
@@ -288,7 +288,7 @@ async fn one_late_reply_does_not_stall_the_others() {
     let mut ps = prompts(6);
     ps[2].user = "UAV 2 HANG".into();
     let t0 = Instant::now();
-    let results = client.decide_uavs(ps).await;
+    let results = client.decide_uavs(ps, &[]).await;
     assert!(t0.elapsed() < Duration::from_millis(1300));
     for (i, r) in results.iter().enumerate() {
         if i == 2 {
@@ -388,7 +388,9 @@ async fn requests_carry_the_schema_and_the_key_only_in_the_header() {
     };
     let client = LlmClient::new(cfg).unwrap();
     assert!(!format!("{client:?}").contains("sk-test-secret"));
-    let (reply, attempts) = client.chat(&client.uav_request(prompts(1).remove(0))).await;
+    let (reply, attempts) = client
+        .chat(&client.uav_request(prompts(1).remove(0), agents::ActionMask::ALL))
+        .await;
     assert_eq!(attempts, 1);
     let echo: serde_json::Value = serde_json::from_str(&reply.unwrap().content).unwrap();
     let head = echo["head"].as_str().unwrap();

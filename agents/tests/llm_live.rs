@@ -66,6 +66,7 @@ async fn uav_decisions_from_the_real_server_parse_or_are_counted() {
                 },
                 reward: if i % 2 == 0 { 1.0 } else { -1.0 },
                 collided: i % 7 == 0,
+                allowed: None,
             })
             .unwrap();
     }
@@ -78,7 +79,7 @@ async fn uav_decisions_from_the_real_server_parse_or_are_counted() {
         .collect();
     let client = LlmClient::new(cfg).unwrap();
     let t0 = Instant::now();
-    let results = client.decide_uavs(prompts).await;
+    let results = client.decide_uavs(prompts, &[]).await;
     let summary = BatchSummary::of(&results, t0.elapsed());
     eprintln!("{summary:?}");
     assert_eq!(results.len(), 5);
@@ -171,7 +172,7 @@ async fn free_form_reply_is_parsed_or_counted() {
         .build_with_memory(&grid(0), &grid(0).to_vector(), &memory, None)
         .unwrap();
     let client = LlmClient::new(cfg).unwrap();
-    let results = client.decide_uavs(vec![prompt]).await;
+    let results = client.decide_uavs(vec![prompt], &[]).await;
     assert_eq!(results.len(), 1);
     // A 135M model rarely follows the tag format; either outcome is fine, silence is not.
     eprintln!(

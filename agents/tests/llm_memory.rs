@@ -42,6 +42,7 @@ fn random_experiences(
             action: decision(i),
             reward: rng.random_range(-1.0..1.0),
             collided: rng.random_bool(0.1),
+            allowed: None,
         })
         .collect()
 }
@@ -121,6 +122,7 @@ fn ties_prefer_the_newest_experience() {
             action: decision(0),
             reward: r,
             collided: false,
+            allowed: None,
         })
         .unwrap();
     }
@@ -164,6 +166,7 @@ fn recalled_experiences_appear_in_the_uav_prompt() {
                 -0.001 * i as f64 - 0.0005
             },
             collided: false,
+            allowed: None,
         })
         .unwrap();
     }
@@ -280,6 +283,7 @@ fn recalled_meta_experiences_appear_in_the_meta_prompt() {
         action: MetaAction::Offload([4].into()),
         reward: 1.2,
         collided: false,
+        allowed: None,
     })
     .unwrap();
     mem.push(Experience {
@@ -287,6 +291,7 @@ fn recalled_meta_experiences_appear_in_the_meta_prompt() {
         action: MetaAction::Idle,
         reward: -1.5,
         collided: false,
+        allowed: None,
     })
     .unwrap();
     let prompt = builder.build_with_memory(&obs, &state, &mem, None).unwrap();
@@ -360,6 +365,7 @@ fn corrupt_lines_are_rejected_by_line_number_and_the_rest_kept() {
             action: decision(1),
             reward: r,
             collided: false,
+            allowed: None,
         })
         .unwrap()
     };
@@ -412,6 +418,7 @@ fn corrupt_lines_are_rejected_by_line_number_and_the_rest_kept() {
         action: decision(2),
         reward: 1.0,
         collided: false,
+        allowed: None,
     })
     .unwrap();
     drop(mem);
@@ -429,6 +436,7 @@ fn invalid_experiences_are_refused() {
         action: decision(0),
         reward,
         collided: false,
+        allowed: None,
     };
     assert!(mem.push(e(vec![], 1.0)).is_err());
     mem.push(e(vec![1.0, 2.0], 1.0)).unwrap();

@@ -22,6 +22,7 @@ use super::parse::{
     MetaEligibility, ParseError, meta_response_format, parse_meta_reply, parse_uav_reply,
 };
 use super::prompt::Prompt;
+use crate::ActionMask;
 use crate::stats::percentile;
 
 /// Room for the response envelope (ids, usage, llama.cpp timings, JSON escaping) on top of
@@ -286,12 +287,13 @@ impl LlmClient {
         &self.cfg
     }
 
-    /// A request for `prompt`, with the schema of the configured UAV reply format.
-    pub fn uav_request(&self, prompt: Prompt) -> ChatRequest {
+    /// A request for `prompt`, with the schema of the configured UAV reply format listing
+    /// only the transport actions `allowed` admits.
+    pub fn uav_request(&self, prompt: Prompt, allowed: ActionMask) -> ChatRequest {
         let format = self.cfg.uav_reply_format();
         ChatRequest {
             prompt,
-            response_format: format.response_format(),
+            response_format: format.masked_response_format(allowed),
             max_tokens: format.max_reply_tokens(),
         }
     }
@@ -309,10 +311,19 @@ impl LlmClient {
     }
 
     /// Decides for every UAV prompt of a step, concurrently and by the batch deadline; the
-    /// results are in the order of `prompts`.
-    pub async fn decide_uavs(&self, prompts: Vec<Prompt>) -> Vec<Decided<UavDecision>> {
+    /// results are in the order of `prompts`. Each reply's schema admits only the actions
+    /// of its UAV's mask in `allowed` (same order; all actions for a missing entry).
+    pub async fn decide_uavs(
+        &self,
+        prompts: Vec<Prompt>,
+        allowed: &[ActionMask],
+    ) -> Vec<Decided<UavDecision>> {
         let max = self.cfg.max_reply_bytes;
-        let requests = prompts.into_iter().map(|p| self.uav_request(p)).collect();
+        let requests = prompts
+            .into_iter()
+            .enumerate()
+            .map(|(i, p)| self.uav_request(p, allowed.get(i).copied().unwrap_or_default()))
+            .collect();
         self.decide_batch(requests, move |text| parse_uav_reply(text, max))
             .await
     }

@@ -12,6 +12,8 @@ use std::path::{Path, PathBuf};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
+use crate::ActionMask;
+
 /// How experiences are classified and recalled.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -68,6 +70,10 @@ pub struct Experience<A> {
     /// Whether the step ended in a collision.
     #[serde(default)]
     pub collided: bool,
+    /// The transport actions a safety shield allowed at that step; absent without one,
+    /// so memories written without a shield read and write exactly as before.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub allowed: Option<ActionMask>,
 }
 
 /// A recalled experience and its distance to the query.

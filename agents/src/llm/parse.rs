@@ -13,6 +13,7 @@ use serde_json::{Map, Value, json};
 use super::actions::{
     MetaAction, TelecomAction, TransportAction, UavDecision, UavId, UnknownAction,
 };
+use crate::ActionMask;
 
 /// Tag around the transport action in free-form replies.
 pub const TRAN_TAG: &str = "tran_action";
@@ -98,9 +99,16 @@ pub enum UavReplyFormat {
 impl UavReplyFormat {
     /// The `response_format` a server is sent for this format (none for tags).
     pub fn response_format(self) -> Option<Value> {
+        self.masked_response_format(ActionMask::ALL)
+    }
+
+    /// The `response_format` listing only the transport actions `allowed` admits, so a
+    /// server that decodes under the schema cannot name a masked one (none for tags: a
+    /// free-text reply is held to the mask by the shield's substitution instead).
+    pub fn masked_response_format(self, allowed: ActionMask) -> Option<Value> {
         match self {
-            UavReplyFormat::Compact => Some(uav_compact_response_format()),
-            UavReplyFormat::Object => Some(uav_response_format()),
+            UavReplyFormat::Compact => Some(masked_compact_response_format(allowed)),
+            UavReplyFormat::Object => Some(masked_object_response_format(allowed)),
             UavReplyFormat::Tags => None,
         }
     }
@@ -161,7 +169,12 @@ pub fn parse_meta_reply(
 
 /// The `response_format` that makes a server emit the UAV decision as JSON.
 pub fn uav_response_format() -> Value {
-    let tran: Vec<&str> = TransportAction::ALL.iter().map(|a| a.as_str()).collect();
+    masked_object_response_format(ActionMask::ALL)
+}
+
+/// [`uav_response_format`] with only the allowed transport actions in its enum.
+fn masked_object_response_format(allowed: ActionMask) -> Value {
+    let tran: Vec<&str> = allowed.transports().map(|a| a.as_str()).collect();
     let tele: Vec<&str> = TelecomAction::ALL.iter().map(|a| a.as_str()).collect();
     response_format(
         "uav_decision",
@@ -180,9 +193,14 @@ pub fn uav_response_format() -> Value {
 /// The `response_format` that makes a server emit the UAV decision as one JSON string
 /// naming the transport and telecom action, from the 15 allowed pairs.
 pub fn uav_compact_response_format() -> Value {
-    let pairs: Vec<String> = TransportAction::ALL
-        .iter()
-        .flat_map(|&transport| {
+    masked_compact_response_format(ActionMask::ALL)
+}
+
+/// [`uav_compact_response_format`] with only the allowed joint actions in its enum.
+fn masked_compact_response_format(allowed: ActionMask) -> Value {
+    let pairs: Vec<String> = allowed
+        .transports()
+        .flat_map(|transport| {
             TelecomAction::ALL
                 .iter()
                 .map(move |&telecom| UavDecision { transport, telecom }.to_string())
@@ -491,6 +509,32 @@ mod tests {
             let decision = parse_uav_reply(&text, 1024).unwrap();
             assert_eq!(format!("\"{decision}\""), text);
         }
+    }
+
+    #[test]
+    fn a_masked_schema_lists_only_allowed_pairs() {
+        let allowed = ActionMask::NONE
+            .with(TransportAction::Idle)
+            .with(TransportAction::Slower);
+        let format = UavReplyFormat::Compact
+            .masked_response_format(allowed)
+            .unwrap();
+        let pairs = format["json_schema"]["schema"]["enum"].as_array().unwrap();
+        assert_eq!(pairs.len(), 6);
+        for pair in pairs {
+            let reply = serde_json::to_string(pair).unwrap();
+            let decision = parse_uav_reply(&reply, 1024).unwrap();
+            assert!(allowed.allows(decision.transport), "{reply}");
+        }
+        let format = UavReplyFormat::Object
+            .masked_response_format(allowed)
+            .unwrap();
+        let tran = &format["json_schema"]["schema"]["properties"][TRAN_TAG]["enum"];
+        assert_eq!(tran, &json!(["IDLE", "SLOWER"]));
+        assert_eq!(
+            UavReplyFormat::Compact.masked_response_format(ActionMask::ALL),
+            UavReplyFormat::Compact.response_format()
+        );
     }
 
     #[test]

@@ -21,6 +21,7 @@ use super::actions::{MetaAction, UavDecision, UavId};
 use super::memory::{ExperienceMemory, Neighbour, Verdict};
 use super::parse::{MetaEligibility, UavReplyFormat};
 use crate::encoder::{EncoderParams, Grid};
+use crate::{ActionMask, TransportAction};
 
 /// File name of the UAV agent's template inside the prompts directory.
 pub const UAV_TEMPLATE: &str = "uav.txt";
@@ -559,6 +560,19 @@ impl UavPromptBuilder {
         let recalled = memory.recall(state);
         self.build(obs, &recalled.good, &recalled.bad, last_step)
     }
+}
+
+/// The sentence that tells a UAV agent which transport actions the safety shield allows;
+/// `None` when it allows all, so prompts without a shield are the paper's.
+pub fn allowed_actions_text(allowed: ActionMask) -> Option<String> {
+    if allowed.is_all() {
+        return None;
+    }
+    let names: Vec<&str> = allowed.transports().map(TransportAction::as_str).collect();
+    Some(format!(
+        "Safety shield: the transport actions that cannot lead to a collision this step are {}; choose tran_action from these only.",
+        names.join(", ")
+    ))
 }
 
 /// Where a UAV's link is served from, as the meta table shows it.
