@@ -11,7 +11,10 @@
 #   eval:    grid throughput with --jobs 1 vs 2 (separate processes).
 #   channel: per-step link evaluation (all UAV x station pairs) vs a numpy-vectorised
 #            implementation of the same formulas, with an agreement check.
-# Usage: scripts/bench.sh [loop|loop-vs REV|channel|llm|train|eval|all]   (default all)
+#   shield:  the control loop at 40 UAVs (rule policy) with --shield ttc vs --shield none,
+#            alternating rounds in one process (BENCH_ROUNDS, default 5, of
+#            BENCH_SHIELD_EPISODES, default 5, episodes each): the shield's cost per step.
+# Usage: scripts/bench.sh [loop|loop-vs REV|channel|llm|train|eval|shield|all]   (default all)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -162,4 +165,12 @@ if [[ "$what" == eval || "$what" == all ]]; then
     done
     rm -rf "$work"
     printf 'jobs 1: %.1f s   jobs 2: %.1f s   speed-up: %sx (ideal 2.00x on 2 cores)\n' "$t1" "$t2" "$(ratio "$t1" "$t2")"
+fi
+
+if [[ "$what" == shield || "$what" == all ]]; then
+    echo "== safety shield: decision steps/s at 40 UAVs, rule policy, --shield ttc vs none in one process"
+    json="$("$target/release/examples/bench_shield" 40 "${BENCH_SHIELD_EPISODES:-5}" "${BENCH_ROUNDS:-5}")"
+    printf '%-6s %14s %14s %22s\n' uavs none ttc ttc/none-time-per-step
+    printf '%-6s %14.0f %14.0f %22.3f\n' 40 "$(field "$json" none_decision_steps_per_s)" \
+        "$(field "$json" ttc_decision_steps_per_s)" "$(field "$json" ttc_over_none_time_per_step)"
 fi

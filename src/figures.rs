@@ -76,6 +76,15 @@ fn moving(points: &[(f64, f64)], window: usize) -> Vec<(f64, f64, f64)> {
         .collect()
 }
 
+/// The series a grid row belongs to: its policy, marked when a shield ran, so one
+/// eval.csv holding both modes draws each policy with and without the shield.
+fn series_label(policy: &str, shield: Option<&str>) -> String {
+    match shield {
+        None | Some("none") | Some("") => policy.to_string(),
+        Some(mode) => format!("{policy} + shield {mode}"),
+    }
+}
+
 /// Writes every figure the data in `dir` supports; returns the files written.
 pub fn plot_dir(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let mut written = Vec::new();
@@ -113,6 +122,10 @@ pub fn plot_dir(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     if eval.is_file() {
         let (header, rows) = read(&eval)?;
         let policy = index(&header, "policy", &eval)?;
+        // Grids from before the shield have no `shield` column: all ran without one.
+        let shield = header.iter().position(|h| h == "shield");
+        let series_of =
+            |row: &[String]| series_label(&row[policy], shield.map(|s| row[s].as_str()));
         for (axis, axis_column, axis_label) in [
             ("uavs", "uavs_grid", "UAVs on the corridor"),
             ("stations", "stations", "terrestrial base stations"),
@@ -130,7 +143,7 @@ pub fn plot_dir(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
                     let key: u64 = row[x].parse().unwrap_or(0);
                     let value: f64 = row[m].parse().unwrap_or(f64::NAN);
                     groups
-                        .entry(row[policy].clone())
+                        .entry(series_of(row))
                         .or_default()
                         .entry(key)
                         .or_default()

@@ -1,0 +1,95 @@
+//! Benchmark of the safety shield (run by `scripts/bench.sh shield`, not a test).
+//!
+//! Plays the same episodes of one demand file with the `rule` policy, shield off and
+//! shield on (`ttc`), in alternating rounds in this one process (so both share the SUMO,
+//! the radio engine and the machine's load), and prints one JSON line with the median
+//! decision steps per second of each and the time per step of `ttc` over `none`.
+//! Usage: bench_shield <uavs> <episodes per round> <rounds>
+
+use std::time::Instant;
+
+use bridge::{LibsumoSim, TrafficSim};
+use skylane::scenario::{EndOnCollision, Scenario, ShieldMode};
+use skylane::sim::EpisodeRunner;
+use skylane::trace::Traces;
+
+/// Decision steps per second of `episodes` episodes under `mode`.
+fn steps_per_s(
+    scenario: &mut Scenario,
+    mode: ShieldMode,
+    sim: &mut LibsumoSim,
+    radio: &mut channel::RadioEngine,
+    episodes: u64,
+) -> anyhow::Result<f64> {
+    scenario.shield.mode = mode;
+    let out = tempfile::tempdir()?;
+    let mut traces = Traces::create(out.path())?;
+    let mut policy = agents::RulePolicy::new(scenario.agents.rule.clone());
+    let started = Instant::now();
+    let mut steps = 0u64;
+    for episode in 0..episodes {
+        let seed = scenario.episode.seed + episode;
+        let row = EpisodeRunner::new(scenario, sim, radio, &mut traces).run(
+            &mut policy,
+            episode,
+            seed,
+        )?;
+        steps += u64::from(row.steps);
+    }
+    Ok(steps as f64 / started.elapsed().as_secs_f64())
+}
+
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    values[values.len() / 2]
+}
+
+fn main() -> anyhow::Result<()> {
+    let mut args = std::env::args().skip(1);
+    let uavs: usize = args.next().unwrap_or_else(|| "40".into()).parse()?;
+    let episodes: u64 = args.next().unwrap_or_else(|| "5".into()).parse()?;
+    let rounds: usize = args.next().unwrap_or_else(|| "5".into()).parse()?;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut scenario = Scenario::load(&root.join("sumo-scenarios/aerial-highway"))?;
+    scenario.set_demand(root.join(format!("sumo-scenarios/aerial-highway/uavs-{uavs}.rou.xml")));
+    // Every episode runs its full length under both modes, so both step the same time.
+    scenario.episode.end_on_collision = EndOnCollision::Never;
+    let mut sim = LibsumoSim::new()?;
+    sim.start(&scenario.sumo_args(scenario.episode.seed))?;
+    let [x0, y0, x1, y1] = sim.net_boundary()?;
+    let corridor = channel::Corridor {
+        start: [x0, 0.5 * (y0 + y1)],
+        end: [x1, 0.5 * (y0 + y1)],
+    };
+    let stations = channel::layout_stations(&scenario.channel, &corridor, 1)?;
+    let mut radio = channel::RadioEngine::new(scenario.channel.clone(), stations, 1)?;
+    let (mut none, mut ttc) = (Vec::new(), Vec::new());
+    for round in 0..rounds {
+        // Alternate which goes first, so a machine getting busier favours neither.
+        let order = if round % 2 == 0 {
+            [ShieldMode::None, ShieldMode::Ttc]
+        } else {
+            [ShieldMode::Ttc, ShieldMode::None]
+        };
+        for mode in order {
+            let rate = steps_per_s(&mut scenario, mode, &mut sim, &mut radio, episodes)?;
+            match mode {
+                ShieldMode::None => none.push(rate),
+                ShieldMode::Ttc => ttc.push(rate),
+            }
+        }
+    }
+    let (none, ttc) = (median(&mut none), median(&mut ttc));
+    println!(
+        "{}",
+        serde_json::json!({
+            "uavs": uavs,
+            "episodes_per_round": episodes,
+            "rounds": rounds,
+            "none_decision_steps_per_s": none,
+            "ttc_decision_steps_per_s": ttc,
+            "ttc_over_none_time_per_step": none / ttc,
+        })
+    );
+    Ok(())
+}
