@@ -176,3 +176,22 @@ fn checkpoint_for_a_policy_without_weights_is_refused() {
     ]));
     assert!(line.contains("no weights"), "{line}");
 }
+
+#[test]
+fn bad_shield_settings_are_refused_in_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = scenario_copy(
+        dir.path(),
+        &[("[episode]", "[shield]\nttc_s = -1.0\n\n[episode]")],
+    );
+    let line = user_error(&skylane(&["run", "--scenario", scenario.to_str().unwrap()]));
+    assert!(line.contains("shield.ttc_s"), "{line}");
+    // An unknown mode is clap's to report, with the modes there are.
+    let output = skylane(&["run", "--shield", "magic"]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        !output.status.success() && !stderr.contains("panicked"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("[possible values: none, ttc]"), "{stderr}");
+}

@@ -394,3 +394,52 @@ fn the_scenario_file_beats_the_environment() {
         "http://from-file.invalid:2/v1"
     );
 }
+
+#[test]
+fn the_shield_keeps_random_collision_free_and_records_every_override() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let demand = scenario_dir().join("uavs-40.rou.xml");
+    ok(&skylane(&[
+        "run",
+        "--policy",
+        "random",
+        "--shield",
+        "ttc",
+        "--demand",
+        demand.to_str().unwrap(),
+        "--episodes",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    let (eh, episodes) = read_csv(&out.join("episodes.csv"));
+    for e in &episodes {
+        assert_eq!(&e[column(&eh, "shield")], "ttc");
+        assert_eq!(
+            &e[column(&eh, "collisions")],
+            "0",
+            "random collides under the shield"
+        );
+        assert_eq!(&e[column(&eh, "steps")], "30");
+        assert!(e[column(&eh, "shield_overrides")].parse::<u32>().unwrap() > 0);
+    }
+    let (sh, steps) = read_csv(&out.join("steps.csv"));
+    let [action, chosen, mask, how] =
+        ["action", "shield_chosen", "shield_mask", "shield_override"].map(|c| column(&sh, c));
+    for r in &steps {
+        let executed: agents::TransportAction = r[action].parse().unwrap();
+        assert!(
+            r[mask].contains(executed.letter()),
+            "{executed} outside {}",
+            &r[mask]
+        );
+        // Unchanged, replaced, or SLOWER deepened into the emergency brake.
+        match &r[how] {
+            "none" => assert_eq!(r[action], r[chosen], "{r:?}"),
+            "substituted" => assert_ne!(r[action], r[chosen], "{r:?}"),
+            "brake" => assert_eq!(&r[action], "SLOWER", "{r:?}"),
+            other => panic!("unknown shield_override {other}"),
+        }
+    }
+}
