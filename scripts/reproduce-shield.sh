@@ -60,5 +60,7 @@ fi
 # One eval.csv with both modes (its `shield` column tells them apart) for the figures.
 "$py" scripts/shield_table.py "$out" --merge "$out/eval.csv" > "$out/table.md"
 "$bin" plot "$out"
+# One station count: the figures against station count would hold one point each.
+rm -f "$out"/stations_*.png
 # Keep the committed copy small: tables and figures, not the per-step traces.
 rm -rf "$out"/{none,ttc}/*/cells/*/{steps,haps}.csv "$out/checkpoints" "$out/train-ddqn" "$out/train-envelope"

@@ -72,6 +72,13 @@ def main():
         n = f"{len(none)} / {len(ttc)}"
         print(f"| {policy} | {uavs} | {n} | {rate(none)} | {rate(ttc)} | {hit(none)} / {hit(ttc)} "
               f"| {reward(none)} | {reward(ttc)} | {override} | {unavoidable} |")
+    print()
+    print("Override rate per policy (mean over its shielded episodes, all UAV counts):")
+    for policy in sorted({p for p, _, _ in groups}):
+        ttc = [r for (p, _, mode), rs in groups.items() if p == policy and mode == "ttc" for r in rs]
+        if ttc:
+            mean = statistics.fmean(float(r["shield_override_rate"]) for r in ttc)
+            print(f"- {policy}: {mean:.4f} over {len(ttc)} episodes")
 
 
 if __name__ == "__main__":
