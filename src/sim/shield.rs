@@ -187,8 +187,11 @@ impl Track {
 
 /// Checks `rear` behind `front` over the interval; see the module docs for the rules.
 fn check_pair(mut rear: Track, mut front: Track, params: &Params) -> PairCheck {
-    let steps = (params.horizon_s / params.step_s).round().max(1.0) as u32;
     let mut check = PairCheck::default();
+    if front.s - front.motion.length_m - rear.s > reach_m(&rear, params) {
+        return check;
+    }
+    let steps = (params.horizon_s / params.step_s).round().max(1.0) as u32;
     for k in 0..=steps {
         if k > 0 {
             rear.step(params.step_s);
@@ -204,6 +207,16 @@ fn check_pair(mut rear: Track, mut front: Track, params: &Params) -> PairCheck {
     check.collides |= end_gap < 0.0;
     check.unsafe_ |= end_gap < params.min_gap_m;
     check
+}
+
+/// A gap beyond which no rule can fire within the interval (m): `rear` at its top speed
+/// behind a stopped front closes at most that speed over the interval and τ, then needs
+/// its braking distance, and g on top. Skipping such pairs keeps the shield cheap.
+fn reach_m(rear: &Track, params: &Params) -> f64 {
+    let top = rear.motion.top_mps.max(rear.v);
+    top * top / (2.0 * rear.motion.decel.max(1e-9))
+        + top * (params.horizon_s + params.ttc_s)
+        + params.min_gap_m
 }
 
 /// The UAV under `target` in a lane: against that lane's leader, and after a lane
@@ -376,6 +389,7 @@ impl Shield {
 }
 
 /// One UAV as the neighbour search sees it: position, heading and lane on its edge.
+#[derive(Clone)]
 struct Body<'a> {
     key: Option<UavKey>,
     edge: &'a str,
@@ -391,6 +405,12 @@ fn edge_of(lane_id: &str) -> &str {
 }
 
 impl<'a> Body<'a> {
+    /// Whether this body is within `reach_m` of `seen` and at most one lane from it.
+    fn near(&self, seen: &agents::UavObservation, reach_m: f64) -> bool {
+        (self.lane - seen.lane_index).abs() <= 1
+            && (self.x - seen.x).hypot(self.y - seen.y) <= reach_m
+    }
+
     fn of(key: UavKey, state: &'a VehicleState) -> Body<'a> {
         Body {
             key: Some(key),
@@ -483,11 +503,16 @@ impl EpisodeRunner<'_> {
             return Ok(());
         }
         let limits = ep.shield.limits.context("shield masks were not computed")?;
-        let mut moved: Vec<(UavKey, i32)> = Vec::new();
+        let reach = self.reach_m(&limits);
+        let mut bodies = bodies(&ep.swarm, &[])?;
+        let mut moved: Vec<Body<'_>> = Vec::new();
+        let mut verdicts = Vec::with_capacity(observation.uavs.len());
+        let mut brakes = Vec::new();
         for n in 0..observation.uavs.len() {
+            let seen = &observation.uavs[n];
             let mut assessment = ep.shield.assessments[n];
-            if !moved.is_empty() {
-                let bodies = bodies(&ep.swarm, &moved)?;
+            // Only a lane change taken before, near enough to matter, can change it.
+            if moved.iter().any(|m| m.near(seen, reach)) {
                 assessment = self.assess_uav(ep, observation, n, &bodies, &limits)?;
             }
             let chosen = decision.actions[n].transport;
@@ -496,20 +521,42 @@ impl EpisodeRunner<'_> {
                 transport: action,
                 ..decision.actions[n]
             };
-            let seen = &observation.uavs[n];
             let target = seen.lane_index + lane_step(action);
             if target != seen.lane_index && (0..seen.lane_count).contains(&target) {
-                moved.push((seen.key, target));
+                let copy = moved_copy(&ep.swarm, seen.key, target)?;
+                moved.push(copy.clone());
+                bodies.push(copy);
             }
-            ep.swarm.get_mut(seen.key).brake = how == Override::Brake;
-            ep.shield.verdicts.push(Verdict {
+            if how == Override::Brake {
+                brakes.push(seen.key);
+            }
+            verdicts.push(Verdict {
                 mask: ep.shield.assessments[n].mask(),
                 chosen,
                 action: how,
                 unavoidable: action == TransportAction::Slower && assessment.brake_collides,
             });
         }
+        drop((bodies, moved));
+        for key in brakes {
+            ep.swarm.get_mut(key).brake = true;
+        }
+        ep.shield.verdicts = verdicts;
         Ok(())
+    }
+
+    /// How far a neighbour can be and still matter within one interval (m): the UAV's
+    /// braking distance from its top speed, plus what the largest closing covers over
+    /// the interval and τ, plus g.
+    fn reach_m(&self, limits: &TypeLimits) -> f64 {
+        let levels = &self.scenario.motion.target_speeds_mps;
+        let top = levels[levels.len() - 1];
+        let shield = &self.scenario.shield;
+        let interval = self.scenario.sumo.decision_interval_s;
+        top * top / (2.0 * limits.decel.max(1e-9))
+            + top * (interval + shield.ttc_s)
+            + shield.min_gap_m
+            + 2.0 * limits.length_m
     }
 
     /// The assessment of the `n`-th observed UAV among `bodies`.
@@ -625,19 +672,24 @@ fn bodies<'a>(swarm: &'a Swarm, moved: &[(UavKey, i32)]) -> anyhow::Result<Vec<B
         .filter_map(|uav| uav.state.as_ref().map(|state| Body::of(uav.key, state)))
         .collect();
     for &(key, lane) in moved {
-        let state = swarm
-            .get(key)
-            .state
-            .as_ref()
-            .context("a moved UAV without state")?;
-        // Not the UAV itself any more: a copy it must keep clear of never exists.
-        out.push(Body {
-            key: None,
-            lane,
-            ..Body::of(key, state)
-        });
+        out.push(moved_copy(swarm, key, lane)?);
     }
     Ok(out)
+}
+
+/// UAV `key` as a body in lane `lane`, where a lane change accepted this step puts it.
+fn moved_copy(swarm: &Swarm, key: UavKey, lane: i32) -> anyhow::Result<Body<'_>> {
+    let state = swarm
+        .get(key)
+        .state
+        .as_ref()
+        .context("a moved UAV without state")?;
+    // Not the UAV itself any more: a copy it must keep clear of never exists.
+    Ok(Body {
+        key: None,
+        lane,
+        ..Body::of(key, state)
+    })
 }
 
 #[cfg(test)]
