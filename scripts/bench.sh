@@ -16,7 +16,10 @@
 #            implementation of the same formulas, with an agreement check.
 #   python:  skylane.parallel_env step throughput vs the Rust CLI loop and vs a plain-Python
 #            libsumo env (sumo-rl style), replaying the CLI's rule actions at 5 and 40 UAVs.
-# Usage: scripts/bench.sh [loop|loop-vs REV|channel|llm|train|eval|slurm|python|all]   (default all)
+#   shield:  the control loop at 40 UAVs (rule policy) with --shield ttc vs --shield none,
+#            alternating rounds in one process (BENCH_ROUNDS, default 5, of
+#            BENCH_SHIELD_EPISODES, default 5, episodes each): the shield's cost per step.
+# Usage: scripts/bench.sh [loop|loop-vs REV|channel|llm|train|eval|slurm|shield|python|all]   (default all)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -254,4 +257,12 @@ PY
     printf 'scheduler overhead: 8 tasks of sleep 3 s, 2 at a time, took %.1f s against 12.0 s: %.2f s per wave of 2 tasks\n' \
         "$t_sleep" "$("$py" -c "print(($t_sleep - 12) / 4)")"
     rm -rf "$work"
+fi
+
+if [[ "$what" == shield || "$what" == all ]]; then
+    echo "== safety shield: decision steps/s at 40 UAVs, rule policy, --shield ttc vs none in one process"
+    json="$("$target/release/examples/bench_shield" 40 "${BENCH_SHIELD_EPISODES:-5}" "${BENCH_ROUNDS:-5}")"
+    printf '%-6s %14s %14s %22s\n' uavs none ttc ttc/none-time-per-step
+    printf '%-6s %14.0f %14.0f %22.3f\n' 40 "$(field "$json" none_decision_steps_per_s)" \
+        "$(field "$json" ttc_decision_steps_per_s)" "$(field "$json" ttc_over_none_time_per_step)"
 fi

@@ -92,6 +92,9 @@ pub struct EnvConfig {
     pub encoder: String,
     /// Decision steps per episode, replacing the scenario's `episode.steps`.
     pub max_steps: Option<u32>,
+    /// The safety shield, replacing the scenario's `shield.mode`: with `ttc` the env
+    /// substitutes masked actions itself, as `skylane run --shield ttc` does.
+    pub shield: Option<crate::scenario::ShieldMode>,
     /// Write `steps.csv` and the other traces here; `None` writes none.
     pub trace_dir: Option<PathBuf>,
     /// Parallel or ego.
@@ -129,6 +132,11 @@ pub struct AgentInfo {
     pub collided: bool,
     /// HAPS reward of the step, eq. 13.
     pub r_meta: f64,
+    /// The joint actions the shield allows for the next decision, bit i for action i
+    /// (all 15 without a shield, and once the UAV left).
+    pub action_mask: u16,
+    /// The shield replaced the action of the step.
+    pub shield_override: bool,
 }
 
 /// One UAV in a reset's or a step's answer.
@@ -185,6 +193,7 @@ impl Env {
             demand: config.demand.clone(),
             seed: config.seed,
             stations: config.stations,
+            shield: config.shield,
         }
         .resolve(&LlmArgs::default())?;
         if let Some(steps) = config.max_steps {
@@ -292,7 +301,7 @@ impl Env {
         let sim = self.sim.get()?;
         let mut stepper = runner(&self.resolved, sim, &mut self.radio, &mut self.traces);
         let decision = stepper.decide(&mut self.driver, &observation, &mut episode)?;
-        let report = stepper.play(&self.driver, &observation, &decision, &mut episode)?;
+        let report = stepper.play(&self.driver, &observation, decision, &mut episode)?;
         self.driver.feedback(&observation, &report.feedback())?;
         let next = if report.done {
             None
@@ -368,17 +377,22 @@ impl Env {
             .map(|(n, scored)| {
                 let terminated = scored.collided || scored.arrived;
                 let still = next.and_then(|next| index_of(next, scored.key));
-                let observation = match (still, next) {
-                    (Some(m), Some(next)) => self.encoder.encode(next, m),
-                    _ => self.encoder.encode(before, n),
+                let (observation, action_mask) = match (still, next) {
+                    (Some(m), Some(next)) => (
+                        self.encoder.encode(next, m),
+                        next.uavs[m].allowed.joint_bits(),
+                    ),
+                    _ => (self.encoder.encode(before, n), ALL_ACTIONS),
                 };
+                let mut info = scored_info(&self.resolved.scenario, scored, r_meta);
+                info.action_mask = action_mask;
                 AgentStep {
                     id: before.uavs[n].id.clone(),
                     observation,
                     reward: scored.tally.r_tran + scored.tally.r_tele,
                     terminated,
                     truncated: done && !terminated,
-                    info: scored_info(&self.resolved.scenario, scored, r_meta),
+                    info,
                 }
             })
             .collect()
@@ -401,10 +415,11 @@ impl Env {
     fn entered(&self, observation: &Observation, n: usize, episode: &Episode) -> AgentStep {
         let seen = &observation.uavs[n];
         let uav = episode.swarm().get(seen.key);
-        let info = match &uav.state {
+        let mut info = match &uav.state {
             Some(state) => state_info(&self.resolved.scenario, state, uav.radio.as_ref()),
             None => AgentInfo::default(),
         };
+        info.action_mask = seen.allowed.joint_bits();
         AgentStep {
             id: seen.id.clone(),
             observation: self.encoder.encode(observation, n),
@@ -421,6 +436,9 @@ impl Drop for Env {
         let _ = self.close();
     }
 }
+
+/// Every joint action allowed.
+const ALL_ACTIONS: u16 = (1 << JointAction::COUNT) - 1;
 
 /// An env's SUMO. libsumo is claimed at the first reset, not when the env is built, so an
 /// env can be built (and copied, as vector-env wrappers do) in a process that never steps
@@ -484,6 +502,7 @@ fn scored_info(scenario: &crate::scenario::Scenario, scored: &ScoredUav, r_meta:
     info.collided = scored.collided;
     info.r_meta = r_meta;
     info.handover = scored.tally.handover.to_string();
+    info.shield_override = scored.tally.shield_override;
     info
 }
 
@@ -504,6 +523,7 @@ fn state_info(
         position: [state.x, state.y, scenario.altitude(state.lane_index)],
         speed: state.speed,
         lane: state.lane_index,
+        action_mask: ALL_ACTIONS,
         ..AgentInfo::default()
     }
 }

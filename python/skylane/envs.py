@@ -46,6 +46,12 @@ def _observation(raw: bytes) -> np.ndarray:
     return np.frombuffer(raw, dtype=np.float32).copy()
 
 
+def _info(raw: dict) -> dict:
+    """The engine's info with its action mask as PettingZoo's int8 array."""
+    raw["action_mask"] = np.asarray(raw["action_mask"], dtype=np.int8)
+    return raw
+
+
 def _frame(engine: Engine) -> np.ndarray:
     width, height = _RENDER_SIZE
     raw = engine.render(width, height)
@@ -106,6 +112,7 @@ class SkylaneParallelEnv(_Picklable, ParallelEnv):
         max_steps: int | None = None,
         render_mode: str | None = None,
         trace_dir: str | os.PathLike | None = None,
+        shield: str | None = None,
     ) -> None:
         self._arguments = _arguments(locals())
         if render_mode not in (None, "rgb_array"):
@@ -120,6 +127,7 @@ class SkylaneParallelEnv(_Picklable, ParallelEnv):
             max_steps=max_steps,
             trace_dir=None if trace_dir is None else str(trace_dir),
             meta=meta,
+            shield=shield,
         )
         self.possible_agents = list(self._engine.possible_agents)
         self.agents: list[str] = []
@@ -139,7 +147,7 @@ class SkylaneParallelEnv(_Picklable, ParallelEnv):
         agents, _done, _episode = self._engine.reset(self._seeds.take(seed))
         self.agents = [agent[0] for agent in agents]
         observations = {agent[0]: _observation(agent[1]) for agent in agents}
-        infos = {agent[0]: agent[5] for agent in agents}
+        infos = {agent[0]: _info(agent[5]) for agent in agents}
         return observations, infos
 
     def step(self, actions: dict[str, Any]):
@@ -150,7 +158,7 @@ class SkylaneParallelEnv(_Picklable, ParallelEnv):
             rewards[agent_id] = reward
             terminations[agent_id] = terminated
             truncations[agent_id] = truncated
-            infos[agent_id] = info
+            infos[agent_id] = _info(info)
         self.agents = [] if done else [a for a in observations if not (terminations[a] or truncations[a])]
         self.last_episode = episode
         return observations, rewards, terminations, truncations, infos
@@ -185,6 +193,7 @@ class SkylaneEgoEnv(_Picklable, gymnasium.Env):
         max_steps: int | None = None,
         render_mode: str | None = None,
         trace_dir: str | os.PathLike | None = None,
+        shield: str | None = None,
     ) -> None:
         self._arguments = _arguments(locals())
         if render_mode not in (None, "rgb_array"):
@@ -200,6 +209,7 @@ class SkylaneEgoEnv(_Picklable, gymnasium.Env):
             trace_dir=None if trace_dir is None else str(trace_dir),
             ego=ego,
             others=others,
+            shield=shield,
         )
         self.ego = self._engine.ego
         self.observation_space = spaces.Box(
@@ -214,14 +224,15 @@ class SkylaneEgoEnv(_Picklable, gymnasium.Env):
         agents, _done, _episode = self._engine.reset(self._seeds.take(seed))
         ego = self._ego_of(agents)
         self._last_observation = _observation(ego[1])
-        return self._last_observation, ego[5]
+        return self._last_observation, _info(ego[5])
 
     def step(self, action):
         agents, _done, episode = self._engine.step({self.ego: int(action)})
         _, raw, reward, terminated, truncated, info = self._ego_of(agents)
         self._last_observation = _observation(raw)
+        info = _info(info)
         if episode is not None:
-            info = dict(info, episode_row=episode)
+            info["episode_row"] = episode
         return self._last_observation, reward, terminated, truncated, info
 
     def _ego_of(self, agents):

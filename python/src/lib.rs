@@ -35,7 +35,7 @@ impl Engine {
     /// Opens the scenario and claims this process's libsumo; `ego` or `others` given
     /// makes an ego engine, else a parallel one with `meta` inside.
     #[new]
-    #[pyo3(signature = (scenario, demand=None, stations=None, seed=None, encoder="rl", max_steps=None, trace_dir=None, meta="none", ego=None, others=None))]
+    #[pyo3(signature = (scenario, demand=None, stations=None, seed=None, encoder="rl", max_steps=None, trace_dir=None, meta="none", ego=None, others=None, shield=None))]
     #[allow(clippy::too_many_arguments)] // mirrors the Python keyword arguments one to one
     fn new(
         scenario: PathBuf,
@@ -48,7 +48,9 @@ impl Engine {
         meta: &str,
         ego: Option<String>,
         others: Option<String>,
+        shield: Option<&str>,
     ) -> PyResult<Self> {
+        let shield = shield.map(parse_shield).transpose()?;
         let mode = match others {
             Some(others) => EnvMode::Ego { ego, others },
             None if ego.is_some() => {
@@ -69,6 +71,7 @@ impl Engine {
             max_steps,
             trace_dir,
             mode,
+            shield,
         };
         Ok(Engine {
             env: Env::new(&config).map_err(to_py)?,
@@ -135,6 +138,18 @@ impl Engine {
     }
 }
 
+/// `none` or `ttc`, as `--shield` takes them.
+fn parse_shield(name: &str) -> PyResult<skylane::scenario::ShieldMode> {
+    use skylane::scenario::ShieldMode;
+    match name {
+        "none" => Ok(ShieldMode::None),
+        "ttc" => Ok(ShieldMode::Ttc),
+        _ => Err(SkylaneError::new_err(format!(
+            "shield='{name}' is not a shield (none, ttc)"
+        ))),
+    }
+}
+
 fn answer_to_py<'py>(py: Python<'py>, answer: &EnvStep) -> PyResult<Bound<'py, PyAny>> {
     let agents = PyList::empty(py);
     for agent in &answer.agents {
@@ -186,6 +201,11 @@ fn info_to_py<'py>(py: Python<'py>, info: &AgentInfo) -> PyResult<Bound<'py, PyD
     dict.set_item(intern!(py, "lane"), info.lane)?;
     dict.set_item(intern!(py, "invalid"), info.invalid)?;
     dict.set_item(intern!(py, "collided"), info.collided)?;
+    dict.set_item(intern!(py, "shield_override"), info.shield_override)?;
+    let mask: Vec<i8> = (0..agents::JointAction::COUNT)
+        .map(|i| i8::from(info.action_mask & (1 << i) != 0))
+        .collect();
+    dict.set_item(intern!(py, "action_mask"), mask)?;
     Ok(dict)
 }
 

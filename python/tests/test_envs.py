@@ -169,6 +169,24 @@ def test_supersuit_vector_env_runs_one_env_per_worker_process():
         vector.close()
 
 
+def test_the_shield_masks_reach_the_infos_and_the_env_applies_them():
+    demand = skylane.default_scenario() / "uavs-40.rou.xml"
+    overrides = collided = 0
+    with opened(skylane.parallel_env(demand=demand, shield="ttc", max_steps=STEPS)) as env:
+        _, infos = env.reset(seed=4)
+        while env.agents:
+            for agent in env.agents:
+                mask = infos[agent]["action_mask"]
+                assert mask.dtype == np.int8 and mask.shape == (15,) and mask.any()
+            # Ignoring the masks: the env's shield replaces what they forbid.
+            actions = {agent: env.action_space(agent).sample() for agent in env.agents}
+            _, _, _, _, infos = env.step(actions)
+            overrides += sum(info["shield_override"] for info in infos.values())
+            collided += sum(info["collided"] for info in infos.values())
+    assert collided == 0, "no collision under the shield"
+    assert overrides > 0, "random actions get overridden"
+
+
 def test_rgb_array_render_draws_a_frame():
     with opened(skylane.parallel_env(max_steps=STEPS, render_mode="rgb_array")) as env:
         env.reset(seed=2)

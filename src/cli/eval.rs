@@ -12,7 +12,7 @@ use super::config::env_fallbacks;
 use super::slurm::{Executor, SlurmArgs};
 use crate::eval::{CellApiKey, Grid};
 use crate::policies::lookup;
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, ShieldMode};
 use crate::trace::prepare_out_dir;
 
 /// File name of the resolved scenario in eval's output directory.
@@ -57,6 +57,9 @@ pub struct EvalArgs {
     /// Checkpoint root (help generated from the registry).
     #[arg(long = "checkpoint-root", help = checkpoint_root_help())]
     pub checkpoint: Option<PathBuf>,
+    /// Safety shield for every cell; overrides the scenario's shield.mode (default none).
+    #[arg(long, value_enum)]
+    pub shield: Option<ShieldMode>,
     /// Where the cells run: local processes, or one Slurm job array.
     #[arg(long, value_enum, default_value_t = Executor::Local)]
     pub executor: Executor,
@@ -70,6 +73,9 @@ impl EvalArgs {
     fn resolve(&self) -> anyhow::Result<Scenario> {
         let mut scenario = Scenario::read_with(&self.scenario, &env_fallbacks())?;
         self.llm.apply(&mut scenario)?;
+        if let Some(shield) = self.shield {
+            scenario.shield.mode = shield;
+        }
         scenario.validate()?;
         Ok(scenario)
     }

@@ -10,6 +10,7 @@
 //! [`EpisodeRunner::play`] and [`EpisodeRunner::finish`] are the same loop one step at a
 //! time, for drivers that get their actions from outside (the Python envs, [`crate::env`]).
 
+pub mod shield;
 pub mod stats;
 pub mod swarm;
 
@@ -63,6 +64,8 @@ pub struct Episode {
     sim_time: f64,
     /// Running sums for `episodes.csv`.
     stats: EpisodeStats,
+    /// The safety shield's state and this step's verdicts.
+    shield: shield::Shield,
 }
 
 impl Episode {
@@ -106,6 +109,8 @@ pub struct ScoredUav {
     pub arrived: bool,
     /// Its rewards and the rest of its share of the step's totals.
     pub tally: UavTally,
+    /// What the safety shield did to its choice.
+    pub verdict: shield::Verdict,
 }
 
 /// What a step produced: per-UAV outcomes in observation order, and the HAPS reward.
@@ -169,7 +174,7 @@ impl<'a> EpisodeRunner<'a> {
         let mut ep = self.begin(policy, episode, seed)?;
         while let Some(observation) = self.next_observation(&mut ep)? {
             let decision = self.decide(policy, &observation, &mut ep)?;
-            let report = self.play(&*policy, &observation, &decision, &mut ep)?;
+            let report = self.play(&*policy, &observation, decision, &mut ep)?;
             policy.feedback(&observation, &report.feedback())?;
         }
         self.finish(ep)
@@ -215,7 +220,8 @@ impl<'a> EpisodeRunner<'a> {
             events,
             haps: initial.haps,
             sim_time,
-            stats: EpisodeStats::new(index, seed, policy.name(), reset_s),
+            stats: EpisodeStats::new(index, seed, policy.name(), scenario.shield.mode, reset_s),
+            shield: shield::Shield::default(),
         })
     }
 
@@ -225,28 +231,33 @@ impl<'a> EpisodeRunner<'a> {
         if ep.ended || ep.step >= self.scenario.episode.steps {
             return Ok(None);
         }
-        let observation = self.observe(ep, ep.step)?;
-        if observation.is_none() {
-            ep.stats.end(EndReason::NoUavs);
-            ep.ended = true;
+        let mut observation = self.observe(ep, ep.step)?;
+        match observation.as_mut() {
+            // The shield's masks, for the policy to decide within.
+            Some(observation) => self.shield_masks(ep, observation)?,
+            None => {
+                ep.stats.end(EndReason::NoUavs);
+                ep.ended = true;
+            }
         }
         Ok(observation)
     }
 
-    /// Plays the decided step: actuate → advance → associate → score → record →
-    /// terminate. `policy` says which UAVs that enter during the step skylane commands.
+    /// Plays the decided step: shield → actuate → advance → associate → score → record
+    /// → terminate. `policy` says which UAVs that enter during the step skylane commands.
     pub fn play(
         &mut self,
         policy: &dyn Policy,
         observation: &Observation,
-        decision: &Decision,
+        mut decision: Decision,
         ep: &mut Episode,
     ) -> anyhow::Result<StepReport> {
-        let invalid = self.actuate(observation, decision, ep)?;
+        self.shield(ep, observation, &mut decision)?;
+        let invalid = self.actuate(observation, &decision, ep)?;
         self.advance(ep, policy, self.scenario.substeps())?;
-        self.associate(ep, observation, decision)?;
+        self.associate(ep, observation, &decision)?;
         let scored = self.score(observation, &invalid, ep)?;
-        self.record(observation, decision, &scored, ep)?;
+        self.record(observation, &decision, &scored, ep)?;
         let end = self.terminate(ep);
         ep.step += 1;
         let done = end.is_some() || ep.step == self.scenario.episode.steps;
@@ -326,6 +337,8 @@ impl<'a> EpisodeRunner<'a> {
                 .radio
                 .as_ref()
                 .map_or_else(RadioObservation::default, radio_observation),
+            // Everything until the shield's mask stage says otherwise.
+            allowed: Default::default(),
         })
     }
 
@@ -400,6 +413,8 @@ impl<'a> EpisodeRunner<'a> {
             TransportAction::Faster | TransportAction::Slower => {
                 let next = if action == TransportAction::Faster {
                     (uav.level + 1).min(levels.len() - 1)
+                } else if std::mem::take(&mut uav.brake) {
+                    0
                 } else {
                     uav.level.saturating_sub(1)
                 };
@@ -535,7 +550,8 @@ impl<'a> EpisodeRunner<'a> {
     ) -> anyhow::Result<ScoredStep> {
         let mut uavs = Vec::with_capacity(observation.uavs.len());
         for (n, seen) in observation.uavs.iter().enumerate() {
-            uavs.push(self.score_uav(seen, invalid[n], ep)?);
+            let verdict = ep.shield.verdict(n).copied().context("no shield verdict")?;
+            uavs.push(self.score_uav(seen, invalid[n], verdict, ep)?);
         }
         let haps = &ep.haps;
         let r_meta = channel::meta_reward(
@@ -554,6 +570,7 @@ impl<'a> EpisodeRunner<'a> {
         &self,
         seen: &UavObservation,
         invalid: bool,
+        verdict: shield::Verdict,
         ep: &mut Episode,
     ) -> anyhow::Result<ScoredUav> {
         let rewards = &self.scenario.channel.rewards;
@@ -597,8 +614,11 @@ impl<'a> EpisodeRunner<'a> {
                 r_tele,
                 invalid,
                 handover,
+                shield_override: verdict.action.changed(),
+                shield_unavoidable: verdict.unavoidable,
             },
             state,
+            verdict,
         })
     }
 
@@ -666,6 +686,10 @@ impl<'a> EpisodeRunner<'a> {
             handover: uav.tally.handover,
             r_tran: uav.tally.r_tran,
             r_tele: uav.tally.r_tele,
+            shield_mask: uav.verdict.mask,
+            shield_chosen: uav.verdict.chosen,
+            shield_override: uav.verdict.action,
+            shield_unavoidable: uav.verdict.unavoidable,
         }
     }
 
