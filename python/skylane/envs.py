@@ -135,6 +135,8 @@ class SkylaneParallelEnv(_Picklable, ParallelEnv):
         self.observation_spaces = {agent: box for agent in self.possible_agents}
         self.action_spaces = {agent: spaces.Discrete(len(ACTIONS)) for agent in self.possible_agents}
         self.max_steps = self._engine.max_steps
+        # The episodes.csv row of the latest finished episode, as a dict.
+        self.last_episode: dict | None = None
         self._seeds = _SeedSequence()
 
     def observation_space(self, agent: str) -> spaces.Space:
