@@ -198,11 +198,8 @@ fn read_lane(node: &roxmltree::Node<'_, '_>) -> Result<Lane, String> {
 /// `passenger`, when the type names none or is not found there.
 pub fn vehicle_class(demand: &[PathBuf], uav_type: &str) -> anyhow::Result<String> {
     for file in demand {
-        let text = std::fs::read_to_string(file)
-            .with_context(|| format!("cannot read demand file '{}'", file.display()))?;
-        let doc = roxmltree::Document::parse(&text).map_err(|err| {
-            anyhow::anyhow!("demand file '{}' is not valid XML: {err}", file.display())
-        })?;
+        let text = crate::scenario::read_demand(file)?;
+        let doc = crate::scenario::parse_demand(file, &text)?;
         let vtype = doc
             .descendants()
             .find(|node| node.has_tag_name("vType") && node.attribute("id") == Some(uav_type));

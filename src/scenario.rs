@@ -660,16 +660,28 @@ fn toml_error_line(file: &Path, text: &str, err: &toml::de::Error) -> String {
     }
 }
 
+/// A demand file's text, with a one-line error naming it.
+pub(crate) fn read_demand(file: &Path) -> anyhow::Result<String> {
+    std::fs::read_to_string(file)
+        .with_context(|| format!("cannot read demand file '{}'", file.display()))
+}
+
+/// A demand file's XML, with a one-line error naming it.
+pub(crate) fn parse_demand<'a>(
+    file: &Path,
+    text: &'a str,
+) -> anyhow::Result<roxmltree::Document<'a>> {
+    roxmltree::Document::parse(text)
+        .map_err(|err| anyhow::anyhow!("demand file '{}' is not valid XML: {err}", file.display()))
+}
+
 /// Counts the vehicles, flows and trips of vType `uav_type` in the demand files, so a
 /// demand without UAVs fails before SUMO starts.
 pub fn count_uav_demand(files: &[PathBuf], uav_type: &str) -> anyhow::Result<usize> {
     let mut count = 0;
     for file in files {
-        let text = std::fs::read_to_string(file)
-            .with_context(|| format!("cannot read demand file '{}'", file.display()))?;
-        let doc = roxmltree::Document::parse(&text).map_err(|err| {
-            anyhow::anyhow!("demand file '{}' is not valid XML: {err}", file.display())
-        })?;
+        let text = read_demand(file)?;
+        let doc = parse_demand(file, &text)?;
         count += doc
             .descendants()
             .filter(|node| matches!(node.tag_name().name(), "vehicle" | "flow" | "trip"))
@@ -685,11 +697,8 @@ pub fn count_uav_demand(files: &[PathBuf], uav_type: &str) -> anyhow::Result<usi
 pub fn uav_ids_in_demand(files: &[PathBuf], uav_type: &str) -> anyhow::Result<Vec<String>> {
     let mut ids = Vec::new();
     for file in files {
-        let text = std::fs::read_to_string(file)
-            .with_context(|| format!("cannot read demand file '{}'", file.display()))?;
-        let doc = roxmltree::Document::parse(&text).map_err(|err| {
-            anyhow::anyhow!("demand file '{}' is not valid XML: {err}", file.display())
-        })?;
+        let text = read_demand(file)?;
+        let doc = parse_demand(file, &text)?;
         let uavs = doc
             .descendants()
             .filter(|node| node.attribute("type") == Some(uav_type));

@@ -67,13 +67,38 @@ def _rebuild(cls, arguments):
     return cls(**arguments)
 
 
-class _Picklable:
-    """Pickling an env gives a fresh env with the same arguments (SUMO is not copied):
+class _EngineEnv:
+    """What both envs share: the engine built from the constructor's arguments, pickling,
+    rendering and closing.
+
+    Pickling an env gives a fresh env with the same arguments (SUMO is not copied):
     vector wrappers (gymnasium's AsyncVectorEnv, SuperSuit's concat_vec_envs_v1) copy envs
     and send them to worker processes, where each claims libsumo at its first reset."""
 
+    def _open(self, arguments: dict) -> None:
+        self._arguments = arguments
+        render_mode = arguments["render_mode"]
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode={render_mode!r}: skylane renders 'rgb_array' only")
+        self.render_mode = render_mode
+        options = {k: v for k, v in arguments.items() if k not in ("scenario", "render_mode")}
+        for path in ("demand", "trace_dir"):
+            if options[path] is not None:
+                options[path] = str(options[path])
+        self._engine = Engine(str(arguments["scenario"] or default_scenario()), **options)
+        self._box = spaces.Box(-np.inf, np.inf, shape=(self._engine.observation_size,), dtype=np.float32)
+
     def __reduce__(self):
         return (_rebuild, (type(self), self._arguments))
+
+    def render(self):
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() without render_mode='rgb_array' draws nothing")
+            return None
+        return _frame(self._engine)
+
+    def close(self) -> None:
+        self._engine.close()
 
 
 class _SeedSequence:
@@ -94,7 +119,7 @@ class _SeedSequence:
         return chosen
 
 
-class SkylaneParallelEnv(_Picklable, ParallelEnv):
+class SkylaneParallelEnv(_EngineEnv, ParallelEnv):
     """Every controlled UAV is an agent; agents appear as SUMO inserts UAVs and leave as
     they collide or arrive. ``meta`` picks the HAPS meta-controller that runs inside:
     ``none``, ``rule`` or ``llm`` (the scenario's ``[agents.llm]`` server)."""
@@ -114,25 +139,10 @@ class SkylaneParallelEnv(_Picklable, ParallelEnv):
         trace_dir: str | os.PathLike | None = None,
         shield: str | None = None,
     ) -> None:
-        self._arguments = _arguments(locals())
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode={render_mode!r}: skylane renders 'rgb_array' only")
-        self.render_mode = render_mode
-        self._engine = Engine(
-            str(scenario or default_scenario()),
-            demand=None if demand is None else str(demand),
-            stations=stations,
-            seed=seed,
-            encoder=encoder,
-            max_steps=max_steps,
-            trace_dir=None if trace_dir is None else str(trace_dir),
-            meta=meta,
-            shield=shield,
-        )
+        self._open(_arguments(locals()))
         self.possible_agents = list(self._engine.possible_agents)
         self.agents: list[str] = []
-        box = spaces.Box(-np.inf, np.inf, shape=(self._engine.observation_size,), dtype=np.float32)
-        self.observation_spaces = {agent: box for agent in self.possible_agents}
+        self.observation_spaces = {agent: self._box for agent in self.possible_agents}
         self.action_spaces = {agent: spaces.Discrete(len(ACTIONS)) for agent in self.possible_agents}
         self.max_steps = self._engine.max_steps
         # The episodes.csv row of the latest finished episode, as a dict.
@@ -165,17 +175,8 @@ class SkylaneParallelEnv(_Picklable, ParallelEnv):
         self.last_episode = episode
         return observations, rewards, terminations, truncations, infos
 
-    def render(self):
-        if self.render_mode is None:
-            gymnasium.logger.warn("render() without render_mode='rgb_array' draws nothing")
-            return None
-        return _frame(self._engine)
 
-    def close(self) -> None:
-        self._engine.close()
-
-
-class SkylaneEgoEnv(_Picklable, gymnasium.Env):
+class SkylaneEgoEnv(_EngineEnv, gymnasium.Env):
     """highway-env's style: the agent drives the ego UAV (the demand's first UAV unless
     ``ego`` names one); the other UAVs fly the built-in policy ``others`` (``rule``,
     ``sumo``, ``random``, ...). The episode ends when the ego collides or arrives
@@ -197,26 +198,9 @@ class SkylaneEgoEnv(_Picklable, gymnasium.Env):
         trace_dir: str | os.PathLike | None = None,
         shield: str | None = None,
     ) -> None:
-        self._arguments = _arguments(locals())
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode={render_mode!r}: skylane renders 'rgb_array' only")
-        self.render_mode = render_mode
-        self._engine = Engine(
-            str(scenario or default_scenario()),
-            demand=None if demand is None else str(demand),
-            stations=stations,
-            seed=seed,
-            encoder=encoder,
-            max_steps=max_steps,
-            trace_dir=None if trace_dir is None else str(trace_dir),
-            ego=ego,
-            others=others,
-            shield=shield,
-        )
+        self._open(_arguments(locals()))
         self.ego = self._engine.ego
-        self.observation_space = spaces.Box(
-            -np.inf, np.inf, shape=(self._engine.observation_size,), dtype=np.float32
-        )
+        self.observation_space = self._box
         self.action_space = spaces.Discrete(len(ACTIONS))
         self._seeds = _SeedSequence()
         self._last_observation = np.zeros(self.observation_space.shape, dtype=np.float32)
@@ -242,15 +226,6 @@ class SkylaneEgoEnv(_Picklable, gymnasium.Env):
             if agent[0] == self.ego:
                 return agent
         raise RuntimeError(f"the ego UAV '{self.ego}' is not in the engine's answer")
-
-    def render(self):
-        if self.render_mode is None:
-            gymnasium.logger.warn("render() without render_mode='rgb_array' draws nothing")
-            return None
-        return _frame(self._engine)
-
-    def close(self) -> None:
-        self._engine.close()
 
 
 def parallel_env(**kwargs) -> SkylaneParallelEnv:
