@@ -29,8 +29,13 @@ fn index(header: &[String], name: &str, path: &Path) -> anyhow::Result<usize> {
         .with_context(|| format!("'{}' has no column '{name}'", path.display()))
 }
 
-/// Learning curves found as `DIR/train.csv` or `DIR/*/train.csv`, by policy.
-fn learning_curves(dir: &Path) -> anyhow::Result<BTreeMap<String, Vec<[f64; 5]>>> {
+/// One training run's rows: episode, total, transport, telecom reward, steps.
+type Run = Vec<[f64; 5]>;
+
+/// Learning curves found as `DIR/train.csv` or `DIR/*/train.csv`, by policy: each file
+/// is one run, so seeds of one policy in sibling directories become one curve with a
+/// confidence band.
+fn learning_curves(dir: &Path) -> anyhow::Result<BTreeMap<String, Vec<Run>>> {
     let mut files = vec![dir.join("train.csv")];
     if let Ok(entries) = std::fs::read_dir(dir) {
         let mut subdirs: Vec<PathBuf> = entries
@@ -39,28 +44,73 @@ fn learning_curves(dir: &Path) -> anyhow::Result<BTreeMap<String, Vec<[f64; 5]>>
         subdirs.sort();
         files.extend(subdirs);
     }
-    let mut curves: BTreeMap<String, Vec<[f64; 5]>> = BTreeMap::new();
+    let mut curves: BTreeMap<String, Vec<Run>> = BTreeMap::new();
     for file in files.iter().filter(|f| f.is_file()) {
-        let (header, rows) = read(file)?;
-        let columns = [
-            "episode",
-            "total_reward",
-            "transport_reward",
-            "telecom_reward",
-            "steps",
-        ]
-        .map(|name| index(&header, name, file));
-        let policy = index(&header, "policy", file)?;
-        for row in rows {
-            let mut values = [0.0; 5];
-            for (value, column) in values.iter_mut().zip(&columns) {
-                let column = *column.as_ref().map_err(|e| anyhow::anyhow!("{e}"))?;
-                *value = row[column].parse().unwrap_or(f64::NAN);
-            }
-            curves.entry(row[policy].clone()).or_default().push(values);
+        for (policy, run) in read_runs(file)? {
+            curves.entry(policy).or_default().push(run);
         }
     }
     Ok(curves)
+}
+
+/// The runs in one train.csv, one per policy it names (one, as `skylane train` writes).
+fn read_runs(file: &Path) -> anyhow::Result<BTreeMap<String, Run>> {
+    let (header, rows) = read(file)?;
+    let columns = [
+        "episode",
+        "total_reward",
+        "transport_reward",
+        "telecom_reward",
+        "steps",
+    ]
+    .map(|name| index(&header, name, file));
+    let policy = index(&header, "policy", file)?;
+    let mut runs: BTreeMap<String, Run> = BTreeMap::new();
+    for row in rows {
+        let mut values = [0.0; 5];
+        for (value, column) in values.iter_mut().zip(&columns) {
+            let column = *column.as_ref().map_err(|e| anyhow::anyhow!("{e}"))?;
+            *value = row[column].parse().unwrap_or(f64::NAN);
+        }
+        runs.entry(row[policy].clone()).or_default().push(values);
+    }
+    Ok(runs)
+}
+
+/// One policy's curve of `column`: a single run as a moving average with the window's
+/// standard deviation as band; several runs (seeds) as the mean of their moving
+/// averages with a 95% confidence interval over the runs, episode by episode.
+fn curve_series(policy: &str, runs: &[Run], column: usize) -> Series {
+    let longest = runs.iter().map(Vec::len).max().unwrap_or(0);
+    let window = (longest / 20).max(1);
+    let averaged: Vec<Vec<(f64, f64, f64)>> = runs
+        .iter()
+        .map(|run| {
+            let points: Vec<(f64, f64)> = run.iter().map(|r| (r[0], r[column])).collect();
+            moving(&points, window)
+        })
+        .collect();
+    if let [single] = averaged.as_slice() {
+        return Series {
+            label: format!("{policy} (moving average of {window})"),
+            points: single.clone(),
+        };
+    }
+    let points = (0..longest)
+        .map(|i| {
+            let at: Vec<&(f64, f64, f64)> = averaged.iter().filter_map(|run| run.get(i)).collect();
+            let means: Vec<f64> = at.iter().map(|p| p.1).collect();
+            let ci = MeanCi::of(&means);
+            (at[0].0, ci.mean, ci.half_width)
+        })
+        .collect();
+    Series {
+        label: format!(
+            "{policy} ({} runs, moving average of {window}, 95% CI over runs)",
+            runs.len()
+        ),
+        points,
+    }
 }
 
 /// Moving average over a trailing window, with the window's standard deviation as band.
@@ -99,14 +149,7 @@ pub fn plot_dir(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
         for (column, name, title) in panels {
             let series: Vec<Series> = curves
                 .iter()
-                .map(|(policy, rows)| {
-                    let points: Vec<(f64, f64)> = rows.iter().map(|r| (r[0], r[column])).collect();
-                    let window = (points.len() / 20).max(1);
-                    Series {
-                        label: format!("{policy} (moving average of {window})"),
-                        points: moving(&points, window),
-                    }
-                })
+                .map(|(policy, runs)| curve_series(policy, runs, column))
                 .collect();
             let path = dir.join(format!("learning_{name}.png"));
             let unit = if name == "steps" {
@@ -181,4 +224,36 @@ pub fn plot_dir(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
         );
     }
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(totals: &[f64]) -> Run {
+        totals
+            .iter()
+            .enumerate()
+            .map(|(e, &t)| [e as f64, t, 0.0, 0.0, 30.0])
+            .collect()
+    }
+
+    #[test]
+    fn one_run_is_its_moving_average_with_the_window_sd() {
+        let series = curve_series("ddqn", &[run(&[1.0, 3.0])], 1);
+        assert_eq!(series.points, vec![(0.0, 1.0, 0.0), (1.0, 3.0, 0.0)]);
+        assert!(series.label.contains("moving average of 1"));
+    }
+
+    #[test]
+    fn seeds_become_their_mean_with_a_95_percent_ci_over_runs() {
+        let series = curve_series("ddqn", &[run(&[1.0, 2.0]), run(&[3.0, 4.0, 9.0])], 1);
+        // Episode 0: runs at 1 and 3, mean 2, half-width t(1) * sd / sqrt(2) = 12.706.
+        assert_eq!(series.points.len(), 3);
+        assert!((series.points[0].1 - 2.0).abs() < 1e-12);
+        assert!((series.points[0].2 - 12.706).abs() < 1e-3);
+        // Episode 2 only the longer run reached: its value, no band.
+        assert_eq!(series.points[2], (2.0, 9.0, 0.0));
+        assert!(series.label.contains("2 runs"));
+    }
 }

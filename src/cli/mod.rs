@@ -72,8 +72,9 @@ pub enum Command {
     Train(train::TrainArgs),
     /// Draw the seed paper's figures as PNGs from a directory of results.
     ///
-    /// Learning curves (total, transport, telecom reward, steps; moving average with a
-    /// ±1 sd band) from DIR/train.csv and DIR/*/train.csv, one line per policy; and, from
+    /// Learning curves (total, transport, telecom reward, steps) from DIR/train.csv and
+    /// DIR/*/train.csv, one line per policy: a moving average with a ±1 sd band, or, when
+    /// several files (seeds) hold one policy, their mean with a 95% CI over the runs; and, from
     /// DIR/eval.csv, total reward, telecom reward, collision rate and steps against UAV
     /// density and against station count (mean with 95% CI).
     ///
