@@ -9,6 +9,8 @@
 #   SHIELD_LLM_EPISODES llm-llm episodes per shield mode (default 1)
 #   SHIELD_LLM_STEPS  decision steps of those episodes (default 30, the paper's; a busy
 #                     2-core machine answers a 5-UAV step in about a minute)
+#   SHIELD_LLM_TIMEOUT seconds an LLM request may take before its fallback (default 120:
+#                     a CPU server under load misses the scenario's 30 s)
 #   SKIP_LLM=1        leave the llm-llm cells out
 #   SKYLANE_PROFILE=debug  use the debug build (the traces are the same; only time differs)
 #   SKYLANE_SKIP_SETUP=1   do not run scripts/setup.sh (a .venv shared with another checkout)
@@ -20,6 +22,7 @@ episodes="${SHIELD_EPISODES:-30}"
 episodes40="${SHIELD_EPISODES_40:-100}"
 llm_episodes="${SHIELD_LLM_EPISODES:-1}"
 llm_steps="${SHIELD_LLM_STEPS:-30}"
+llm_timeout="${SHIELD_LLM_TIMEOUT:-120}"
 [[ "${SKYLANE_SKIP_SETUP:-0}" == 1 ]] || scripts/setup.sh
 profile="${SKYLANE_PROFILE:-release}"
 if [[ "$profile" == release ]]; then cargo build --release --quiet; else cargo build --quiet; fi
@@ -31,6 +34,10 @@ for policy in ddqn envelope; do
     "$bin" train --policy "$policy" --episodes 300 --seed 1 --checkpoint-every 50 \
         --checkpoint "$out/checkpoints/$policy" --out "$out/train-$policy" > /dev/null
 done
+# ddqn trained as above but with the shield on (issue 12: "training with the shield on
+# is a flag"), evaluated with it: the shielded ddqn that learned on the shield's mask.
+"$bin" train --policy ddqn --episodes 300 --seed 1 --checkpoint-every 50 --shield ttc \
+    --checkpoint "$out/checkpoints-trained-ttc/ddqn" --out "$out/train-ddqn-trained-ttc" > /dev/null
 policies=random,rule,ddqn,envelope
 for shield in none ttc; do
     "$bin" eval --policies "$policies" --checkpoint-root "$out/checkpoints" --shield "$shield" \
@@ -40,6 +47,12 @@ for shield in none ttc; do
         --uavs 40 --stations 10 --episodes "$episodes40" --seeds 1 --jobs 2 \
         --out "$out/$shield/u40"
 done
+"$bin" eval --policies ddqn --checkpoint-root "$out/checkpoints-trained-ttc" --shield ttc \
+    --uavs 5,10,20,30 --stations 10 --episodes "$episodes" --seeds 1 --jobs 2 \
+    --out "$out/ttc-trained/dense"
+"$bin" eval --policies ddqn --checkpoint-root "$out/checkpoints-trained-ttc" --shield ttc \
+    --uavs 40 --stations 10 --episodes "$episodes40" --seeds 1 --jobs 2 \
+    --out "$out/ttc-trained/u40"
 if [[ "${SKIP_LLM:-0}" != 1 ]]; then
     # The bundled scenario with the LLM episodes' length.
     llm_scenario="$out/llm-scenario"
@@ -48,13 +61,15 @@ if [[ "${SKIP_LLM:-0}" != 1 ]]; then
     port="${SKYLANE_LLM_PORT:-8089}"
     SKYLANE_LLM_PORT="$port" scripts/llm-server.sh with bash -c '
         set -euo pipefail
-        bin="$1"; out="$2"; url="$3"; episodes="$4"; scenario="$5"
+        bin="$1"; out="$2"; url="$3"; episodes="$4"; scenario="$5"; timeout="$6"
         for shield in none ttc; do
             "$bin" eval --policies llm-llm --shield "$shield" --uavs 5 --stations 10 \
                 --scenario "$scenario" --episodes "$episodes" --seeds 1 --llm-base-url "$url" \
+                --llm-timeout "$timeout" \
                 --out "$out/$shield/llm"
         done
-    ' reproduce "$bin" "$out" "http://127.0.0.1:$port/v1" "$llm_episodes" "$llm_scenario"
+    ' reproduce "$bin" "$out" "http://127.0.0.1:$port/v1" "$llm_episodes" "$llm_scenario" \
+        "$llm_timeout"
     rm -rf "$llm_scenario"
 fi
 # One eval.csv with both modes (its `shield` column tells them apart) for the figures.
@@ -63,4 +78,5 @@ fi
 # One station count: the figures against station count would hold one point each.
 rm -f "$out"/stations_*.png
 # Keep the committed copy small: tables and figures, not the per-step traces.
-rm -rf "$out"/{none,ttc}/*/cells/*/{steps,haps}.csv "$out/checkpoints" "$out/train-ddqn" "$out/train-envelope"
+rm -rf "$out"/{none,ttc}/*/cells/*/{steps,haps}.csv "$out/checkpoints" "$out/train-ddqn" "$out/train-envelope" \
+    "$out/checkpoints-trained-ttc" "$out/train-ddqn-trained-ttc" "$out"/ttc-trained/*/cells/*/{steps,haps}.csv

@@ -1,4 +1,5 @@
-"""The table of results/shield/README.md, from the eval grids under OUT/{none,ttc}/*/.
+"""The table of results/shield/README.md, from the eval grids under OUT/{none,ttc,ttc-trained}/*/
+(ttc-trained: learners trained with the shield, evaluated with it).
 
 Per policy and UAV count, with the shield off (none) and on (ttc): episodes, collision
 rate (collided UAVs / UAVs, mean over episodes), episodes with a collision, total reward
@@ -10,35 +11,26 @@ row of every grid into one eval.csv for `skylane plot`)
 
 import csv
 import glob
-import math
 import statistics
 import sys
 from collections import defaultdict
 
-# Student t 97.5% quantiles for small samples (df 1-30), then the normal value.
-T975 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201,
-        2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074,
-        2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042]
-
-
-def mean_ci(values):
-    n = len(values)
-    mean = statistics.fmean(values)
-    if n < 2:
-        return mean, float("nan")
-    t = T975[n - 2] if n - 1 <= len(T975) else 1.96
-    return mean, t * statistics.stdev(values) / math.sqrt(n)
-
+from ci import mean_ci
 
 def main():
     out = sys.argv[1]
     merge = sys.argv[sys.argv.index("--merge") + 1] if "--merge" in sys.argv else None
     rows, header = [], None
-    for path in sorted(glob.glob(f"{out}/none/*/eval.csv") + glob.glob(f"{out}/ttc/*/eval.csv")):
+    for path in sorted(glob.glob(f"{out}/none/*/eval.csv") + glob.glob(f"{out}/ttc/*/eval.csv")
+                       + glob.glob(f"{out}/ttc-trained/*/eval.csv")):
         with open(path, newline="") as f:
             reader = csv.DictReader(f)
             header = header or reader.fieldnames
-            rows.extend(reader)
+            for row in reader:
+                # A learner trained with the shield is its own series ("ddqn-trained-ttc").
+                if "/ttc-trained/" in path:
+                    row["policy"] = f"{row['policy']}-trained-ttc"
+                rows.append(row)
     if not rows:
         sys.exit(f"no eval.csv under {out}/none or {out}/ttc")
     if merge:
