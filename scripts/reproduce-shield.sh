@@ -11,6 +11,8 @@
 #                     2-core machine answers a 5-UAV step in about a minute)
 #   SHIELD_LLM_TIMEOUT seconds an LLM request may take before its fallback (default 120:
 #                     a CPU server under load misses the scenario's 30 s)
+#   SHIELD_LLM_DEADLINE seconds a whole step's LLM batch may take (default 300; the
+#                     scenario's 30 s made a loaded CPU server fall back on 13-17% of them)
 #   SKIP_LLM=1        leave the llm-llm cells out
 #   SKYLANE_PROFILE=debug  use the debug build (the traces are the same; only time differs)
 #   SKYLANE_SKIP_SETUP=1   do not run scripts/setup.sh (a .venv shared with another checkout)
@@ -23,6 +25,7 @@ episodes40="${SHIELD_EPISODES_40:-100}"
 llm_episodes="${SHIELD_LLM_EPISODES:-1}"
 llm_steps="${SHIELD_LLM_STEPS:-30}"
 llm_timeout="${SHIELD_LLM_TIMEOUT:-120}"
+llm_deadline="${SHIELD_LLM_DEADLINE:-300}"
 [[ "${SKYLANE_SKIP_SETUP:-0}" == 1 ]] || scripts/setup.sh
 profile="${SKYLANE_PROFILE:-release}"
 if [[ "$profile" == release ]]; then cargo build --release --quiet; else cargo build --quiet; fi
@@ -58,6 +61,7 @@ if [[ "${SKIP_LLM:-0}" != 1 ]]; then
     llm_scenario="$out/llm-scenario"
     cp -r sumo-scenarios/aerial-highway "$llm_scenario"
     sed -i "s/^steps = 30 /steps = $llm_steps /" "$llm_scenario/scenario.toml"
+    printf '\n[agents.llm]\nbatch_deadline_s = %s\n' "$llm_deadline" >> "$llm_scenario/scenario.toml"
     port="${SKYLANE_LLM_PORT:-8089}"
     SKYLANE_LLM_PORT="$port" scripts/llm-server.sh with bash -c '
         set -euo pipefail
