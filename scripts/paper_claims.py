@@ -1,0 +1,264 @@
+"""results/paper/README.md: one row per claim of the seed paper, ours beside it.
+
+Called by scripts/reproduce_paper.py's report stage; every number comes from the files
+that stage wrote (summary.csv, curves/*/status.json and train.csv, llm/eval.csv).
+"""
+
+from __future__ import annotations
+
+import json
+import shlex
+import statistics
+from pathlib import Path
+
+import reproduce_paper as rp
+
+PAPER_DDQN_PLATEAU = 23.0
+PAPER_ENVELOPE_PLATEAU = 20.0
+PAPER_COLLISION_LINE = 0.08
+
+
+def fmt(mean: float, half: float | None = None, digits: int = 2) -> str:
+    if half is None:
+        return f"{mean:.{digits}f}"
+    return f"{mean:.{digits}f} ± {half:.{digits}f}"
+
+
+def cell(summary: list[dict], policy: str, shield: str, uavs: int, trained: str) -> dict | None:
+    for row in summary:
+        if (row["policy"], row["shield"], int(row["uavs"]), row["trained_shield"]) == (
+                policy, shield, uavs, trained):
+            return row
+    return None
+
+
+def metric(summary, policy, shield, uavs, name, trained="none") -> tuple[float, float]:
+    """A summary.csv value and its CI; `trained` is the shield the learner trained under."""
+    row = cell(summary, policy, shield, uavs, trained)
+    if row is None:
+        return float("nan"), float("nan")
+    return float(row[name]), float(row[f"{name}_ci95"])
+
+
+def curves(args, learner: str, uavs: int) -> list[tuple[dict, list[dict]]]:
+    out = []
+    for seed_index in range(args.seeds):
+        d = args.out / "curves" / f"u{uavs}" / f"{learner}-seed{seed_index}"
+        out.append((json.loads((d / "status.json").read_text()), rp.read_csv(d / "train.csv")))
+    return out
+
+
+def plateau(args, learner: str, uavs: int, column: str = "total_reward") -> tuple[float, float]:
+    """Mean over the last --check-every training episodes, mean and CI over seeds."""
+    w = args.check_every
+    per_seed = [statistics.fmean(float(r[column]) for r in rows[-w:])
+                for _, rows in curves(args, learner, uavs)]
+    return rp.mean_ci(per_seed)
+
+
+def series(summary, policy, shield, name, uavs_grid) -> str:
+    return ", ".join(
+        f"{u}: {fmt(*metric(summary, policy, shield, u, name), digits=3 if 'rate' in name else 2)}"
+        for u in uavs_grid
+    )
+
+
+def u_shaped(summary, policy, name, uavs_grid) -> bool:
+    """Lowest at an interior density, with both ends above it by more than the CIs."""
+    values = [metric(summary, policy, "none", u, name) for u in uavs_grid]
+    low = min(range(len(values)), key=lambda i: values[i][0])
+    if low in (0, len(values) - 1):
+        return False
+    m, h = values[low]
+    return all(values[i][0] - values[i][1] > m + h for i in (0, len(values) - 1))
+
+
+def claim_rows(args, summary: list[dict]) -> list[tuple[str, str, str, str]]:
+    grid = sorted(args.uavs)
+    first = grid[0]
+    learners = [m for m in args.methods if m in rp.LEARNERS]
+    rows = []
+    for learner in learners:
+        statuses = [s for s, _ in curves(args, learner, first)]
+        eps = ", ".join(f"{s['episodes']}{'' if s['converged'] else ' (not converged)'}"
+                        for s in statuses)
+        slower = all(s["converged"] and s["episodes"] >= 5_000 for s in statuses)
+        rows.append((
+            f"{learner} converges about an order of magnitude later than the dual LLM "
+            f"(1.5×10³ episodes), i.e. near 10⁴",
+            "≈10⁴ episodes (Fig. 2a)",
+            f"{eps} episodes at {first} UAVs (convergence test, {args.seeds} seeds)",
+            "yes" if slower else "no: ours converge (or stop) sooner",
+        ))
+    if "ddqn" in learners:
+        m, h = plateau(args, "ddqn", first)
+        rows.append(("DDQN saturates near 23", f"{PAPER_DDQN_PLATEAU:.0f}",
+                     f"{fmt(m, h)} (last {args.check_every} training episodes, {first} UAVs)",
+                     "scale differs (see *Reward scale*)"))
+    if set(learners) == {"ddqn", "envelope"}:
+        d, dh = plateau(args, "ddqn", first)
+        e, eh = plateau(args, "envelope", first)
+        rows.append(("Envelope plateaus below 20, under DDQN", "< 20, below DDQN's 23",
+                     f"envelope {fmt(e, eh)} vs ddqn {fmt(d, dh)}",
+                     "yes" if e + eh < d - dh else ("no" if e - eh > d + dh else "within the CIs")))
+    for policy in args.methods:
+        rows.append((f"U-shape of total reward against density ({policy})",
+                     "falls from 5 to 20 UAVs, rises after (Fig. 3a)",
+                     series(summary, policy, "none", "total_reward", grid),
+                     "yes" if u_shaped(summary, policy, "total_reward", grid) else "no"))
+    low = [u for u in grid if u <= 20]
+    high = [u for u in grid if u > 30]
+    for policy in learners:
+        lows = [metric(summary, policy, "none", u, "collision_rate")[0] for u in low]
+        highs = [metric(summary, policy, "none", u, "collision_rate")[0] for u in high]
+        # "Sharply": every density above 30 at more than twice the worst low-density rate.
+        holds = bool(highs) and max(lows) < 0.12 and min(highs) > 2 * max(lows)
+        rows.append((f"collision rate below 0.12 at low density (M ≤ 20), rising sharply "
+                     f"(to over twice that) at M > 30 ({policy})",
+                     "< 0.12, then up (Fig. 3c); dual LLM < 0.08",
+                     series(summary, policy, "none", "collision_rate", grid),
+                     "yes" if holds else "no"))
+    if "ddqn" in learners and 20 in grid and any(u > 25 for u in grid):
+        base, bh = metric(summary, "ddqn", "none", 20, "telecom_reward")
+        beyond = [metric(summary, "ddqn", "none", u, "telecom_reward") for u in grid if u > 25]
+        holds = all(m + h < base - bh for m, h in beyond)
+        rows.append(("DDQN's telecom reward drops beyond 25 UAVs", "drops (Fig. 3b)",
+                     series(summary, "ddqn", "none", "telecom_reward", grid),
+                     "yes" if holds else "no"))
+    for policy in args.methods:
+        steps = [metric(summary, policy, "none", u, "steps")[0] for u in grid]
+        rising = all(b > a for a, b in zip(steps, steps[1:]))
+        rows.append((f"average steps grow nearly linearly with density ({policy})",
+                     "rise with M (Fig. 3d)",
+                     series(summary, policy, "none", "steps", grid),
+                     "yes" if rising else "no: episodes are capped at 30 steps and end at the first collision"))
+    for learner in learners:
+        w = args.check_every
+        early, late = [], []
+        for _, r in curves(args, learner, first):
+            early.append(statistics.fmean(float(x["steps"]) for x in r[:w]))
+            late.append(statistics.fmean(float(x["steps"]) for x in r[-w:]))
+        e, eh = rp.mean_ci(early)
+        l, lh = rp.mean_ci(late)
+        rows.append((f"episode length rises during training ({learner})", "rises (Fig. 2d)",
+                     f"first {w} episodes {fmt(e, eh)}, last {w} {fmt(l, lh)} at {first} UAVs",
+                     "yes" if l > e else "no"))
+    return rows
+
+
+def shield_table(args, summary) -> list[str]:
+    """Per density: each learner's collision rate and total reward without the shield,
+    with it at evaluation, and (for --train-shielded) trained and evaluated with it."""
+    variants = [("no shield", "none", "none"), ("shield at eval", "none", "ttc")]
+    lines = []
+    for learner in [m for m in args.methods if m in rp.LEARNERS]:
+        runs = variants + ([("trained and evaluated with shield", "ttc", "ttc")]
+                           if learner in args.train_shielded else [])
+        lines += ["", f"**{learner}**", "",
+                  "| UAVs | " + " | ".join(f"collision rate, {v[0]} | total reward, {v[0]}"
+                                          for v in runs) + " | paper's line |",
+                  "|" + "---|" * (2 + 2 * len(runs))]
+        for u in sorted(args.uavs):
+            cells = []
+            for _, trained, shield in runs:
+                cells.append(fmt(*metric(summary, learner, shield, u, "collision_rate", trained), digits=3))
+                cells.append(fmt(*metric(summary, learner, shield, u, "total_reward", trained)))
+            lines.append(f"| {u} | " + " | ".join(cells) + f" | {PAPER_COLLISION_LINE} |")
+    return lines
+
+
+def llm_lines(args, llm: list[dict]) -> list[str]:
+    if not llm:
+        return ["The LLM stage did not run (`--stages` left it out)."]
+    by: dict[tuple, list[dict]] = {}
+    for r in llm:
+        by.setdefault((r["policy"], int(r["uavs_grid"])), []).append(r)
+    lines = []
+    if not args.llm_base_url:
+        lines.append("**Not the paper's setting.** Without `--llm-base-url` the LLM methods ran "
+                     "2 episodes each at 5 UAVs and 10 stations on the bundled SmolLM2-135M CPU "
+                     "model, which answers nearly every state alike; these rows only show the path runs.")
+    lines += ["", "| method | UAVs | episodes | total reward | collision rate | LLM decisions | fallbacks |",
+              "|---|---|---|---|---|---|---|"]
+    for (policy, u), rows in sorted(by.items()):
+        m, h = rp.mean_ci([float(r["total_reward"]) for r in rows])
+        c, ch = rp.mean_ci([float(r["collision_rate"]) for r in rows])
+        dec = sum(int(r.get("llm_decisions") or 0) for r in rows)
+        fb = sum(int(r.get("llm_fallbacks") or 0) for r in rows)
+        lines.append(f"| {policy} | {u} | {len(rows)} | {fmt(m, h)} | {fmt(c, ch, 3)} | {dec} | {fb} |")
+    return lines
+
+
+def sb3_lines(args) -> list[str]:
+    path = args.out / "sb3" / "summary.json"
+    if not path.is_file():
+        return ["The SB3 stage did not run (`--stages` left it out)."]
+    sb3 = json.loads(path.read_text())
+    w = args.check_every
+    finals = {}
+    for name, csv_path in (("sb3-dqn", args.out / "sb3" / "train.csv"),
+                           ("ddqn", args.out / "sb3" / "ddqn" / "train.csv")):
+        rows = rp.read_csv(csv_path)
+        finals[name] = rp.mean_ci([float(r["total_reward"]) for r in rows[-w:]])
+    ours, theirs = sb3["heldout_mean_ours"], sb3["heldout_mean_sb3"]
+    verdict = "yes" if ours >= theirs else "no"
+    return [
+        f"Stable-Baselines3's DQN trained through `skylane.parallel_env` (the UAVs share one "
+        f"network, as ours do) on our first seed's budget at {sorted(args.uavs)[0]} UAVs: "
+        f"{sb3['transitions']} transitions ({sb3['episodes_ours']} of our episodes), with "
+        "DdqnConfig's hyper-parameters (`scripts/sb3_crosscheck.py` maps each one). "
+        "Figure: `sb3/learning_total.png`.",
+        "",
+        "| | our DDQN (candle) | SB3 DQN (PyTorch) |",
+        "|---|---|---|",
+        f"| mean total reward, last {w} training episodes | {fmt(*finals['ddqn'])} | {fmt(*finals['sb3-dqn'])} |",
+        f"| greedy, {sb3['heldout_episodes']} held-out episodes (same seeds) | "
+        f"{ours:.2f} (sd {sb3['heldout_sd_ours']:.2f}) | {theirs:.2f} (sd {sb3['heldout_sd_sb3']:.2f}) |",
+        f"| training wall time (s) | {sb3['ours_train_wall_s']} | {sb3['sb3_train_wall_s']} |",
+        "",
+        f"Our DDQN reaches at least SB3's held-out reward: **{verdict}** "
+        f"(ratio ours / SB3 = {ours / theirs:.3f}). Wall times are this machine's, from one run.",
+    ]
+
+
+def write(args, summary: list[dict], llm: list[dict]) -> None:
+    first = sorted(args.uavs)[0]
+    lines = [
+        "# Reproduction of the seed paper's Figs. 2-3 (issue 14)",
+        "",
+        "Made by `" + shlex.join(["scripts/reproduce-paper.sh", *args.argv]) + "`; every number below "
+        "comes from the files beside this README. Fig. 2 is `curves/u%d/learning_*.png` "
+        "(mean of %d seeds, 95%% CI over seeds); Fig. 3 is `fig3/uavs_*.png` and "
+        "`fig3/stations_*.png` (mean, 95%% CI over episodes), with the shielded variants "
+        "in `fig3-shield/`. `summary.csv` pools stations, seeds and episodes per method, "
+        "shield and density." % (first, args.seeds),
+        "",
+        f"- **Grid:** UAVs {args.uavs}, stations {args.stations}, methods {args.methods}, "
+        f"shields {args.shields}; {rp.episodes_per_seed(args)} episodes per cell and seed, "
+        f"{args.seeds} training seeds ({rp.episodes_per_seed(args) * args.seeds} per method, density and station count).",
+        f"- **Training:** each learner at each density on {args.train_stations} stations, up to "
+        f"{args.max_episodes} episodes, stopped by the convergence test (`scripts/reproduce-paper.sh --help`: "
+        f"window {args.check_every}, tolerance {args.tolerance}, at least {args.min_episodes} episodes).",
+        "",
+        "## The paper's claims",
+        "",
+        "| claim | paper | ours | holds |",
+        "|---|---|---|---|",
+    ]
+    lines += [f"| {c} | {p} | {o} | {h} |" for c, p, o, h in claim_rows(args, summary)]
+    lines += ["", "## The trained learners with and without the shield", "",
+              "Collision rate (collided UAVs / UAVs) and total reward, mean ± 95% CI, beside "
+              "the paper's 0.08 line for its dual LLM agent."]
+    lines += shield_table(args, summary)
+    lines += ["", "## Reward scale", "",
+              "Our total reward sums, over an episode's steps, the mean reward over its UAVs "
+              "(`src/sim/stats.rs`); `total_reward_per_uav_step` in `eval.csv` and `summary.csv` "
+              "divides it by the episode's steps. The paper does not say how its totals (dual "
+              "LLM about 30, DDQN about 23, Envelope under 20) are scaled, so their absolute "
+              "values cannot be compared with ours; the fair comparisons are the rankings, "
+              "ratios and trends, which the table above checks.", ""]
+    lines += ["## LLM methods", ""] + llm_lines(args, llm) + [""]
+    lines += ["## Cross-check against Stable-Baselines3", ""] + sb3_lines(args) + [""]
+    lines += ["## Wall time", "", "`timings.json`: seconds per stage on this machine, summed over "
+              "every (resumed) invocation.", ""]
+    (args.out / "README.md").write_text("\n".join(lines) + "\n")

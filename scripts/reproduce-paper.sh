@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Reproduces the seed paper's Figs. 2-3 (issue 14) into results/paper/: trains DDQN and
+# Envelope at each density and seed, evaluates every method with and without the shield
+# over the density x station grid, runs the LLM methods, draws the figures and writes the
+# README table of the paper's claims. Staged and resumable: rerun the same command after
+# an interruption. Prints each stage's cost on this machine before it starts.
+#
+#   scripts/reproduce-paper.sh                         the paper's scale (hours on 2 cores)
+#   scripts/reproduce-paper.sh --llm-base-url URL --llm-model NAME   LLM cells on a server
+#   scripts/reproduce-paper.sh --executor slurm        training via srun, eval as job arrays
+#   scripts/reproduce-paper.sh --help                  every option and the convergence test
+#
+#   SKYLANE_SKIP_SETUP=1   do not run scripts/setup.sh (a .venv shared with another checkout)
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+[[ "${SKYLANE_SKIP_SETUP:-0}" == 1 ]] || scripts/setup.sh >&2
+cargo build --release --quiet
+export SKYLANE_BIN="${SKYLANE_BIN:-${CARGO_TARGET_DIR:-$root/target}/release/skylane}"
+exec "$root/.venv/bin/python" "$root/scripts/reproduce_paper.py" "$@"

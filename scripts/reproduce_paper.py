@@ -1,0 +1,683 @@
+#!/usr/bin/env python3
+"""Reproduces the seed paper's Figs. 2-3 (issue 14); run through scripts/reproduce-paper.sh.
+
+Stages, each resumable (a rerun skips what is done and ends with the same files):
+  calibrate  times a few training episodes and eval episodes per density, then prints
+             what every later stage will cost on this machine;
+  train      trains each learner at each density and seed with `skylane train --resume`,
+             in chunks of --check-every episodes, until the convergence test passes or
+             --max-episodes is reached;
+  eval       runs every method, with and without the shield, over the density x station
+             grid with `skylane eval` (its own cells resume) on each seed's checkpoints;
+  llm        the LLM methods: on --llm-base-url over the grid, or, without one, two
+             episodes per method on the bundled CPU model (not the paper's setting);
+  report     merges the grids, draws Figs. 2-3 (95% CIs) with `skylane plot`, and writes
+             results/paper/README.md with one row per claim of the paper.
+
+The convergence test: at a check point e (a multiple of --check-every, at least
+--min-episodes), with exploration at its floor (epsilon unchanged over the last
+--check-every episodes), the mean total reward of the last
+--check-every episodes differs from that of the --check-every before by at most
+--tolerance (relative).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+from ci import mean_ci  # noqa: F401  (paper_claims uses it as rp.mean_ci)
+
+ROOT = Path(__file__).resolve().parent.parent
+LEARNERS = ("ddqn", "envelope")
+LLM_METHODS = ("llm-llm", "llm-ddqn", "llm-rulemeta", "rule-llmmeta")
+# Methods whose UAVs each ask the LLM every step; the rest ask once per step (the HAPS).
+LLM_PER_UAV = {"llm-llm": True, "llm-ddqn": True, "llm-rulemeta": True, "rule-llmmeta": False}
+LLM_META = {"llm-llm": True, "llm-ddqn": False, "llm-rulemeta": False, "rule-llmmeta": True}
+TIMING_COLUMNS = {"wall_s", "reset_s", "llm_p50_ms", "llm_p95_ms"}
+
+
+STAGES = ("calibrate", "train", "eval", "llm", "sb3", "report")
+
+
+class Failure(Exception):
+    """A step that failed; main prints it as one line."""
+
+
+def log(message: str) -> None:
+    print(f"[reproduce-paper] {message}", flush=True)
+
+
+def integer_list(text: str) -> list[int]:
+    try:
+        return [int(x) for x in text.split(",") if x]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a comma-separated list of integers")
+
+
+def name_list(text: str) -> list[str]:
+    return [x for x in text.split(",") if x]
+
+
+def parse_args(argv: list[str]) -> argparse.Namespace:
+    p = argparse.ArgumentParser(
+        prog="scripts/reproduce-paper.sh",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    ints, names = integer_list, name_list
+    p.add_argument("--out", type=Path, default=ROOT / "results/paper", help="committed results")
+    p.add_argument("--work", type=Path, default=ROOT / "runs/paper", help="checkpoints and traces")
+    p.add_argument("--bin", type=Path, help="the skylane binary (default: the release build)")
+    p.add_argument("--scenario", type=Path, default=ROOT / "sumo-scenarios/aerial-highway")
+    p.add_argument("--uavs", type=ints, default=[5, 10, 20, 30, 40])
+    p.add_argument("--stations", type=ints, default=[5, 10, 15, 20])
+    p.add_argument("--train-stations", type=int, default=10)
+    p.add_argument("--seeds", type=int, default=3, help="training seeds per density")
+    p.add_argument("--methods", type=names, default=["sumo", "rule", "rule-meta", *LEARNERS])
+    p.add_argument("--shields", type=names, default=["none", "ttc"], help="eval modes")
+    p.add_argument("--train-shielded", type=names, default=["ddqn"],
+                   help="learners also trained with --shield ttc (evaluated with it)")
+    p.add_argument("--max-episodes", type=int, default=10_000, help="the paper's horizon")
+    p.add_argument("--min-episodes", type=int, default=1_000)
+    p.add_argument("--check-every", type=int, default=500)
+    p.add_argument("--tolerance", type=float, default=0.02)
+    p.add_argument("--calibration-episodes", type=int, default=40,
+                   help="training episodes timed per learner and density (past the replay warm-up)")
+    p.add_argument("--eval-episodes", type=int, default=200, help="per cell, over the seeds")
+    p.add_argument("--jobs", type=int, default=2)
+    p.add_argument("--executor", choices=["local", "slurm"], default="local")
+    p.add_argument("--llm-base-url")
+    p.add_argument("--llm-model")
+    p.add_argument("--llm-episodes", type=int, default=2, help="per LLM cell")
+    p.add_argument("--llm-train-episodes", type=int, default=2, help="llm-ddqn's training")
+    p.add_argument("--bundled-llm", action="store_true", help=argparse.SUPPRESS)
+    p.add_argument(
+        "--stages",
+        type=names,
+        default=list(STAGES),
+        help="comma-separated subset of " + ",".join(STAGES),
+    )
+    return p.parse_args(argv)
+
+
+def run(cmd: list, **kw) -> subprocess.CompletedProcess:
+    """Runs a command; a failure is one line naming it and its last error line."""
+    cmd = [str(c) for c in cmd]
+    done = subprocess.run(cmd, capture_output=True, text=True, **kw)
+    if done.returncode != 0:
+        lines = (done.stderr or done.stdout).strip().splitlines() or ["(no output)"]
+        raise Failure(f"`{' '.join(cmd[:3])} ...` failed ({done.returncode}): {lines[-1]}")
+    return done
+
+
+def run_streamed(cmd: list, **kw) -> None:
+    """Runs a long command with its output shown; a failure is one line."""
+    cmd = [str(c) for c in cmd]
+    code = subprocess.run(cmd, **kw).returncode
+    if code != 0:
+        raise Failure(f"`{' '.join(cmd[:3])} ...` failed ({code}); its output is above")
+
+
+def read_csv(path: Path) -> list[dict]:
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def write_csv(path: Path, rows: list[dict], columns: list[str]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore", lineterminator="\n")
+        w.writeheader()
+        w.writerows(rows)
+
+
+def scenario_value(args, section: str, key: str, default: int) -> int:
+    """A value of the scenario's scenario.toml, or skylane's default when it is not set."""
+    path = args.scenario / "scenario.toml"
+    table = tomllib.loads(path.read_text()) if path.is_file() else {}
+    return int(table.get(section, {}).get(key, default))
+
+
+def steps_per_episode(args) -> int:
+    return scenario_value(args, "episode", "steps", 30)
+
+
+def demand(args, uavs: int) -> Path:
+    path = args.scenario / f"uavs-{uavs}.rou.xml"
+    if not path.is_file():
+        raise Failure(f"the scenario has no demand for {uavs} UAVs: {path} is missing")
+    return path
+
+
+def train_seed(seed_index: int) -> int:
+    """Training seed k's base seed: far apart, so no two runs share an episode's traffic."""
+    return 100_000 * (seed_index + 1)
+
+
+def eval_seed(seed_index: int) -> int:
+    """Evaluation seeds, disjoint from every training seed."""
+    return 42 + 10_000 * seed_index
+
+
+def episodes_per_seed(args) -> int:
+    return math.ceil(args.eval_episodes / args.seeds)
+
+
+# --- calibration -------------------------------------------------------------------
+
+
+def calibrate(args) -> dict:
+    """Seconds per training step and per eval episode at each density, measured once."""
+    path = args.work / "calibration.json"
+    if path.is_file():
+        return json.loads(path.read_text())
+    cal = {"train_s_per_step": {}, "eval_s_per_episode": {}, "eval_s_per_cell": {}}
+    tmp = args.work / "calibration"
+    for uavs in args.uavs:
+        for learner in [m for m in args.methods if m in LEARNERS]:
+            out = tmp / f"{learner}-u{uavs}"
+            shutil.rmtree(out, ignore_errors=True)
+            run([args.bin, "train", "--policy", learner, "--episodes", args.calibration_episodes,
+                 "--seed", 7, "--demand", demand(args, uavs), "--stations", args.train_stations,
+                 "--checkpoint-every", args.calibration_episodes, "--out", out])
+            rows = read_csv(out / "train.csv")
+            # Time the episodes that learn (past the replay warm-up), as most of a run does.
+            learning = [r for r in rows if int(r["updates"]) > 0] or rows
+            steps = sum(int(r["steps"]) for r in learning)
+            wall = sum(float(r["wall_s"]) for r in learning)
+            cal["train_s_per_step"].setdefault(learner, {})[str(uavs)] = wall / max(steps, 1)
+        out = tmp / f"rule-u{uavs}"
+        shutil.rmtree(out, ignore_errors=True)
+        start = time.monotonic()
+        run([args.bin, "run", "--policy", "rule", "--episodes", 3, "--demand",
+             demand(args, uavs), "--stations", args.train_stations, "--out", out])
+        cell = time.monotonic() - start
+        per_episode = statistics.fmean(float(r["wall_s"]) for r in read_csv(out / "episodes.csv"))
+        cal["eval_s_per_episode"][str(uavs)] = per_episode
+        cal["eval_s_per_cell"][str(uavs)] = max(cell - 3 * per_episode, 0.0)
+    shutil.rmtree(tmp, ignore_errors=True)
+    args.work.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(cal, indent=1, sort_keys=True))
+    return cal
+
+
+def hours(seconds: float) -> str:
+    return f"{seconds / 3600:.2f} h" if seconds >= 3600 else f"{seconds / 60:.1f} min"
+
+
+def print_costs(args, cal: dict) -> None:
+    """What each stage costs here, from the calibration (upper bounds for training)."""
+    log("cost on this machine, from the calibration (wall time at --jobs parallel):")
+    jobs = max(args.jobs, 1)
+    bounds = [0.0, 0.0]
+    for learner, per_uavs in sorted(cal["train_s_per_step"].items()):
+        for uavs in args.uavs:
+            s_step = per_uavs.get(str(uavs), math.nan)
+            most = args.max_episodes * steps_per_episode(args) * s_step * args.seeds / jobs
+            least = args.min_episodes * steps_per_episode(args) * s_step * args.seeds / jobs
+            bounds[0] += least
+            bounds[1] += most
+            log(f"  train {learner:9} u{uavs:<3} {s_step * 1000:6.2f} ms/step: "
+                f"{hours(least)} (converged at --min-episodes) to {hours(most)} "
+                f"(--max-episodes, every episode full length), {args.seeds} seeds")
+    log(f"  train total {hours(bounds[0])} to {hours(bounds[1])}; early episodes end at the "
+        "first collision, so the real cost sits well under the upper bound")
+    total = 0.0
+    for uavs in args.uavs:
+        cells = len(args.methods) * len(args.stations) * args.seeds * len(args.shields)
+        per_cell = cal["eval_s_per_cell"][str(uavs)]
+        per_episode = cal["eval_s_per_episode"][str(uavs)]
+        seconds = cells * (per_cell + episodes_per_seed(args) * per_episode) / jobs
+        total += seconds
+        log(f"  eval  u{uavs:<3} {cells} cells x {episodes_per_seed(args)} episodes: "
+            f"{hours(seconds)}")
+    log(f"  eval  total {hours(total)} (rule's speed; a learner's network adds to it)")
+
+
+# --- training ----------------------------------------------------------------------
+
+
+def train_dir(args, uavs: int, seed_index: int, learner: str, trained: str = "none") -> Path:
+    """A run's directory; `trained` is the shield it trained under."""
+    name = learner if trained == "none" else f"{learner}-trained-{trained}"
+    return args.work / "train" / f"u{uavs}" / f"seed{seed_index}" / name
+
+
+def learners(args) -> list[str]:
+    return [m for m in args.methods if m in LEARNERS]
+
+
+def training_runs(args) -> list[tuple[str, str]]:
+    """(learner, shield trained under): every learner without the shield, and those of
+    --train-shielded with it too (issue 12: "training with the shield on is a flag")."""
+    runs = [(l, "none") for l in learners(args)]
+    return runs + [(l, "ttc") for l in args.train_shielded if l in learners(args)]
+
+
+def converged(rows: list[dict], args) -> bool:
+    """The stated convergence test (module docs) on a learning curve."""
+    w = args.check_every
+    if len(rows) < max(args.min_episodes, 2 * w):
+        return False
+    if rows[-1]["epsilon"] != rows[-w]["epsilon"]:
+        return False  # exploration still decaying
+    before = statistics.fmean(float(r["total_reward"]) for r in rows[-2 * w : -w])
+    last = statistics.fmean(float(r["total_reward"]) for r in rows[-w:])
+    return abs(last - before) <= args.tolerance * abs(before)
+
+
+def checkpointed_episodes(checkpoint: Path) -> int:
+    manifest = checkpoint / "rl-manifest.json"
+    if not manifest.is_file():
+        return 0
+    return int(json.loads(manifest.read_text())["counters"]["episodes"])
+
+
+def train_one(args, uavs: int, seed_index: int, learner: str, trained: str) -> dict:
+    """Trains one run to convergence or the horizon; its status.json marks it done."""
+    out = train_dir(args, uavs, seed_index, learner, trained)
+    status = out / "status.json"
+    if status.is_file():
+        result = json.loads(status.read_text())
+        if result["converged"] or result["episodes"] >= args.max_episodes:
+            return result  # a larger --max-episodes continues an unconverged run
+    curve = out / "train.csv"
+    while True:
+        # The checkpoint, not train.csv, says how far the run got: rows written after the
+        # last checkpoint are replayed (and the file truncated) by `train --resume`.
+        done = checkpointed_episodes(out / "checkpoint")
+        rows = read_csv(curve)[:done] if done else []
+        if done >= args.max_episodes or (done % args.check_every == 0 and converged(rows, args)):
+            break
+        target = min(args.max_episodes, (done // args.check_every + 1) * args.check_every)
+        cmd = [args.bin, "train", "--policy", learner, "--episodes", target,
+               "--seed", train_seed(seed_index), "--demand", demand(args, uavs),
+               "--stations", args.train_stations, "--checkpoint-every", args.check_every,
+               "--checkpoint", out / "checkpoint", "--out", out]
+        if trained != "none":
+            cmd += ["--shield", trained]
+        if done:
+            cmd.append("--resume")
+        else:
+            shutil.rmtree(out, ignore_errors=True)  # killed before its first checkpoint
+        if args.executor == "slurm":
+            cmd = ["srun", "--ntasks=1", "--cpus-per-task=1", f"--job-name=train-{learner}"] + cmd
+        run(cmd)
+    rows = read_csv(curve)
+    result = {"episodes": len(rows), "converged": converged(rows, args)}
+    status.write_text(json.dumps(result, indent=1, sort_keys=True))
+    log(f"trained {out.name} u{uavs} seed {seed_index}: {result['episodes']} episodes, "
+        f"{'converged' if result['converged'] else 'horizon reached, not converged'}")
+    return result
+
+
+def train_all(args) -> None:
+    from concurrent.futures import ThreadPoolExecutor
+
+    units = [(u, s, l, t) for u in args.uavs for s in range(args.seeds)
+             for l, t in training_runs(args)]
+    with ThreadPoolExecutor(max_workers=max(args.jobs, 1)) as pool:
+        for future in [pool.submit(train_one, args, *unit) for unit in units]:
+            future.result()
+
+
+# --- evaluation --------------------------------------------------------------------
+
+
+def checkpoint_root(args, uavs: int, seed_index: int, trained: str = "none") -> Path:
+    """ROOT/<learner> for `skylane eval`, pointing at this density's and seed's runs."""
+    suffix = "" if trained == "none" else f"-trained-{trained}"
+    root = args.work / "checkpoints" / f"u{uavs}-seed{seed_index}{suffix}"
+    root.mkdir(parents=True, exist_ok=True)
+    for learner, t in training_runs(args):
+        link = root / learner
+        if t == trained and not link.exists():
+            link.symlink_to(train_dir(args, uavs, seed_index, learner, t).resolve() / "checkpoint")
+    return root
+
+
+def eval_cells(args) -> list[tuple[str, str, list[str]]]:
+    """(shield trained under, shield evaluated under, methods): the grid of every method
+    under each --shields mode, plus the shield-trained learners under the shield."""
+    cells = [("none", shield, args.methods) for shield in args.shields]
+    shielded = [l for l, t in training_runs(args) if t == "ttc"]
+    return cells + ([("ttc", "ttc", shielded)] if shielded else [])
+
+
+def eval_dir(args, trained: str, shield: str, uavs: int, seed_index: int) -> Path:
+    name = shield if trained == "none" else f"trained-{trained}-{shield}"
+    return args.work / "eval" / name / f"u{uavs}-seed{seed_index}"
+
+
+def executor_flags(args) -> list:
+    return ["--executor", args.executor] if args.executor != "local" else []
+
+
+def eval_all(args) -> None:
+    for trained, shield, methods in eval_cells(args):
+        for uavs in args.uavs:
+            for seed_index in range(args.seeds):
+                out = eval_dir(args, trained, shield, uavs, seed_index)
+                run([args.bin, "eval", "--policies", ",".join(methods), "--uavs", uavs,
+                     "--stations", ",".join(map(str, args.stations)),
+                     "--episodes", episodes_per_seed(args), "--seeds", 1,
+                     "--seed", eval_seed(seed_index), "--shield", shield,
+                     "--checkpoint-root", checkpoint_root(args, uavs, seed_index, trained),
+                     "--scenario", args.scenario, "--jobs", args.jobs,
+                     "--out", out, *executor_flags(args)])
+        log(f"evaluated {','.join(methods)} (trained with shield {trained}) with --shield {shield}")
+
+
+# --- LLM methods -------------------------------------------------------------------
+
+
+def llm_plan(args) -> tuple[list[int], list[int], int]:
+    if args.llm_base_url and not args.bundled_llm:
+        return args.uavs, args.stations, args.llm_episodes
+    return [5], [10], 2
+
+
+def llm_cost(args, s_per_decision: float) -> None:
+    uavs_grid, stations, episodes = llm_plan(args)
+    total = 0.0
+    for method in LLM_METHODS:
+        for uavs in uavs_grid:
+            # The HAPS asks once every agents.meta_every_steps steps.
+            meta_every = scenario_value(args, "agents", "meta_every_steps", 5)
+            per_step = uavs * LLM_PER_UAV[method] + LLM_META[method] / meta_every
+            decisions = round(episodes * steps_per_episode(args) * per_step * len(stations))
+            seconds = decisions * s_per_decision
+            total += seconds
+            log(f"  {method:13} u{uavs:<3} {decisions:7} decisions (episodes {episodes} x steps "
+                f"{steps_per_episode(args)} x {per_step:g} per step x {len(stations)} station counts)"
+                f": {hours(seconds)}")
+    log(f"  LLM cells in total at most {hours(total)} at {s_per_decision:.2f} s/decision")
+
+
+def llm_probe(args, url: str, model: str | None) -> float:
+    """Seconds per LLM decision on the server, from one rule-llmmeta episode at 5 UAVs
+    (one decision per step, the HAPS's: the cheapest probe that asks the real prompts)."""
+    path = args.work / "llm" / "probe.json"
+    if path.is_file():
+        return json.loads(path.read_text())["s_per_decision"]
+    out = args.work / "llm" / "probe"
+    shutil.rmtree(out, ignore_errors=True)
+    cmd = [args.bin, "run", "--policy", "rule-llmmeta", "--episodes", 1, "--demand",
+           demand(args, 5), "--stations", args.train_stations, "--llm-base-url", url,
+           "--out", out, *(["--llm-model", model] if model else [])]
+    start = time.monotonic()
+    run(cmd)
+    wall = time.monotonic() - start
+    row = read_csv(out / "episodes.csv")[0]
+    decisions, fallbacks = int(row["llm_decisions"]), int(row["llm_fallbacks"])
+    if fallbacks:
+        log(f"warning: {fallbacks} of the probe's {decisions} LLM decisions fell back (the "
+            "server was late or wrong); the estimate below counts their timeouts")
+    s = float(row["llm_p50_ms"]) / 1000  # the median answer, not the episode's wall time
+    path.write_text(json.dumps({"s_per_decision": s, "decisions": decisions,
+                                "fallbacks": fallbacks, "wall_s": wall}))
+    return s
+
+
+def llm_cells(args, url: str, model: str | None) -> None:
+    uavs_grid, stations, episodes = llm_plan(args)
+    model_flags = ["--llm-model", model] if model else []
+    for uavs in uavs_grid:
+        root = args.work / "llm" / "checkpoints" / f"u{uavs}"
+        ckpt = root / "llm-ddqn"
+        train_out = args.work / "llm" / "train" / f"u{uavs}"
+        if not (train_out / "status.json").is_file():
+            cmd = [args.bin, "train", "--policy", "llm-ddqn", "--episodes",
+                   args.llm_train_episodes, "--seed", train_seed(0), "--demand",
+                   demand(args, uavs), "--stations", args.train_stations,
+                   "--llm-base-url", url, "--checkpoint", ckpt, "--out", train_out,
+                   *model_flags]
+            if ckpt.exists():
+                cmd.append("--resume")
+            run(cmd)
+            (train_out / "status.json").write_text("{}")
+        run([args.bin, "eval", "--policies", ",".join(LLM_METHODS), "--uavs", uavs,
+             "--stations", ",".join(map(str, stations)), "--episodes", episodes,
+             "--seeds", 1, "--seed", eval_seed(0), "--checkpoint-root", root,
+             "--llm-base-url", url, "--scenario", args.scenario, "--jobs", 1,
+             "--out", args.work / "llm" / "eval" / f"u{uavs}", *model_flags])
+
+
+def llm_stage(args) -> None:
+    """On a given server: probe, print the cost per cell, run the cells. Without one:
+    start the bundled model's server and do the same, at the smoke scale, under it."""
+    if args.llm_base_url:
+        s = llm_probe(args, args.llm_base_url, args.llm_model)
+        log(f"LLM server {args.llm_base_url}: {s:.2f} s per decision (one rule-llmmeta episode "
+            "at 5 UAVs; the estimates below follow from it)")
+        llm_cost(args, s)
+        llm_cells(args, args.llm_base_url, args.llm_model)
+        return
+    log("no --llm-base-url: the LLM methods run 2 episodes each at 5 UAVs and 10 stations "
+        "on the bundled CPU model, to keep the path exercised. These numbers are NOT the "
+        "paper's setting (a Llama-class model on a GPU server, over the whole grid).")
+    script = (
+        'set -euo pipefail; "$1" "$2" --stages llm --llm-base-url "$SKYLANE_LLM_URL" "${@:3}"'
+    )
+    forwarded = [a for a in sys.argv[1:]]
+    forwarded = strip_option(forwarded, "--stages")
+    env = dict(os.environ, SKYLANE_LLM_PORT=os.environ.get("SKYLANE_LLM_PORT", "8089"))
+    run_streamed([ROOT / "scripts/llm-server.sh", "with", "bash", "-c", script, "llm",
+                  sys.executable, __file__, "--bundled-llm", *forwarded], env=env)
+
+
+def strip_option(argv: list[str], name: str) -> list[str]:
+    out, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+            continue
+        if a == name:
+            skip = True
+            continue
+        if a.startswith(name + "="):
+            continue
+        out.append(a)
+    return out
+
+
+# --- SB3 cross-check --------------------------------------------------------------
+
+
+def sb3_stage(args) -> None:
+    """SB3's DQN on our first seed's DDQN budget at the lowest density (scripts/sb3_crosscheck.py)."""
+    if (args.out / "sb3" / "summary.json").is_file():
+        return
+    log("installing PyTorch and Stable-Baselines3 into .venv (several GB the first time)")
+    run_streamed([sys.executable, "-m", "pip", "install", "-q", "-r",
+                  ROOT / "scripts/requirements-sb3.txt"])
+    uavs = sorted(args.uavs)[0]
+    run_streamed([sys.executable, ROOT / "scripts/sb3_crosscheck.py",
+                  "--ours", train_dir(args, uavs, 0, "ddqn"), "--bin", args.bin,
+                  "--out", args.out / "sb3", "--uavs", uavs, "--stations", args.train_stations,
+                  "--train-seed", train_seed(0), "--scenario", args.scenario])
+
+
+# --- report ------------------------------------------------------------------------
+
+
+def merge_eval(args) -> list[dict]:
+    """OUT/eval.csv: every grid's rows, with the training seed and the shield the
+    learner trained under (`none` for the methods that do not learn)."""
+    rows, columns = [], None
+    for trained, shield, _ in eval_cells(args):
+        for uavs in args.uavs:
+            for seed_index in range(args.seeds):
+                path = eval_dir(args, trained, shield, uavs, seed_index) / "eval.csv"
+                for row in read_csv(path):
+                    row["train_seed"] = str(seed_index)
+                    row["trained_shield"] = trained
+                    rows.append(row)
+                columns = columns or [*read_csv_header(path), "train_seed", "trained_shield"]
+    deterministic = [c for c in columns if c not in TIMING_COLUMNS]
+    for row in rows:
+        steps = max(int(row["steps"]), 1)
+        row["total_reward_per_uav_step"] = f"{float(row['total_reward']) / steps:.6f}"
+    write_csv(args.out / "eval.csv", rows, [*deterministic, "total_reward_per_uav_step"])
+    return rows
+
+
+def read_csv_header(path: Path) -> list[str]:
+    with path.open(newline="") as f:
+        return next(csv.reader(f))
+
+
+def summarise(args, rows: list[dict]) -> list[dict]:
+    """Mean and 95% CI per method, shield and density, over stations, seeds and episodes."""
+    groups: dict[tuple, list[dict]] = {}
+    for row in rows:
+        key = (row["policy"], row["trained_shield"], row["shield"], int(row["uavs_grid"]))
+        groups.setdefault(key, []).append(row)
+    out = []
+    metrics = ["total_reward", "transport_reward", "telecom_reward", "collision_rate",
+               "steps", "total_reward_per_uav_step"]
+    for (policy, trained, shield, uavs), group in sorted(groups.items()):
+        line = {"policy": policy, "trained_shield": trained, "shield": shield, "uavs": uavs,
+                "episodes": len(group)}
+        for m in metrics:
+            mean, half = mean_ci([float(r[m]) for r in group])
+            line[m] = f"{mean:.4f}"
+            line[f"{m}_ci95"] = f"{half:.4f}"
+        out.append(line)
+    columns = ["policy", "trained_shield", "shield", "uavs", "episodes"]
+    for m in metrics:
+        columns += [m, f"{m}_ci95"]
+    write_csv(args.out / "summary.csv", out, columns)
+    return out
+
+
+def copy_curves(args) -> None:
+    """Training curves per density: results/paper/curves/u<M>/<learner>-seed<k>/train.csv."""
+    for uavs in args.uavs:
+        for seed_index in range(args.seeds):
+            for learner, trained in training_runs(args):
+                src = train_dir(args, uavs, seed_index, learner, trained)
+                dst = args.out / "curves" / f"u{uavs}" / f"{src.name}-seed{seed_index}"
+                dst.mkdir(parents=True, exist_ok=True)
+                rows = read_csv(src / "train.csv")
+                if trained != "none":  # its own curve in the figure
+                    for row in rows:
+                        row["policy"] = src.name
+                header = [c for c in read_csv_header(src / "train.csv") if c not in TIMING_COLUMNS]
+                write_csv(dst / "train.csv", rows, header)
+                shutil.copy(src / "status.json", dst / "status.json")
+        run([args.bin, "plot", args.out / "curves" / f"u{uavs}"])
+
+
+def draw_eval(args, rows: list[dict]) -> None:
+    """Fig. 3 as the paper draws it (no shield) and with the shielded variants beside."""
+    columns = read_csv_header(args.out / "eval.csv")
+    for name, keep in [("fig3", lambda r: r["shield"] == "none"), ("fig3-shield", lambda r: True)]:
+        kept = []
+        for row in filter(keep, rows):
+            row = dict(row)
+            if row["trained_shield"] != "none":  # its own series in the figure
+                row["policy"] = f"{row['policy']}-trained-{row['trained_shield']}"
+            kept.append(row)
+        write_csv(args.out / name / "eval.csv", kept, columns)
+        run([args.bin, "plot", args.out / name])
+        (args.out / name / "eval.csv").unlink()  # a subset of OUT/eval.csv; keep one copy
+
+
+def report(args) -> None:
+    rows = merge_eval(args)
+    summary = summarise(args, rows)
+    copy_curves(args)
+    draw_eval(args, rows)
+    llm = []
+    for uavs in llm_plan(args)[0]:
+        path = args.work / "llm" / "eval" / f"u{uavs}" / "eval.csv"
+        if path.is_file():
+            llm += read_csv(path)
+    if llm:
+        write_csv(args.out / "llm" / "eval.csv", llm, read_csv_header(path))
+    import paper_claims
+
+    paper_claims.write(args, summary, llm)
+    log(f"wrote {args.out}")
+
+
+def main(argv: list[str]) -> int:
+    args = parse_args(argv)
+    # The command as the README shows it: machine-specific paths left out.
+    # (--stages too: a run split into stages is one run, and its README says the same.)
+    shown = argv
+    for option in ("--bin", "--work", "--out", "--stages"):
+        shown = strip_option(shown, option)
+    args.argv = shown
+    args.work = args.work.resolve()
+    args.out = args.out.resolve()
+    args.bin = (args.bin or Path(os.environ.get("SKYLANE_BIN", ""))).resolve()
+    if not args.bin.is_file():
+        raise Failure(f"no skylane binary at '{args.bin}' (pass --bin or SKYLANE_BIN)")
+    if args.bundled_llm:
+        llm_stage(args)
+        return 0
+    unknown = set(args.stages) - set(STAGES)
+    if unknown:
+        raise Failure(f"unknown stage(s) {sorted(unknown)}; stages: {','.join(STAGES)}")
+    started = time.monotonic()
+    stages = {
+        "calibrate": lambda: print_costs(args, calibrate(args)),
+        "train": lambda: train_all(args),
+        "eval": lambda: eval_all(args),
+        "llm": lambda: llm_stage(args),
+        "sb3": lambda: sb3_stage(args),
+        "report": lambda: report(args),
+    }
+    for name, stage in stages.items():
+        if name in args.stages:
+            timed(args, name, stage)
+    log(f"done in {hours(time.monotonic() - started)}")
+    return 0
+
+
+def timed(args, name: str, stage) -> None:
+    """Runs a stage and adds its wall time to work/timings.jsonl (every invocation,
+    resumed ones included); the report sums them into OUT/timings.json."""
+    started = time.monotonic()
+    stage()
+    args.work.mkdir(parents=True, exist_ok=True)
+    with (args.work / "timings.jsonl").open("a") as f:
+        f.write(json.dumps({"stage": name, "wall_s": round(time.monotonic() - started, 1)}) + "\n")
+    if name == "report":
+        write_timings(args)
+
+
+def write_timings(args) -> None:
+    """OUT/timings.json: wall seconds per stage on this machine, the only file of OUT
+    that depends on the machine's speed."""
+    totals: dict[str, float] = {}
+    for line in (args.work / "timings.jsonl").read_text().splitlines():
+        entry = json.loads(line)
+        totals[entry["stage"]] = round(totals.get(entry["stage"], 0.0) + entry["wall_s"], 1)
+    totals["total"] = round(sum(totals.values()), 1)
+    (args.out / "timings.json").write_text(json.dumps(totals, indent=1, sort_keys=True) + "\n")
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    try:
+        sys.exit(main(sys.argv[1:]))
+    except Failure as e:
+        print(f"reproduce-paper: {e}", file=sys.stderr)
+        sys.exit(1)
+    except KeyboardInterrupt:
+        print("reproduce-paper: interrupted; rerun the same command to resume", file=sys.stderr)
+        sys.exit(130)

@@ -1,0 +1,228 @@
+"""Cross-checks skylane's candle DDQN against Stable-Baselines3's DQN (issue 14).
+
+SB3's DQN trains through `skylane.parallel_env` with the UAVs sharing one network, as
+our DDQN does: the env's agents become the slots of an SB3 VecEnv, so every UAV's
+transition goes into one replay buffer. Hyper-parameters are mapped from
+`agents/src/rl/config.rs` (DdqnConfig's defaults) and the budget is our run's: the same
+number of transitions, with training episode e on seed base + e as `skylane train`
+plays it. SB3's DQN is not double (its target takes the target net's max); ours is.
+
+Writes OUT/train.csv (SB3's learning curve, the columns `skylane plot` reads), next to
+OUT/ddqn/train.csv (ours, copied), the figure OUT/learning_total.png with both, and
+OUT/heldout.csv: both greedy policies on the same held-out seeds.
+
+    .venv/bin/python scripts/sb3_crosscheck.py --ours runs/paper/train/u5/seed0/ddqn \
+        --bin SKYLANE --out results/paper/sb3
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import shutil
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from gymnasium import spaces
+from stable_baselines3 import DQN
+from stable_baselines3.common.vec_env import VecEnv
+
+import skylane
+
+# DdqnConfig::default() in agents/src/rl/config.rs, which `skylane train --policy ddqn` uses.
+OURS = {"lr": 5e-4, "gamma": 0.95, "batch": 64, "replay": 50_000, "warmup": 1_000,
+        "learn_every": 4, "target_sync_every": 250, "epsilon": (1.0, 0.05),
+        "epsilon_decay_steps": 6_000, "hidden": [64, 64], "max_grad_norm": 10.0}
+
+
+class SharedPolicyVecEnv(VecEnv):
+    """A PettingZoo parallel env whose agents are VecEnv slots (parameter sharing).
+
+    The bundled corridor inserts every UAV at the start and ends an episode for all of
+    them at once, so the agent set stays fixed; anything else is refused."""
+
+    def __init__(self, env, base_seed: int, on_episode):
+        self.env = env
+        self.base_seed = base_seed
+        self.on_episode = on_episode
+        self.episode = 0
+        self.slots = list(env.possible_agents)
+        space = env.observation_space(self.slots[0])
+        self.render_mode = None
+        super().__init__(len(self.slots), space, spaces.Discrete(len(skylane.ACTIONS)))
+        self.actions = None
+
+    def _reset_env(self) -> np.ndarray:
+        obs, _ = self.env.reset(seed=self.base_seed + self.episode)
+        if set(obs) != set(self.slots):
+            raise RuntimeError(f"the agent set changed at reset: {sorted(obs)}")
+        return np.stack([obs[a] for a in self.slots])
+
+    def reset(self):
+        return self._reset_env()
+
+    def step_async(self, actions):
+        self.actions = actions
+
+    def step_wait(self):
+        obs, rew, term, trunc, _ = self.env.step(
+            {a: int(act) for a, act in zip(self.slots, self.actions)})
+        if set(obs) != set(self.slots):
+            raise RuntimeError(f"the agent set changed mid-episode: {sorted(obs)}")
+        done = not self.env.agents
+        stacked = np.stack([obs[a] for a in self.slots])
+        rewards = np.array([rew[a] for a in self.slots], dtype=np.float32)
+        dones = np.array([done] * self.num_envs)
+        infos = [{"TimeLimit.truncated": bool(trunc[a] and not term[a])} for a in self.slots]
+        if done:
+            for i, info in enumerate(infos):
+                info["terminal_observation"] = stacked[i]
+            self.on_episode(self.episode, self.env.last_episode)
+            self.episode += 1
+            stacked = self._reset_env()
+        return stacked, rewards, dones, infos
+
+    def close(self):
+        self.env.close()
+
+    def get_attr(self, name, indices=None):
+        return [getattr(self, name)] * self.num_envs
+
+    def set_attr(self, name, value, indices=None):
+        setattr(self, name, value)
+
+    def env_method(self, name, *args, indices=None, **kwargs):
+        return [None] * self.num_envs
+
+    def env_is_wrapped(self, wrapper_class, indices=None):
+        return [False] * self.num_envs
+
+    def seed(self, seed=None):
+        return [None] * self.num_envs
+
+
+def parse_args(argv):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--ours", type=Path, required=True, help="our DDQN's train directory")
+    p.add_argument("--bin", type=Path, required=True, help="the skylane binary")
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--uavs", type=int, default=5)
+    p.add_argument("--stations", type=int, default=10)
+    p.add_argument("--train-seed", type=int, required=True, help="our run's --seed")
+    p.add_argument("--heldout-seed", type=int, default=42)
+    p.add_argument("--heldout-episodes", type=int, default=100)
+    p.add_argument("--scenario", type=Path, default=Path("sumo-scenarios/aerial-highway"))
+    return p.parse_args(argv)
+
+
+def train_sb3(args, transitions: int) -> DQN:
+    rows = []
+    started = time.monotonic()
+
+    def on_episode(episode, row):
+        rows.append({"policy": "sb3-dqn", "episode": episode, "seed": row["seed"],
+                     "total_reward": row["total_reward"],
+                     "transport_reward": row["transport_reward"],
+                     "telecom_reward": row["telecom_reward"], "steps": row["steps"],
+                     "collision_rate": row["collision_rate"],
+                     "wall_s": round(time.monotonic() - started, 3)})
+        if episode % 100 == 0:
+            print(f"sb3-dqn: episode {episode}, {row['total_reward']:.2f}", flush=True)
+
+    demand = args.scenario / f"uavs-{args.uavs}.rou.xml"
+    env = skylane.parallel_env(scenario=args.scenario, demand=demand, stations=args.stations)
+    vec = SharedPolicyVecEnv(env, args.train_seed, on_episode)
+    n = vec.num_envs
+    model = DQN(
+        "MlpPolicy", vec, learning_rate=OURS["lr"], gamma=OURS["gamma"],
+        batch_size=OURS["batch"], buffer_size=OURS["replay"], learning_starts=OURS["warmup"],
+        # One vec step is n transitions; n updates every learn_every vec steps is our
+        # one update per learn_every transitions.
+        train_freq=OURS["learn_every"], gradient_steps=n,
+        # SB3 counts its target interval in transitions; ours counts updates.
+        target_update_interval=OURS["target_sync_every"] * OURS["learn_every"],
+        exploration_initial_eps=OURS["epsilon"][0], exploration_final_eps=OURS["epsilon"][1],
+        exploration_fraction=min(1.0, OURS["epsilon_decay_steps"] * n / transitions),
+        max_grad_norm=OURS["max_grad_norm"], policy_kwargs={"net_arch": OURS["hidden"]},
+        seed=args.train_seed % 2**31, device="cpu", verbose=0,
+    )
+    model.learn(total_timesteps=transitions)
+    vec.close()
+    write_rows(args.out / "train.csv", rows)
+    return model
+
+
+def write_rows(path: Path, rows: list[dict]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]), lineterminator="\n")
+        w.writeheader()
+        w.writerows(rows)
+
+
+def heldout_sb3(args, model: DQN) -> list[float]:
+    demand = args.scenario / f"uavs-{args.uavs}.rou.xml"
+    env = skylane.parallel_env(scenario=args.scenario, demand=demand, stations=args.stations)
+    totals = []
+    for e in range(args.heldout_episodes):
+        obs, _ = env.reset(seed=args.heldout_seed + e)
+        while env.agents:
+            agents = list(obs)
+            acts, _ = model.predict(np.stack([obs[a] for a in agents]), deterministic=True)
+            obs, *_ = env.step({a: int(x) for a, x in zip(agents, acts)})
+        totals.append(float(env.last_episode["total_reward"]))
+    env.close()
+    return totals
+
+
+def heldout_ours(args) -> list[float]:
+    out = args.out / "heldout-ours"
+    shutil.rmtree(out, ignore_errors=True)
+    subprocess.run([str(args.bin), "run", "--policy", "ddqn", "--checkpoint",
+                    str(args.ours / "checkpoint"), "--scenario", str(args.scenario),
+                    "--demand", str(args.scenario / f"uavs-{args.uavs}.rou.xml"),
+                    "--stations", str(args.stations), "--seed", str(args.heldout_seed),
+                    "--episodes", str(args.heldout_episodes), "--out", str(out)],
+                   check=True, capture_output=True)
+    with (out / "episodes.csv").open() as f:
+        totals = [float(r["total_reward"]) for r in csv.DictReader(f)]
+    shutil.rmtree(out)
+    return totals
+
+
+def main(argv) -> int:
+    args = parse_args(argv)
+    with (args.ours / "train.csv").open() as f:
+        ours = list(csv.DictReader(f))
+    transitions = int(ours[-1]["transitions"])
+    print(f"budget: {len(ours)} episodes of our DDQN, {transitions} transitions", flush=True)
+    started = time.monotonic()
+    model = train_sb3(args, transitions)
+    sb3_wall = time.monotonic() - started
+    (args.out / "ddqn").mkdir(parents=True, exist_ok=True)
+    shutil.copy(args.ours / "train.csv", args.out / "ddqn" / "train.csv")
+    subprocess.run([str(args.bin), "plot", str(args.out)], check=True, capture_output=True)
+    sb3, mine = heldout_sb3(args, model), heldout_ours(args)
+    write_rows(args.out / "heldout.csv",
+               [{"policy": p, "episode": e, "seed": args.heldout_seed + e, "total_reward": t}
+                for p, totals in (("sb3-dqn", sb3), ("ddqn", mine)) for e, t in enumerate(totals)])
+    summary = {
+        "transitions": transitions, "episodes_ours": len(ours),
+        "sb3_train_wall_s": round(sb3_wall, 1),
+        "ours_train_wall_s": round(sum(float(r["wall_s"]) for r in ours), 1),
+        "heldout_episodes": args.heldout_episodes,
+        "heldout_mean_sb3": statistics.fmean(sb3), "heldout_mean_ours": statistics.fmean(mine),
+        "heldout_sd_sb3": statistics.stdev(sb3), "heldout_sd_ours": statistics.stdev(mine),
+    }
+    (args.out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    print(json.dumps(summary, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,136 @@
+//! `scripts/reproduce_paper.py` (behind `scripts/reproduce-paper.sh`) at a tiny scale:
+//! killed in the middle of its training stage and rerun, it ends with the same files,
+//! byte for byte, as a run that was never interrupted.
+
+use std::collections::BTreeMap;
+use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command};
+use std::time::{Duration, Instant};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn python() -> PathBuf {
+    let python = root().join(".venv/bin/python");
+    assert!(
+        python.is_file(),
+        "no project venv at {}; run scripts/setup.sh",
+        python.display()
+    );
+    python
+}
+
+/// The driver at a scale that runs in seconds: one density, one seed, rule and ddqn.
+fn driver(out: &Path, work: &Path) -> Command {
+    let mut command = Command::new(python());
+    command
+        .arg(root().join("scripts/reproduce_paper.py"))
+        .args(["--uavs", "5", "--stations", "5", "--seeds", "1"])
+        .args(["--methods", "rule,ddqn", "--shields", "none,ttc"])
+        .args([
+            "--max-episodes",
+            "30",
+            "--min-episodes",
+            "20",
+            "--check-every",
+            "10",
+        ])
+        .args(["--eval-episodes", "2", "--calibration-episodes", "3"])
+        .args(["--stages", "calibrate,train,eval,report"])
+        .arg("--out")
+        .arg(out)
+        .arg("--work")
+        .arg(work)
+        .env("SKYLANE_BIN", env!("CARGO_BIN_EXE_skylane"))
+        .current_dir(root());
+    command
+}
+
+fn finish(command: &mut Command) {
+    let output = command.output().expect("the driver runs");
+    assert!(
+        output.status.success(),
+        "the driver failed:\n{}{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    );
+}
+
+/// Every file under `dir`, by path relative to it.
+fn files(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    let mut found = BTreeMap::new();
+    let mut pending = vec![dir.to_path_buf()];
+    while let Some(next) = pending.pop() {
+        for entry in std::fs::read_dir(&next).expect("readable") {
+            let path = entry.expect("entry").path();
+            if path.is_dir() {
+                pending.push(path);
+            } else if path.file_name() != Some("timings.json".as_ref()) {
+                // timings.json holds wall times, the one file that may differ.
+                let bytes = std::fs::read(&path).expect("readable");
+                found.insert(path.strip_prefix(dir).expect("inside").to_path_buf(), bytes);
+            }
+        }
+    }
+    found
+}
+
+/// Kills the driver and its children once the training stage has saved a checkpoint.
+fn kill_mid_training(mut child: Child, work: &Path) {
+    let manifest = work.join("train/u5/seed0/ddqn/checkpoint/rl-manifest.json");
+    let deadline = Instant::now() + Duration::from_secs(300);
+    while !manifest.is_file() {
+        assert!(
+            child.try_wait().expect("waitable").is_none(),
+            "the driver ended before its first checkpoint"
+        );
+        assert!(Instant::now() < deadline, "no checkpoint within 300 s");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // The whole process group: the driver and the `skylane train` it is waiting on.
+    let group = child.id() as i32;
+    Command::new("kill")
+        .args(["-KILL", "--", &format!("-{group}")])
+        .status()
+        .expect("kill runs");
+    child.wait().expect("waitable");
+}
+
+#[test]
+fn reproduce_paper_resumes_to_the_same_files_after_a_kill() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let (out_a, work_a) = (tmp.path().join("a/out"), tmp.path().join("a/work"));
+    let (out_b, work_b) = (tmp.path().join("b/out"), tmp.path().join("b/work"));
+    finish(&mut driver(&out_a, &work_a));
+
+    let child = driver(&out_b, &work_b)
+        .process_group(0)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("the driver starts");
+    kill_mid_training(child, &work_b);
+    assert!(
+        !out_b.join("README.md").exists(),
+        "the kill came after the report"
+    );
+    finish(&mut driver(&out_b, &work_b));
+
+    let (a, b) = (files(&out_a), files(&out_b));
+    assert!(a.contains_key(Path::new("README.md")) && a.contains_key(Path::new("eval.csv")));
+    assert!(a.keys().any(|p| p.ends_with("learning_total.png")));
+    assert_eq!(
+        a.keys().collect::<Vec<_>>(),
+        b.keys().collect::<Vec<_>>(),
+        "the resumed run wrote other files"
+    );
+    for (path, bytes) in &a {
+        assert!(
+            &b[path] == bytes,
+            "{} differs after the kill and rerun",
+            path.display()
+        );
+    }
+}
