@@ -55,6 +55,10 @@ pub struct StepFeedback {
     pub meta_reward: f64,
     /// Whether the episode ended with this step.
     pub done: bool,
+    /// When `done`: every UAV still flying after the last step, observed once more, so a
+    /// learner can bootstrap the transitions the step limit (or another UAV's collision)
+    /// cut short instead of calling them terminal.
+    pub final_observation: Option<Observation>,
 }
 
 impl StepFeedback {

@@ -68,6 +68,7 @@ fn run(p: &mut dyn Trainable, uavs: u32, steps: u32) -> f64 {
                 .collect(),
             meta_reward: 0.0,
             done: t % 30 == 29,
+            final_observation: None,
         };
         p.feedback(&o, &fb).unwrap();
     }

@@ -85,6 +85,7 @@ fn train(p: &mut dyn Trainable, episodes: std::ops::Range<u64>) -> Vec<JointActi
                 uavs: outcomes(&o, &transport, &telecom, &[false; 4]),
                 meta_reward: 0.0,
                 done: step == 2,
+                final_observation: None,
             };
             p.feedback(&o, &fb).unwrap();
             taken.extend(actions);

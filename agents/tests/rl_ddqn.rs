@@ -5,7 +5,7 @@ mod common;
 
 use common::outcomes;
 
-use agents::rl::{ActionSpace, DdqnConfig, DdqnPolicy, Trainable};
+use agents::rl::{ActionSpace, DdqnConfig, DdqnPolicy, Trainable, Truncation};
 use agents::{
     JointAction, Observation, Policy, StepFeedback, TelecomAction, TransportAction, UavKey,
     UavObservation,
@@ -49,6 +49,7 @@ fn feedback(o: &Observation, transport: Vec<f64>, collided: Vec<bool>, done: boo
         uavs: outcomes(o, &transport, &telecom, &collided),
         meta_reward: 0.0,
         done,
+        final_observation: None,
     }
 }
 
@@ -270,4 +271,43 @@ fn acting_keeps_to_the_shield_mask_while_exploring_and_greedy() {
             }
         }
     }
+}
+
+/// Mean Q over all actions of UAV 0 after one-step episodes that the step limit cuts short
+/// (reward 0.5, never a collision, the final state like the first), under `truncation`.
+fn q_after_truncated_episodes(truncation: Truncation) -> f32 {
+    let mut p = DdqnPolicy::new(DdqnConfig {
+        gamma: 0.5,
+        truncation,
+        ..fast_config()
+    })
+    .unwrap();
+    let layout = || observation(0, vec![uav(0, 1), uav(1, 1)]);
+    for episode in 0..300 {
+        p.begin_episode(episode, episode);
+        let o0 = layout();
+        p.decide(&o0).unwrap();
+        let mut fb = feedback(&o0, vec![0.5; 2], vec![false; 2], true);
+        fb.final_observation = Some(observation(1, vec![uav(0, 1), uav(1, 1)]));
+        p.feedback(&o0, &fb).unwrap();
+    }
+    p.set_training(false);
+    let q = p.q_values(&layout()).unwrap().remove(0);
+    q.iter().sum::<f32>() / q.len() as f32
+}
+
+#[test]
+fn truncated_transitions_are_terminal_by_default_and_bootstrap_on_request() {
+    // Terminal: Q = r = 0.5. Bootstrap: Q = r / (1 − γ) = 1.0.
+    let terminal = q_after_truncated_episodes(Truncation::Terminal);
+    let bootstrap = q_after_truncated_episodes(Truncation::Bootstrap);
+    assert!(
+        (terminal - 0.5).abs() < 0.15,
+        "terminal: mean Q = {terminal}"
+    );
+    assert!(
+        (bootstrap - 1.0).abs() < 0.2,
+        "bootstrap: mean Q = {bootstrap}"
+    );
+    assert_eq!(DdqnConfig::default().truncation, Truncation::Terminal);
 }

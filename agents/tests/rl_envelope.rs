@@ -126,6 +126,7 @@ fn acts_on_the_preference_it_is_given() {
                 uavs: outcomes(&o, &tran, &tele, &[false; 6]),
                 meta_reward: 0.0,
                 done: true,
+                final_observation: None,
             },
         )
         .unwrap();

@@ -131,12 +131,17 @@ pub struct StepReport {
     pub end: Option<EndReason>,
     /// The episode is over: it ended, or this was its last step.
     pub done: bool,
+    /// When `done`: the UAVs still flying, observed after the last step (with masks).
+    pub final_observation: Option<Observation>,
 }
 
 impl StepReport {
     /// The step's rewards and collisions in observation order, for the policy to learn from.
     pub fn feedback(&self) -> StepFeedback {
-        feedback(&self.scored, self.done)
+        StepFeedback {
+            final_observation: self.final_observation.clone(),
+            ..feedback(&self.scored, self.done)
+        }
     }
 }
 
@@ -265,7 +270,17 @@ impl<'a> EpisodeRunner<'a> {
             ep.stats.end(reason);
             ep.ended = true;
         }
-        Ok(StepReport { scored, end, done })
+        let final_observation = if done {
+            self.final_observation(ep)?
+        } else {
+            None
+        };
+        Ok(StepReport {
+            scored,
+            end,
+            done,
+            final_observation,
+        })
     }
 
     /// Writes the episode's row to `episodes.csv` and returns it.
@@ -275,6 +290,16 @@ impl<'a> EpisodeRunner<'a> {
             .finish(&ep.swarm, ep.started.elapsed().as_secs_f64());
         self.traces.episode(&row)?;
         Ok(row)
+    }
+
+    /// The state the episode ends in, as the policy would have seen it next. Reading it
+    /// changes nothing in SUMO, the radio or the traces.
+    fn final_observation(&mut self, ep: &mut Episode) -> anyhow::Result<Option<Observation>> {
+        let mut observation = self.observe(ep, ep.step)?;
+        if let Some(observation) = observation.as_mut() {
+            self.shield_masks(ep, observation)?;
+        }
+        Ok(observation)
     }
 
     /// What every flying UAV and the HAPS look like now; `None` when no UAV flies.
@@ -728,6 +753,7 @@ fn feedback(outcome: &ScoredStep, done: bool) -> StepFeedback {
             .collect(),
         meta_reward: outcome.r_meta,
         done,
+        final_observation: None,
     }
 }
 

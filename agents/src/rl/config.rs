@@ -33,6 +33,20 @@ impl ActionSpace {
     }
 }
 
+/// What a transition cut short by the end of an episode (the step limit, or another
+/// UAV's collision under `end_on_collision = "any"`) stores as its successor.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Truncation {
+    /// Nothing: the transition is terminal (no bootstrap), as the checkpoints and results
+    /// made before this option were trained.
+    #[default]
+    Terminal,
+    /// The UAV's state after the last step: the target bootstraps from it, as for any
+    /// other step (the time-limit correction of Pardo et al., 2018; what SB3 does).
+    Bootstrap,
+}
+
 /// Double DQN baseline (`ddqn`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -73,6 +87,8 @@ pub struct DdqnConfig {
     pub huber_delta: f64,
     /// Global gradient L2-norm cap; 0 disables clipping.
     pub max_grad_norm: f64,
+    /// Successor of a transition the episode's end cut short (see [`Truncation`]).
+    pub truncation: Truncation,
     /// Weights of (transport, telecom) reward in the scalar reward; (1, 1) is r_tran + r_tele.
     pub reward_weights: [f64; 2],
     /// Joint actions, or telecom only for the LLM+DDQN hybrid.
@@ -102,6 +118,7 @@ impl Default for DdqnConfig {
             epsilon_decay_steps: 6_000,
             huber_delta: 1.0,
             max_grad_norm: 10.0,
+            truncation: Truncation::Terminal,
             reward_weights: [1.0, 1.0],
             action_space: ActionSpace::Joint,
             seed: 0,
@@ -147,6 +164,8 @@ pub struct EnvelopeConfig {
     pub epsilon_decay_steps: u64,
     /// Global gradient L2-norm cap; 0 disables clipping.
     pub max_grad_norm: f64,
+    /// Successor of a transition the episode's end cut short (see [`Truncation`]).
+    pub truncation: Truncation,
     /// Preference vectors N_ω sampled per update; the envelope maximises over them.
     pub preferences_per_update: usize,
     /// Homotopy weight λ of the scalarised loss at the first update.
@@ -182,6 +201,7 @@ impl Default for EnvelopeConfig {
             epsilon_end: base.epsilon_end,
             epsilon_decay_steps: base.epsilon_decay_steps,
             max_grad_norm: base.max_grad_norm,
+            truncation: base.truncation,
             preferences_per_update: 8,
             lambda_start: 0.0,
             lambda_end: 1.0,
@@ -209,6 +229,7 @@ pub(crate) struct LearnerParams {
     pub epsilon_end: f64,
     pub epsilon_decay_steps: u64,
     pub max_grad_norm: f64,
+    pub truncation: Truncation,
     pub seed: u64,
 }
 
@@ -305,6 +326,7 @@ impl DdqnConfig {
             epsilon_end: self.epsilon_end,
             epsilon_decay_steps: self.epsilon_decay_steps,
             max_grad_norm: self.max_grad_norm,
+            truncation: self.truncation,
             seed: self.seed,
         };
         p.validate()?;
@@ -346,6 +368,7 @@ impl EnvelopeConfig {
             epsilon_end: self.epsilon_end,
             epsilon_decay_steps: self.epsilon_decay_steps,
             max_grad_norm: self.max_grad_norm,
+            truncation: self.truncation,
             seed: self.seed,
         };
         p.validate()?;

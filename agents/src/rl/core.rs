@@ -7,7 +7,8 @@
 //! (s_t, a_t, r_t) under its key, and the next `decide` completes it with the same key's
 //! state in o_{t+1}. A UAV that collided, or whose key is missing from o_{t+1} (it left
 //! the highway or was removed), ends its transition as terminal. The episode's last step
-//! is terminal too: the state carries no time feature and no o_{T+1} is ever observed.
+//! is terminal too by default (`truncation = "terminal"`); with `"bootstrap"` it is
+//! completed from `StepFeedback::final_observation`, the state after the last step.
 
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
@@ -17,7 +18,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::checkpoint::{self, Array, Arrays, Counters, Manifest, ReplayMeta, RngState, StateFile};
-use super::config::LearnerParams;
+use super::config::{LearnerParams, Truncation};
 use super::net::{Adam, DEVICE, Mlp};
 use super::replay::{ALL_ACTIONS, OBJECTIVES, Replay};
 use super::{RlError, TrainStats};
@@ -236,6 +237,11 @@ impl Core {
         if !self.training {
             return;
         }
+        // Truncation::Bootstrap completes the cut-short transitions from the final state.
+        let bootstrap_from = match self.p.truncation {
+            Truncation::Bootstrap if feedback.done => feedback.final_observation.as_ref(),
+            _ => None,
+        };
         for d in std::mem::take(&mut self.decided) {
             let Some(outcome) = feedback.outcome(d.key) else {
                 tracing::warn!(key = %d.key, "no feedback for a UAV that decided; dropping its transition");
@@ -245,7 +251,7 @@ impl Core {
                 outcome.transport_reward as f32,
                 outcome.telecom_reward as f32,
             ];
-            if outcome.collided || feedback.done {
+            if outcome.collided || (feedback.done && bootstrap_from.is_none()) {
                 self.push(&d.state, d.action, reward, None);
             } else {
                 self.pending.insert(
@@ -259,6 +265,10 @@ impl Core {
             }
         }
         if feedback.done {
+            if let Some(last) = bootstrap_from {
+                let states = self.states(last);
+                self.before_decide(last, &states);
+            }
             self.pending.clear();
             self.counters.episodes += 1;
         }
