@@ -190,35 +190,39 @@ def llm_lines(args, llm: list[dict]) -> list[str]:
 
 
 def sb3_lines(args) -> list[str]:
-    path = args.out / "sb3" / "summary.json"
-    if not path.is_file():
+    """Our DDQN against SB3's DQN, seed by seed, on the same budgets."""
+    seeds = [k for k in range(args.seeds) if (rp.sb3_dir(args, k) / "summary.json").is_file()]
+    if not seeds:
         return ["The SB3 stage did not run (`--stages` left it out)."]
-    sb3 = json.loads(path.read_text())
     w = args.check_every
-    finals = {}
-    for name, csv_path in (("sb3-dqn", args.out / "sb3" / "train.csv"),
-                           ("ddqn", args.out / "sb3" / "ddqn" / "train.csv")):
-        rows = rp.read_csv(csv_path)
-        finals[name] = rp.mean_ci([float(r["total_reward"]) for r in rows[-w:]])
-    ours, theirs = sb3["heldout_mean_ours"], sb3["heldout_mean_sb3"]
-    verdict = "yes" if ours >= theirs else "no"
-    return [
+    lines = [
         f"Stable-Baselines3's DQN trained through `skylane.parallel_env` (the UAVs share one "
-        f"network, as ours do) on our first seed's budget at {sorted(args.uavs)[0]} UAVs: "
-        f"{sb3['transitions']} transitions ({sb3['episodes_ours']} of our episodes), with "
-        "DdqnConfig's hyper-parameters (`scripts/sb3_crosscheck.py` maps each one). "
-        "Figure: `sb3/learning_total.png`.",
+        f"network, as ours do) at {sorted(args.uavs)[0]} UAVs on each training seed's budget "
+        "(the transitions our DDQN used), with DdqnConfig's hyper-parameters "
+        "(`scripts/sb3_crosscheck.py` maps each one; SB3's DQN is not double). Figure: "
+        "`sb3/curves/learning_total.png` (mean of the seeds, 95% CI over seeds).",
         "",
-        "| | our DDQN (candle) | SB3 DQN (PyTorch) |",
-        "|---|---|---|",
-        f"| mean total reward, last {w} training episodes | {fmt(*finals['ddqn'])} | {fmt(*finals['sb3-dqn'])} |",
-        f"| greedy, {sb3['heldout_episodes']} held-out episodes (same seeds) | "
-        f"{ours:.2f} (sd {sb3['heldout_sd_ours']:.2f}) | {theirs:.2f} (sd {sb3['heldout_sd_sb3']:.2f}) |",
-        f"| training wall time (s) | {sb3['ours_train_wall_s']} | {sb3['sb3_train_wall_s']} |",
-        "",
-        f"Our DDQN reaches at least SB3's held-out reward: **{verdict}** "
-        f"(ratio ours / SB3 = {ours / theirs:.3f}). Wall times are this machine's, from one run.",
+        f"| seed | transitions | ours, last {w} training episodes | SB3, last {w} training episodes "
+        "| ours, greedy on 100 held-out seeds | SB3, greedy on the same seeds | ours / SB3 |",
+        "|---|---|---|---|---|---|---|",
     ]
+    ours_all, theirs_all = [], []
+    for k in seeds:
+        d = rp.sb3_dir(args, k)
+        summary = json.loads((d / "summary.json").read_text())
+        finals = {name: rp.mean_ci([float(r["total_reward"]) for r in rp.read_csv(path)[-w:]])
+                  for name, path in (("sb3", d / "train.csv"), ("ours", d / "ddqn" / "train.csv"))}
+        ours, theirs = summary["heldout_mean_ours"], summary["heldout_mean_sb3"]
+        ours_all.append(ours)
+        theirs_all.append(theirs)
+        lines.append(f"| {k} | {summary['transitions']} | {fmt(*finals['ours'])} | {fmt(*finals['sb3'])} "
+                     f"| {ours:.2f} | {theirs:.2f} | {ours / theirs:.3f} |")
+    o, oh = rp.mean_ci(ours_all)
+    t, th = rp.mean_ci(theirs_all)
+    verdict = "yes" if o >= t else ("no" if o + oh < t - th else "not resolved at this many seeds")
+    lines += ["", f"Held out, over the seeds: ours {fmt(o, oh)}, SB3 {fmt(t, th)}. "
+              f"Our DDQN reaches at least SB3's reward: **{verdict}**."]
+    return lines
 
 
 def write(args, summary: list[dict], llm: list[dict]) -> None:

@@ -402,6 +402,13 @@ def llm_cost(args, s_per_decision: float) -> None:
             log(f"  {method:13} u{uavs:<3} {decisions:7} decisions (episodes {episodes} x steps "
                 f"{steps_per_episode(args)} x {per_step:g} per step x {len(stations)} station counts)"
                 f": {hours(seconds)}")
+    for uavs in uavs_grid:
+        # llm-ddqn's telecom DDQN trains with its LLM UAV agents first.
+        decisions = args.llm_train_episodes * steps_per_episode(args) * uavs
+        total += decisions * s_per_decision
+        log(f"  train llm-ddqn u{uavs:<3} {decisions:7} decisions (episodes "
+            f"{args.llm_train_episodes} x steps {steps_per_episode(args)} x {uavs} per step): "
+            f"{hours(decisions * s_per_decision)}")
     log(f"  LLM cells in total at most {hours(total)} at {s_per_decision:.2f} s/decision")
 
 
@@ -496,17 +503,32 @@ def strip_option(argv: list[str], name: str) -> list[str]:
 
 
 def sb3_stage(args) -> None:
-    """SB3's DQN on our first seed's DDQN budget at the lowest density (scripts/sb3_crosscheck.py)."""
-    if (args.out / "sb3" / "summary.json").is_file():
-        return
-    log("installing PyTorch and Stable-Baselines3 into .venv (several GB the first time)")
-    run_streamed([sys.executable, "-m", "pip", "install", "-q", "-r",
-                  ROOT / "scripts/requirements-sb3.txt"])
+    """SB3's DQN on each seed's DDQN budget at the lowest density (scripts/sb3_crosscheck.py),
+    then both sets of curves in one figure (OUT/sb3/curves/learning_total.png)."""
     uavs = sorted(args.uavs)[0]
-    run_streamed([sys.executable, ROOT / "scripts/sb3_crosscheck.py",
-                  "--ours", train_dir(args, uavs, 0, "ddqn"), "--bin", args.bin,
-                  "--out", args.out / "sb3", "--uavs", uavs, "--stations", args.train_stations,
-                  "--train-seed", train_seed(0), "--scenario", args.scenario])
+    todo = [k for k in range(args.seeds) if not (sb3_dir(args, k) / "summary.json").is_file()]
+    if todo:
+        log("installing PyTorch and Stable-Baselines3 into .venv (several GB the first time)")
+        run_streamed([sys.executable, "-m", "pip", "install", "-q", "-r",
+                      ROOT / "scripts/requirements-sb3.txt"])
+    for k in todo:
+        run_streamed([sys.executable, ROOT / "scripts/sb3_crosscheck.py",
+                      "--ours", train_dir(args, uavs, k, "ddqn"), "--bin", args.bin,
+                      "--out", sb3_dir(args, k), "--uavs", uavs,
+                      "--stations", args.train_stations, "--train-seed", train_seed(k),
+                      "--scenario", args.scenario])
+    curves = args.out / "sb3" / "curves"
+    for k in range(args.seeds):
+        for name, src in (("sb3-dqn", sb3_dir(args, k) / "train.csv"),
+                          ("ddqn", sb3_dir(args, k) / "ddqn" / "train.csv")):
+            rows = read_csv(src)
+            header = [c for c in read_csv_header(src) if c not in TIMING_COLUMNS]
+            write_csv(curves / f"{name}-seed{k}" / "train.csv", rows, header)
+    run([args.bin, "plot", curves])
+
+
+def sb3_dir(args, seed_index: int) -> Path:
+    return args.out / "sb3" / f"seed{seed_index}"
 
 
 # --- report ------------------------------------------------------------------------
