@@ -97,6 +97,8 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     p.add_argument("--eval-episodes", type=int, default=200, help="per cell, over the seeds")
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--executor", choices=["local", "slurm"], default="local")
+    p.add_argument("--sb3-seeds", type=int, default=0,
+                   help="training seeds the SB3 cross-check repeats (default: all)")
     p.add_argument("--llm-base-url")
     p.add_argument("--llm-model")
     p.add_argument("--llm-episodes", type=int, default=2, help="per LLM cell")
@@ -506,7 +508,8 @@ def sb3_stage(args) -> None:
     """SB3's DQN on each seed's DDQN budget at the lowest density (scripts/sb3_crosscheck.py),
     then both sets of curves in one figure (OUT/sb3/curves/learning_total.png)."""
     uavs = sorted(args.uavs)[0]
-    todo = [k for k in range(args.seeds) if not (sb3_dir(args, k) / "summary.json").is_file()]
+    seeds = range(min(args.sb3_seeds, args.seeds) if args.sb3_seeds else args.seeds)
+    todo = [k for k in seeds if not (sb3_dir(args, k) / "summary.json").is_file()]
     if todo:
         log("installing PyTorch and Stable-Baselines3 into .venv (several GB the first time)")
         run_streamed([sys.executable, "-m", "pip", "install", "-q", "-r",
@@ -518,7 +521,7 @@ def sb3_stage(args) -> None:
                       "--stations", args.train_stations, "--train-seed", train_seed(k),
                       "--scenario", args.scenario])
     curves = args.out / "sb3" / "curves"
-    for k in range(args.seeds):
+    for k in seeds:
         for name, src in (("sb3-dqn", sb3_dir(args, k) / "train.csv"),
                           ("ddqn", sb3_dir(args, k) / "ddqn" / "train.csv")):
             rows = read_csv(src)

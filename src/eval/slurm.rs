@@ -605,6 +605,9 @@ mod tests {
             let err = check_shared(Path::new(bad)).unwrap_err().to_string();
             assert!(err.contains("every node shares"), "{bad}: {err}");
         }
-        check_shared(Path::new(env!("CARGO_MANIFEST_DIR"))).unwrap();
+        // Not the checkout itself: a clone under /tmp is a fine place to run the tests.
+        for good in ["/shared/skylane/grid", "/home/user/runs/grid"] {
+            check_shared(Path::new(good)).unwrap();
+        }
     }
 }
