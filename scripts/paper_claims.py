@@ -167,6 +167,16 @@ def shield_table(args, summary) -> list[str]:
     return lines
 
 
+def fallback_reasons(args, policy: str, uavs: int) -> str:
+    """Why the cell's LLM decisions fell back, counted from its decisions.csv."""
+    counts: dict[str, int] = {}
+    for path in sorted((args.work / "llm" / "eval" / f"u{uavs}" / "cells").glob(f"{policy}-u{uavs}-*/decisions.csv")):
+        for row in rp.read_csv(path):
+            if row["fell_back"] == "true":
+                counts[row["reason"]] = counts.get(row["reason"], 0) + 1
+    return ", ".join(f"{n} {reason}" for reason, n in sorted(counts.items())) or "-"
+
+
 def llm_lines(args, llm: list[dict]) -> list[str]:
     if not llm:
         return ["The LLM stage did not run (`--stages` left it out)."]
@@ -178,14 +188,15 @@ def llm_lines(args, llm: list[dict]) -> list[str]:
         lines.append("**Not the paper's setting.** Without `--llm-base-url` the LLM methods ran "
                      "2 episodes each at 5 UAVs and 10 stations on the bundled SmolLM2-135M CPU "
                      "model, which answers nearly every state alike; these rows only show the path runs.")
-    lines += ["", "| method | UAVs | episodes | total reward | collision rate | LLM decisions | fallbacks |",
-              "|---|---|---|---|---|---|---|"]
+    lines += ["", "| method | UAVs | episodes | total reward | collision rate | LLM decisions "
+              "| fallbacks | their reasons (decisions.csv) |", "|---|---|---|---|---|---|---|---|"]
     for (policy, u), rows in sorted(by.items()):
         m, h = rp.mean_ci([float(r["total_reward"]) for r in rows])
         c, ch = rp.mean_ci([float(r["collision_rate"]) for r in rows])
         dec = sum(int(r.get("llm_decisions") or 0) for r in rows)
         fb = sum(int(r.get("llm_fallbacks") or 0) for r in rows)
-        lines.append(f"| {policy} | {u} | {len(rows)} | {fmt(m, h)} | {fmt(c, ch, 3)} | {dec} | {fb} |")
+        lines.append(f"| {policy} | {u} | {len(rows)} | {fmt(m, h)} | {fmt(c, ch, 3)} | {dec} | {fb} "
+                     f"| {fallback_reasons(args, policy, u)} |")
     return lines
 
 
@@ -219,7 +230,12 @@ def sb3_lines(args) -> list[str]:
                      f"| {ours:.2f} | {theirs:.2f} | {ours / theirs:.3f} |")
     o, oh = rp.mean_ci(ours_all)
     t, th = rp.mean_ci(theirs_all)
-    verdict = "yes" if o >= t else ("no" if o + oh < t - th else "not resolved at this many seeds")
+    if o >= t:
+        verdict = "yes"
+    elif len(seeds) == 1:
+        verdict = "no, on the one seed run"
+    else:
+        verdict = "no" if o + oh < t - th else "not resolved at this many seeds"
     lines += ["", f"Held out, over the seeds: ours {fmt(o, oh)}, SB3 {fmt(t, th)}. "
               f"Our DDQN reaches at least SB3's reward: **{verdict}**."]
     return lines
