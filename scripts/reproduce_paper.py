@@ -11,6 +11,8 @@ Stages, each resumable (a rerun skips what is done and ends with the same files)
              grid with `skylane eval` (its own cells resume) on each seed's checkpoints;
   llm        the LLM methods: on --llm-base-url over the grid, or, without one, two
              episodes per method on the bundled CPU model (not the paper's setting);
+  sb3        Stable-Baselines3's DQN on each seed's DDQN budget at the lowest density
+             (installs PyTorch and SB3 into .venv; scripts/sb3_crosscheck.py);
   report     merges the grids, draws Figs. 2-3 (95% CIs) with `skylane plot`, and writes
              results/paper/README.md with one row per claim of the paper.
 
@@ -41,12 +43,11 @@ from ci import mean_ci  # noqa: F401  (paper_claims uses it as rp.mean_ci)
 ROOT = Path(__file__).resolve().parent.parent
 LEARNERS = ("ddqn", "envelope")
 LLM_METHODS = ("llm-llm", "llm-ddqn", "llm-rulemeta", "rule-llmmeta")
-# Methods whose UAVs each ask the LLM every step; the rest ask once per step (the HAPS).
+# Which methods ask the LLM for every UAV every step, and which for the HAPS (once
+# every agents.meta_every_steps steps).
 LLM_PER_UAV = {"llm-llm": True, "llm-ddqn": True, "llm-rulemeta": True, "rule-llmmeta": False}
 LLM_META = {"llm-llm": True, "llm-ddqn": False, "llm-rulemeta": False, "rule-llmmeta": True}
 TIMING_COLUMNS = {"wall_s", "reset_s", "llm_p50_ms", "llm_p95_ms"}
-
-
 STAGES = ("calibrate", "train", "eval", "llm", "sb3", "report")
 
 
@@ -69,11 +70,15 @@ def name_list(text: str) -> list[str]:
     return [x for x in text.split(",") if x]
 
 
+class HelpFormatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
+    """The module docs as written, and every option's default."""
+
+
 def parse_args(argv: list[str]) -> argparse.Namespace:
     p = argparse.ArgumentParser(
         prog="scripts/reproduce-paper.sh",
         description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     ints, names = integer_list, name_list
     p.add_argument("--out", type=Path, default=ROOT / "results/paper", help="committed results")
@@ -89,18 +94,22 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     p.add_argument("--train-shielded", type=names, default=["ddqn"],
                    help="learners also trained with --shield ttc (evaluated with it)")
     p.add_argument("--max-episodes", type=int, default=10_000, help="the paper's horizon")
-    p.add_argument("--min-episodes", type=int, default=1_000)
-    p.add_argument("--check-every", type=int, default=500)
-    p.add_argument("--tolerance", type=float, default=0.02)
+    p.add_argument("--min-episodes", type=int, default=1_000, help="no convergence before")
+    p.add_argument("--check-every", type=int, default=500,
+                   help="training chunk, convergence window and checkpoint interval")
+    p.add_argument("--tolerance", type=float, default=0.02,
+                   help="relative change between windows that counts as converged")
     p.add_argument("--calibration-episodes", type=int, default=40,
                    help="training episodes timed per learner and density (past the replay warm-up)")
     p.add_argument("--eval-episodes", type=int, default=200, help="per cell, over the seeds")
-    p.add_argument("--jobs", type=int, default=2)
-    p.add_argument("--executor", choices=["local", "slurm"], default="local")
+    p.add_argument("--jobs", type=int, default=2, help="training runs and eval cells at once")
+    p.add_argument("--executor", choices=["local", "slurm"], default="local",
+                   help="slurm: training through srun, eval as Slurm job arrays")
     p.add_argument("--sb3-seeds", type=int, default=0,
                    help="training seeds the SB3 cross-check repeats (default: all)")
-    p.add_argument("--llm-base-url")
-    p.add_argument("--llm-model")
+    p.add_argument("--llm-base-url", help="OpenAI-compatible server for the LLM cells "
+                   "(Ollama, vLLM, llama.cpp); without it the bundled CPU model runs a smoke test")
+    p.add_argument("--llm-model", help="the model name that server serves")
     p.add_argument("--llm-episodes", type=int, default=2, help="per LLM cell")
     p.add_argument("--llm-train-episodes", type=int, default=2, help="llm-ddqn's training")
     p.add_argument("--bundled-llm", action="store_true", help=argparse.SUPPRESS)
