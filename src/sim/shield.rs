@@ -171,6 +171,16 @@ struct Track {
 }
 
 impl Track {
+    /// A neighbour heading for `target`: its worst case, braking or accelerating.
+    fn of(neighbour: &Neighbour, target: f64) -> Track {
+        Track {
+            s: neighbour.offset_m,
+            v: neighbour.speed,
+            target,
+            motion: neighbour.motion,
+        }
+    }
+
     /// One SUMO step: speed toward the target within the limits, then Euler position.
     fn step(&mut self, dt: f64) {
         let dv = (self.target - self.v).clamp(-self.motion.decel * dt, self.motion.accel * dt);
@@ -236,21 +246,11 @@ fn check_lane(
     };
     let mut check = PairCheck::default();
     if let Some(leader) = &lane.leader {
-        let front = Track {
-            s: leader.offset_m,
-            v: leader.speed,
-            target: leader.motion.floor_mps,
-            motion: leader.motion,
-        };
+        let front = Track::of(leader, leader.motion.floor_mps);
         check = check.or(check_pair(ego, front, params));
     }
     if changes && let Some(follower) = &lane.follower {
-        let rear = Track {
-            s: follower.offset_m,
-            v: follower.speed,
-            target: follower.motion.top_mps,
-            motion: follower.motion,
-        };
+        let rear = Track::of(follower, follower.motion.top_mps);
         check = check.or(check_pair(rear, ego, params));
     }
     check
