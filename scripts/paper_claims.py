@@ -12,6 +12,7 @@ import statistics
 from pathlib import Path
 
 import reproduce_paper as rp
+from ci import mean_ci
 
 PAPER_DDQN_PLATEAU = 23.0
 PAPER_ENVELOPE_PLATEAU = 20.0
@@ -53,7 +54,7 @@ def plateau(args, learner: str, uavs: int, column: str = "total_reward") -> tupl
     w = args.check_every
     per_seed = [statistics.fmean(float(r[column]) for r in rows[-w:])
                 for _, rows in curves(args, learner, uavs)]
-    return rp.mean_ci(per_seed)
+    return mean_ci(per_seed)
 
 
 def series(summary, policy, shield, name, uavs_grid) -> str:
@@ -138,8 +139,8 @@ def claim_rows(args, summary: list[dict]) -> list[tuple[str, str, str, str]]:
         for _, r in curves(args, learner, first):
             early.append(statistics.fmean(float(x["steps"]) for x in r[:w]))
             late.append(statistics.fmean(float(x["steps"]) for x in r[-w:]))
-        e, eh = rp.mean_ci(early)
-        l, lh = rp.mean_ci(late)
+        e, eh = mean_ci(early)
+        l, lh = mean_ci(late)
         rows.append((f"episode length rises during training ({learner})", "rises (Fig. 2d)",
                      f"first {w} episodes {fmt(e, eh)}, last {w} {fmt(l, lh)} at {first} UAVs",
                      "yes" if l > e else "no"))
@@ -191,8 +192,8 @@ def llm_lines(args, llm: list[dict]) -> list[str]:
     lines += ["", "| method | UAVs | episodes | total reward | collision rate | LLM decisions "
               "| fallbacks | their reasons (decisions.csv) |", "|---|---|---|---|---|---|---|---|"]
     for (policy, u), rows in sorted(by.items()):
-        m, h = rp.mean_ci([float(r["total_reward"]) for r in rows])
-        c, ch = rp.mean_ci([float(r["collision_rate"]) for r in rows])
+        m, h = mean_ci([float(r["total_reward"]) for r in rows])
+        c, ch = mean_ci([float(r["collision_rate"]) for r in rows])
         dec = sum(int(r.get("llm_decisions") or 0) for r in rows)
         fb = sum(int(r.get("llm_fallbacks") or 0) for r in rows)
         lines.append(f"| {policy} | {u} | {len(rows)} | {fmt(m, h)} | {fmt(c, ch, 3)} | {dec} | {fb} "
@@ -221,15 +222,15 @@ def sb3_lines(args) -> list[str]:
     for k in seeds:
         d = rp.sb3_dir(args, k)
         summary = json.loads((d / "summary.json").read_text())
-        finals = {name: rp.mean_ci([float(r["total_reward"]) for r in rp.read_csv(path)[-w:]])
+        finals = {name: mean_ci([float(r["total_reward"]) for r in rp.read_csv(path)[-w:]])
                   for name, path in (("sb3", d / "train.csv"), ("ours", d / "ddqn" / "train.csv"))}
         ours, theirs = summary["heldout_mean_ours"], summary["heldout_mean_sb3"]
         ours_all.append(ours)
         theirs_all.append(theirs)
         lines.append(f"| {k} | {summary['transitions']} | {fmt(*finals['ours'])} | {fmt(*finals['sb3'])} "
                      f"| {ours:.2f} | {theirs:.2f} | {ours / theirs:.3f} |")
-    o, oh = rp.mean_ci(ours_all)
-    t, th = rp.mean_ci(theirs_all)
+    o, oh = mean_ci(ours_all)
+    t, th = mean_ci(theirs_all)
     if o >= t:
         verdict = "yes"
     elif len(seeds) == 1:

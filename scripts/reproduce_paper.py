@@ -38,7 +38,7 @@ import time
 import tomllib
 from pathlib import Path
 
-from ci import mean_ci  # noqa: F401  (paper_claims uses it as rp.mean_ci)
+from ci import mean_ci
 
 ROOT = Path(__file__).resolve().parent.parent
 LEARNERS = ("ddqn", "envelope")
@@ -488,8 +488,7 @@ def llm_stage(args) -> None:
     script = (
         'set -euo pipefail; "$1" "$2" --stages llm --llm-base-url "$SKYLANE_LLM_URL" "${@:3}"'
     )
-    forwarded = [a for a in sys.argv[1:]]
-    forwarded = strip_option(forwarded, "--stages")
+    forwarded = strip_option(args.raw_argv, "--stages")
     env = dict(os.environ, SKYLANE_LLM_PORT=os.environ.get("SKYLANE_LLM_PORT", "8089"))
     run_streamed([ROOT / "scripts/llm-server.sh", "with", "bash", "-c", script, "llm",
                   sys.executable, __file__, "--bundled-llm", *forwarded], env=env)
@@ -649,6 +648,7 @@ def report(args) -> None:
 
 def main(argv: list[str]) -> int:
     args = parse_args(argv)
+    args.raw_argv = list(argv)
     # The command as the README shows it: machine-specific paths left out.
     # (--stages too: a run split into stages is one run, and its README says the same.)
     shown = argv
