@@ -65,6 +65,15 @@ def main():
         print(f"| {policy} | {uavs} | {n} | {rate(none)} | {rate(ttc)} | {hit(none)} / {hit(ttc)} "
               f"| {reward(none)} | {reward(ttc)} | {override} | {unavoidable} |")
     print()
+    print("The cost of safety, ddqn's mean total reward (three decimals):")
+    for uavs in sorted({u for p, u, _ in groups if p == "ddqn"}):
+        cells = [("ddqn, no shield", ("ddqn", uavs, "none")),
+                 ("ddqn, shield at eval", ("ddqn", uavs, "ttc")),
+                 ("ddqn-trained-ttc, shield", ("ddqn-trained-ttc", uavs, "ttc"))]
+        parts = [f"{name} {statistics.fmean(float(r['total_reward']) for r in groups[key]):.3f}"
+                 for name, key in cells if key in groups]
+        print(f"- {uavs} UAVs: " + "; ".join(parts))
+    print()
     print("Override rate per policy (mean over its shielded episodes, all UAV counts):")
     for policy in sorted({p for p, _, _ in groups}):
         ttc = [r for (p, _, mode), rs in groups.items() if p == policy and mode == "ttc" for r in rs]
