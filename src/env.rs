@@ -309,7 +309,10 @@ impl Env {
             stepper.next_observation(&mut episode)?
         };
         let done = next.is_none();
-        let mut agents = self.stepped(&observation, &report, next.as_ref(), done);
+        // The episode's last answer carries the state after its last step, as Gymnasium's
+        // final observation must (SB3 bootstraps a truncated transition from it).
+        let after = next.as_ref().or(report.final_observation.as_ref());
+        let mut agents = self.stepped(&observation, &report, after, done);
         if let Some(next) = &next {
             agents.extend(self.newcomers(&observation, next, &episode));
         }
@@ -359,13 +362,13 @@ impl Env {
         Ok(())
     }
 
-    /// The answer for every UAV that decided: its reward, its next observation (its last
-    /// one once it left) and whether it is done.
+    /// The answer for every UAV that decided: its reward, its observation after the step
+    /// (its last one once it left) and whether it is done.
     fn stepped(
         &self,
         before: &Observation,
         report: &StepReport,
-        next: Option<&Observation>,
+        after: Option<&Observation>,
         done: bool,
     ) -> Vec<AgentStep> {
         let r_meta = report.scored.r_meta;
@@ -376,11 +379,11 @@ impl Env {
             .enumerate()
             .map(|(n, scored)| {
                 let terminated = scored.collided || scored.arrived;
-                let still = next.and_then(|next| index_of(next, scored.key));
-                let (observation, action_mask) = match (still, next) {
-                    (Some(m), Some(next)) => (
-                        self.encoder.encode(next, m),
-                        next.uavs[m].allowed.joint_bits(),
+                let still = after.and_then(|after| index_of(after, scored.key));
+                let (observation, action_mask) = match (still, after) {
+                    (Some(m), Some(after)) => (
+                        self.encoder.encode(after, m),
+                        after.uavs[m].allowed.joint_bits(),
                     ),
                     _ => (self.encoder.encode(before, n), ALL_ACTIONS),
                 };

@@ -69,6 +69,29 @@ def test_the_same_seed_gives_the_same_observations_and_rewards():
     assert first != other, "another seed gives another episode"
 
 
+def observations_after(env, steps, seed=5):
+    """Each step's observations and truncation flags, IDLE+t1 for every UAV."""
+    env.reset(seed=seed)
+    seen = []
+    for _ in range(steps):
+        observations, _, _, truncations, _ = env.step({a: 3 for a in env.agents})
+        seen.append(({a: o.tolist() for a, o in observations.items()}, truncations))
+    return seen
+
+
+def test_the_last_observation_is_the_state_after_the_last_step():
+    # SB3 and other learners bootstrap a truncated transition from the final observation,
+    # so it must be the state the last step led to, which a longer episode shows next.
+    with opened(skylane.parallel_env(max_steps=STEPS)) as env:
+        short = observations_after(env, STEPS)
+    with opened(skylane.parallel_env(max_steps=STEPS + 1)) as env:
+        longer = observations_after(env, STEPS)
+    final, truncated = short[-1]
+    assert all(truncated.values()), f"the step limit truncates every UAV: {truncated}"
+    assert final == longer[-1][0]
+    assert final != short[-2][0], "the final observation is not the one before the step"
+
+
 def read_rows(path):
     with open(path, newline="") as f:
         return list(csv.DictReader(f))
