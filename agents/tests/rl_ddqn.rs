@@ -5,7 +5,7 @@ mod common;
 
 use common::outcomes;
 
-use agents::rl::{ActionSpace, DdqnConfig, DdqnPolicy, Trainable, Truncation};
+use agents::rl::{ActionSpace, DdqnConfig, DdqnPolicy, Exploration, Trainable, Truncation};
 use agents::{
     JointAction, Observation, Policy, StepFeedback, TelecomAction, TransportAction, UavKey,
     UavObservation,
@@ -310,4 +310,51 @@ fn truncated_transitions_are_terminal_by_default_and_bootstrap_on_request() {
         "bootstrap: mean Q = {bootstrap}"
     );
     assert_eq!(DdqnConfig::default().truncation, Truncation::Terminal);
+}
+
+/// Steps (of 200, ε = 0.5, no learning) where every one of 8 UAVs acted greedily.
+fn all_greedy_steps(exploration: Exploration) -> usize {
+    let config = DdqnConfig {
+        epsilon_start: 0.5,
+        epsilon_end: 0.5,
+        warmup: 1_000_000,
+        exploration,
+        ..fast_config()
+    };
+    let mut p = DdqnPolicy::new(config).unwrap();
+    let o = observation(0, (0..8).map(|k| uav(k, 1 + (k % 3) as i32)).collect());
+    p.set_training(false);
+    let greedy = p.decide(&o).unwrap();
+    p.set_training(true);
+    (0..200)
+        .filter(|&episode| {
+            p.begin_episode(episode, episode);
+            let acted = p.decide(&o).unwrap();
+            p.feedback(&o, &feedback(&o, vec![0.0; 8], vec![false; 8], true))
+                .unwrap();
+            let matches = acted.iter().zip(&greedy).filter(|(a, g)| a == g).count();
+            if exploration == Exploration::PerStep {
+                // A random row matches the greedy one with p = 1/15: an all-random step
+                // has few matches, never most of them.
+                assert!(
+                    matches == 8 || matches <= 4,
+                    "episode {episode}: {matches} of 8"
+                );
+            }
+            matches == 8
+        })
+        .count()
+}
+
+#[test]
+fn per_step_exploration_explores_with_every_uav_or_none() {
+    let per_step = all_greedy_steps(Exploration::PerStep);
+    assert!(
+        (70..=130).contains(&per_step),
+        "per step: {per_step} of 200"
+    );
+    // Each UAV on its own: all 8 greedy at once has p ≈ 0.5^8.
+    let per_uav = all_greedy_steps(Exploration::PerUav);
+    assert!(per_uav <= 5, "per UAV: {per_uav} of 200");
+    assert_eq!(DdqnConfig::default().exploration, Exploration::PerUav);
 }

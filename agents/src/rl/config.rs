@@ -47,6 +47,33 @@ pub enum Truncation {
     Bootstrap,
 }
 
+/// How the ε-greedy draw is shared among the UAVs of one decision step (they share one
+/// network, so a step is one batch of rows).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Exploration {
+    /// Each UAV explores on its own draw, as the results made before this option were.
+    #[default]
+    PerUav,
+    /// One draw per step: with probability ε every UAV acts at random, otherwise every
+    /// UAV acts greedily. Late in training whole episodes are then played greedily, so
+    /// the replay holds the joint states the greedy policy reaches. This is what SB3's
+    /// DQN does over a vectorised env, whose slots the cross-check makes the UAVs.
+    PerStep,
+}
+
+/// Which network picks the successor's action a' in the TD target r + γ·Q_target(s', a').
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum NextActionBy {
+    /// The online net (Double DQN, van Hasselt et al. 2016): the baseline as named.
+    #[default]
+    Online,
+    /// The target net itself, a' = argmax Q_target(s', ·) (DQN, Mnih et al. 2015), as
+    /// Stable-Baselines3's DQN does; kept for the cross-check of issue 14.
+    Target,
+}
+
 /// Double DQN baseline (`ddqn`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -83,12 +110,16 @@ pub struct DdqnConfig {
     pub epsilon_end: f64,
     /// Training decision steps (calls to `decide`) over which ε decays linearly.
     pub epsilon_decay_steps: u64,
+    /// Whether the UAVs of a step explore on one ε draw or each on its own.
+    pub exploration: Exploration,
     /// Huber loss transition point between quadratic and linear.
     pub huber_delta: f64,
     /// Global gradient L2-norm cap; 0 disables clipping.
     pub max_grad_norm: f64,
     /// Successor of a transition the episode's end cut short (see [`Truncation`]).
     pub truncation: Truncation,
+    /// Which net picks a' in the TD target (see [`NextActionBy`]).
+    pub next_action_by: NextActionBy,
     /// Weights of (transport, telecom) reward in the scalar reward; (1, 1) is r_tran + r_tele.
     pub reward_weights: [f64; 2],
     /// Joint actions, or telecom only for the LLM+DDQN hybrid.
@@ -116,9 +147,11 @@ impl Default for DdqnConfig {
             epsilon_start: 1.0,
             epsilon_end: 0.05,
             epsilon_decay_steps: 6_000,
+            exploration: Exploration::PerUav,
             huber_delta: 1.0,
             max_grad_norm: 10.0,
             truncation: Truncation::Terminal,
+            next_action_by: NextActionBy::Online,
             reward_weights: [1.0, 1.0],
             action_space: ActionSpace::Joint,
             seed: 0,
@@ -162,6 +195,8 @@ pub struct EnvelopeConfig {
     pub epsilon_end: f64,
     /// Training decision steps over which ε decays linearly.
     pub epsilon_decay_steps: u64,
+    /// Whether the UAVs of a step explore on one ε draw or each on its own.
+    pub exploration: Exploration,
     /// Global gradient L2-norm cap; 0 disables clipping.
     pub max_grad_norm: f64,
     /// Successor of a transition the episode's end cut short (see [`Truncation`]).
@@ -200,6 +235,7 @@ impl Default for EnvelopeConfig {
             epsilon_start: base.epsilon_start,
             epsilon_end: base.epsilon_end,
             epsilon_decay_steps: base.epsilon_decay_steps,
+            exploration: base.exploration,
             max_grad_norm: base.max_grad_norm,
             truncation: base.truncation,
             preferences_per_update: 8,
@@ -228,6 +264,7 @@ pub(crate) struct LearnerParams {
     pub epsilon_start: f64,
     pub epsilon_end: f64,
     pub epsilon_decay_steps: u64,
+    pub exploration: Exploration,
     pub max_grad_norm: f64,
     pub truncation: Truncation,
     pub seed: u64,
@@ -325,6 +362,7 @@ impl DdqnConfig {
             epsilon_start: self.epsilon_start,
             epsilon_end: self.epsilon_end,
             epsilon_decay_steps: self.epsilon_decay_steps,
+            exploration: self.exploration,
             max_grad_norm: self.max_grad_norm,
             truncation: self.truncation,
             seed: self.seed,
@@ -367,6 +405,7 @@ impl EnvelopeConfig {
             epsilon_start: self.epsilon_start,
             epsilon_end: self.epsilon_end,
             epsilon_decay_steps: self.epsilon_decay_steps,
+            exploration: self.exploration,
             max_grad_norm: self.max_grad_norm,
             truncation: self.truncation,
             seed: self.seed,

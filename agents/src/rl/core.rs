@@ -18,7 +18,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::checkpoint::{self, Array, Arrays, Counters, Manifest, ReplayMeta, RngState, StateFile};
-use super::config::{LearnerParams, Truncation};
+use super::config::{Exploration, LearnerParams, Truncation};
 use super::net::{Adam, DEVICE, Mlp};
 use super::replay::{ALL_ACTIONS, OBJECTIVES, Replay};
 use super::{RlError, TrainStats};
@@ -156,10 +156,12 @@ impl Core {
         let eps = self.epsilon();
         // Evaluation draws nothing, so interleaved evaluation episodes leave the training
         // RNG stream (and hence a resumed run's curve) untouched.
-        let explore: Vec<bool> = if eps > 0.0 {
-            (0..rows).map(|_| self.rng.random::<f64>() < eps).collect()
-        } else {
-            vec![false; rows]
+        let explore: Vec<bool> = match (eps > 0.0, self.p.exploration) {
+            (false, _) => vec![false; rows],
+            (true, Exploration::PerUav) => {
+                (0..rows).map(|_| self.rng.random::<f64>() < eps).collect()
+            }
+            (true, Exploration::PerStep) => vec![self.rng.random::<f64>() < eps; rows],
         };
         let a = self.n_actions;
         let mut actions: Vec<u32> = Vec::with_capacity(rows);

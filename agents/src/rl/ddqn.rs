@@ -10,7 +10,7 @@ use std::path::Path;
 
 use candle_core::{DType, Tensor};
 
-use super::config::{ActionSpace, DdqnConfig};
+use super::config::{ActionSpace, DdqnConfig, NextActionBy};
 use super::core::{Core, masked_argmax};
 use super::net::DEVICE;
 use super::replay::OBJECTIVES;
@@ -80,21 +80,24 @@ impl DdqnPolicy {
         let a = core.n_actions;
         let batch = core.replay.sample(&mut core.rng, b);
         let next = Core::matrix(batch.next_states, b)?;
-        let q_next_online = core
-            .online
-            .forward(&next)?
-            .detach()
-            .flatten_all()?
-            .to_vec1()?;
         let q_next_target = core.target.forward(&next)?.flatten_all()?.to_vec1()?;
+        let q_next_chooser = match self.config.next_action_by {
+            NextActionBy::Online => core
+                .online
+                .forward(&next)?
+                .detach()
+                .flatten_all()?
+                .to_vec1()?,
+            NextActionBy::Target => q_next_target.clone(),
+        };
         let w = self.config.reward_weights.map(|x| x as f32);
         let rewards: Vec<f32> = batch
             .rewards
             .iter()
             .map(|r: &[f32; OBJECTIVES]| w[0] * r[0] + w[1] * r[1])
             .collect();
-        let y = double_dqn_targets(
-            &q_next_online,
+        let y = td_targets(
+            &q_next_chooser,
             &q_next_target,
             &rewards,
             &batch.dones,
@@ -134,11 +137,12 @@ fn huber(d: &Tensor, delta: f64) -> Result<Tensor, RlError> {
     Ok(((quad.sqr()? * 0.5)? + (linear * delta)?)?.mean_all()?)
 }
 
-/// Double DQN targets y = r + γ(1 − done)·Q_target(s', argmax_a Q_online(s', a)), the
-/// argmax taken over the actions the shield allowed in s' (`next_masks`, bit per action).
+/// TD targets y = r + γ(1 − done)·Q_target(s', argmax_a Q_chooser(s', a)), the argmax
+/// taken over the actions the shield allowed in s' (`next_masks`, bit per action). With
+/// the online net as chooser this is Double DQN; with the target net, plain DQN.
 /// Q arrays are row-major `[batch][action]`; the first action wins ties.
-pub(crate) fn double_dqn_targets(
-    q_next_online: &[f32],
+pub(crate) fn td_targets(
+    q_next_chooser: &[f32],
     q_next_target: &[f32],
     rewards: &[f32],
     dones: &[bool],
@@ -155,7 +159,7 @@ pub(crate) fn double_dqn_targets(
                 return r;
             }
             let row = j * n_actions..(j + 1) * n_actions;
-            let best = masked_argmax(&q_next_online[row.clone()], next_masks[j]);
+            let best = masked_argmax(&q_next_chooser[row.clone()], next_masks[j]);
             r + gamma * q_next_target[row][best]
         })
         .collect()
@@ -234,7 +238,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn double_dqn_target_by_hand() {
+    fn td_targets_by_hand_double_and_plain() {
         // Two transitions, three actions, γ = 0.5.
         // Row 0: the online net prefers action 2 (0.9); the target net values it at 4,
         //   so y = 1 + 0.5·4 = 3 (not 1 + 0.5·10 from the target's own max).
@@ -242,12 +246,12 @@ mod tests {
         let online = [0.1, 0.2, 0.9, 5.0, 0.0, 0.0];
         let target = [10.0, 0.0, 4.0, 7.0, 7.0, 7.0];
         let all = [u32::MAX; 2];
-        let y = double_dqn_targets(&online, &target, &[1.0, -1.0], &[false, true], &all, 3, 0.5);
+        let y = td_targets(&online, &target, &[1.0, -1.0], &[false, true], &all, 3, 0.5);
         assert_eq!(y, vec![3.0, -1.0]);
         // Action 2 masked in s': the online net's best allowed is 1, valued 0 by the
         // target, so y = 1 + 0.5·0 = 1.
         let masked = [0b011, u32::MAX];
-        let y = double_dqn_targets(
+        let y = td_targets(
             &online,
             &target,
             &[1.0, -1.0],
@@ -257,6 +261,9 @@ mod tests {
             0.5,
         );
         assert_eq!(y, vec![1.0, -1.0]);
+        // Plain DQN passes the target net as its own chooser: y = 1 + 0.5·10 = 6.
+        let y = td_targets(&target, &target, &[1.0, -1.0], &[false, true], &all, 3, 0.5);
+        assert_eq!(y, vec![6.0, -1.0]);
     }
 
     #[test]

@@ -32,7 +32,7 @@ mod replay;
 
 use std::path::Path;
 
-pub use config::{ActionSpace, DdqnConfig, EnvelopeConfig, Truncation};
+pub use config::{ActionSpace, DdqnConfig, EnvelopeConfig, Exploration, NextActionBy, Truncation};
 pub use ddqn::DdqnPolicy;
 pub use envelope::{EnvelopePolicy, envelope_targets};
 pub use error::RlError;
