@@ -273,4 +273,14 @@ mod tests {
         let l = huber(&d, 1.0).unwrap().to_scalar::<f32>().unwrap();
         assert!((l - 1.3125).abs() < 1e-6, "{l}");
     }
+
+    #[test]
+    fn huber_gradient_is_the_residual_inside_and_its_sign_outside() {
+        // PyTorch's smooth_l1 (β = 1) with mean reduction: ∂L/∂d = d/n inside ±1,
+        // sign(d)/n outside.
+        let d = candle_core::Var::new(&[0.5f32, -3.0, 0.25, 2.0], &DEVICE).unwrap();
+        let grads = huber(d.as_tensor(), 1.0).unwrap().backward().unwrap();
+        let g = grads.get(d.as_tensor()).unwrap().to_vec1::<f32>().unwrap();
+        assert_eq!(g, vec![0.125, -0.25, 0.0625, 0.25]);
+    }
 }
