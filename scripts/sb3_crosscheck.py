@@ -9,7 +9,8 @@ plays it. SB3's DQN is not double (its target takes the target net's max); ours 
 
 Writes OUT/train.csv (SB3's learning curve, the columns `skylane plot` reads), next to
 OUT/ddqn/train.csv (ours, copied), the figure OUT/learning_total.png with both, and
-OUT/heldout.csv: both greedy policies on the same held-out seeds.
+OUT/heldout.csv: both greedy policies on the same held-out seeds, and SB3's model,
+OUT/sb3-dqn.zip.
 
     .venv/bin/python scripts/sb3_crosscheck.py --ours runs/paper/train/u5/seed0/ddqn \
         --bin SKYLANE --out results/paper/sb3
@@ -165,7 +166,11 @@ def write_rows(path: Path, rows: list[dict]) -> None:
         w.writerows(rows)
 
 
-def heldout_sb3(args, model: DQN) -> list[float]:
+HELDOUT_COLUMNS = ("total_reward", "transport_reward", "telecom_reward", "collision_rate", "steps",
+                   "mean_speed", "lane_changes", "horizontal_handovers", "vertical_handovers")
+
+
+def heldout_sb3(args, model: DQN) -> list[dict]:
     demand = args.scenario / f"uavs-{args.uavs}.rou.xml"
     env = skylane.parallel_env(scenario=args.scenario, demand=demand, stations=args.stations)
     totals = []
@@ -175,12 +180,12 @@ def heldout_sb3(args, model: DQN) -> list[float]:
             agents = list(obs)
             acts, _ = model.predict(np.stack([obs[a] for a in agents]), deterministic=True)
             obs, *_ = env.step({a: int(x) for a, x in zip(agents, acts)})
-        totals.append(float(env.last_episode["total_reward"]))
+        totals.append({c: float(env.last_episode[c]) for c in HELDOUT_COLUMNS})
     env.close()
     return totals
 
 
-def heldout_ours(args) -> list[float]:
+def heldout_ours(args) -> list[dict]:
     out = args.out / "heldout-ours"
     shutil.rmtree(out, ignore_errors=True)
     subprocess.run([str(args.bin), "run", "--policy", "ddqn", "--checkpoint",
@@ -190,7 +195,7 @@ def heldout_ours(args) -> list[float]:
                     "--episodes", str(args.heldout_episodes), "--out", str(out)],
                    check=True, capture_output=True)
     with (out / "episodes.csv").open() as f:
-        totals = [float(r["total_reward"]) for r in csv.DictReader(f)]
+        totals = [{c: float(r[c]) for c in HELDOUT_COLUMNS} for r in csv.DictReader(f)]
     shutil.rmtree(out)
     return totals
 
@@ -208,9 +213,12 @@ def main(argv) -> int:
     shutil.copy(args.ours / "train.csv", args.out / "ddqn" / "train.csv")
     subprocess.run([str(args.bin), "plot", str(args.out)], check=True, capture_output=True)
     sb3, mine = heldout_sb3(args, model), heldout_ours(args)
+    model.save(args.out / "sb3-dqn.zip")
     write_rows(args.out / "heldout.csv",
-               [{"policy": p, "episode": e, "seed": args.heldout_seed + e, "total_reward": t}
+               [{"policy": p, "episode": e, "seed": args.heldout_seed + e, **t}
                 for p, totals in (("sb3-dqn", sb3), ("ddqn", mine)) for e, t in enumerate(totals)])
+    sb3 = [t["total_reward"] for t in sb3]
+    mine = [t["total_reward"] for t in mine]
     summary = {
         "transitions": transitions, "episodes_ours": len(ours),
         "sb3_train_wall_s": round(sb3_wall, 1),
