@@ -1,0 +1,262 @@
+"""Our DDQN against Stable-Baselines3's DQN over many training seeds (issue 14).
+
+`scripts/sb3_crosscheck.py` compares one seed; a greedy policy's held-out reward varies
+by more than a reward point from one training seed to the next, so three seeds cannot
+separate the two learners. This script trains both on N seeds at 5 UAVs (ours with
+`skylane train`, SB3 through `skylane.parallel_env` on the transitions ours used), runs
+both greedy policies on the same held-out seeds, and writes OUT/README.md: per seed, the
+training plateau and the held-out reward, and the difference of the means with a Welch
+95% confidence interval; OUT/curves/learning_total.png draws both learning curves (mean of
+the seeds, 95% CI over seeds). Each seed's outputs stay in OUT/k<k>/, so a rerun skips them.
+
+    .venv/bin/python scripts/sb3_seeds.py --bin SKYLANE --out results/sb3-seeds --seeds 10
+
+A variant of our DDQN (`--ours-config truncation=bootstrap`, any [agents.ddqn] key) trains
+on a copy of the scenario with those keys set; `--sb3-from results/sb3-seeds` compares it
+with the SB3 policies already trained there on the same seeds instead of training new ones.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import importlib.util
+import json
+import math
+import statistics
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+from types import SimpleNamespace
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from ci import T975, mean_ci  # noqa: E402
+from reproduce_paper import TIMING_COLUMNS, read_csv_header, write_csv  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+EPISODES = 1000
+PLATEAU = 250
+
+
+def parse_args(argv):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--bin", type=Path, required=True, help="the skylane binary")
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--seeds", type=int, default=10, help="training seeds k = 0..N-1")
+    p.add_argument("--episodes", type=int, default=EPISODES, help="our DDQN's training")
+    p.add_argument("--uavs", type=int, default=5)
+    p.add_argument("--stations", type=int, default=10)
+    p.add_argument("--scenario", type=Path, default=ROOT / "sumo-scenarios/aerial-highway",
+                   help="its [agents.ddqn] section configures our DDQN")
+    p.add_argument("--ours-config", action="append", default=[], metavar="KEY=VALUE",
+                   help="an [agents.ddqn] key for our DDQN (repeatable)")
+    p.add_argument("--sb3-from", type=Path,
+                   help="a finished OUT of this script whose SB3 policies to compare with")
+    return p.parse_args(argv)
+
+
+def toml_value(text: str) -> str:
+    try:
+        float(text)
+        return text
+    except ValueError:
+        return '"' + text + '"'
+
+
+def variant_scenario(args) -> Path:
+    """A copy of the scenario under OUT/scenario with `--ours-config` in [agents.ddqn]."""
+    toml = (args.scenario / "scenario.toml").read_text()
+    if "[agents.ddqn]" in toml:
+        sys.exit(f"sb3_seeds: {args.scenario}/scenario.toml already has [agents.ddqn]; "
+                 "edit a copy of it instead of --ours-config")
+    pairs = [kv.split("=", 1) for kv in args.ours_config]
+    if any(len(kv) != 2 for kv in pairs):
+        sys.exit(f"sb3_seeds: --ours-config takes KEY=VALUE, got {args.ours_config}")
+    copy = args.out / "scenario"
+    shutil.rmtree(copy, ignore_errors=True)
+    shutil.copytree(args.scenario, copy)
+    lines = "".join(f"{k.strip()} = {toml_value(v.strip())}\n" for k, v in pairs)
+    (copy / "scenario.toml").write_text(toml + "\n[agents.ddqn]\n" + lines)
+    return copy
+
+
+def train_seed(k: int) -> int:
+    """scripts/reproduce_paper.py's training seed of seed index k."""
+    return 100_000 * (k + 1)
+
+
+def train_ours(args, k: int, out: Path) -> None:
+    if (out / "checkpoint" / "rl-manifest.json").is_file() and len(rows(out / "train.csv")) == args.episodes:
+        return
+    scenario = args.scenario
+    subprocess.run([str(args.bin), "train", "--policy", "ddqn", "--episodes", str(args.episodes),
+                    "--seed", str(train_seed(k)), "--scenario", str(scenario),
+                    "--demand", str(scenario / f"uavs-{args.uavs}.rou.xml"),
+                    "--stations", str(args.stations), "--out", str(out), "--resume"],
+                   check=True, stdout=subprocess.DEVNULL)
+
+
+def train_sb3(args, k: int, ours: Path, out: Path) -> None:
+    if (out / "summary.json").is_file():
+        return
+    if args.sb3_from:
+        heldout_ours_only(args, ours, out)
+        return
+    subprocess.run([sys.executable, str(ROOT / "scripts/sb3_crosscheck.py"), "--ours", str(ours),
+                    "--bin", str(args.bin), "--out", str(out), "--uavs", str(args.uavs),
+                    "--stations", str(args.stations), "--train-seed", str(train_seed(k)),
+                    "--scenario", str(args.scenario)], check=True, stdout=subprocess.DEVNULL)
+
+
+def heldout_ours_only(args, ours: Path, out: Path) -> None:
+    """OUT/k<k>/sb3 as sb3_crosscheck.py writes it, with SB3's rows from `--sb3-from`."""
+    from sb3_crosscheck import heldout_ours, write_rows  # imports PyTorch: only when needed
+    source = args.sb3_from / ours.parent.name / "sb3"
+    out.mkdir(parents=True, exist_ok=True)
+    shutil.copy(source / "train.csv", out / "train.csv")
+    (out / "ddqn").mkdir(exist_ok=True)
+    shutil.copy(ours / "train.csv", out / "ddqn" / "train.csv")
+    run = SimpleNamespace(out=out, bin=args.bin, ours=ours, scenario=args.scenario,
+                          uavs=args.uavs, stations=args.stations, heldout_seed=42,
+                          heldout_episodes=100)
+    mine = heldout_ours(run)
+    sb3 = [r for r in rows(source / "heldout.csv") if r["policy"] == "sb3-dqn"]
+    write_rows(out / "heldout.csv",
+               sb3 + [{"policy": "ddqn", "episode": e, "seed": 42 + e, **t}
+                      for e, t in enumerate(mine)])
+    summary = json.loads((source / "summary.json").read_text())
+    summary["transitions_ours"] = int(rows(ours / "train.csv")[-1]["transitions"])
+    summary["sb3_from"] = str(source)
+    (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+
+
+def rows(path: Path) -> list[dict]:
+    if not path.is_file():
+        return []
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def plateau(path: Path) -> float:
+    return statistics.fmean(float(r["total_reward"]) for r in rows(path)[-PLATEAU:])
+
+
+def heldout(path: Path, policy: str) -> float:
+    return statistics.fmean(float(r["total_reward"]) for r in rows(path) if r["policy"] == policy)
+
+
+def welch(a: list[float], b: list[float]) -> tuple[float, float]:
+    """Mean of a − b and its 95% half-width (Welch–Satterthwaite degrees of freedom)."""
+    va, vb = statistics.variance(a) / len(a), statistics.variance(b) / len(b)
+    df = (va + vb) ** 2 / (va ** 2 / (len(a) - 1) + vb ** 2 / (len(b) - 1))
+    t = T975[max(1, math.floor(df)) - 1] if df <= len(T975) else 1.96
+    return statistics.fmean(a) - statistics.fmean(b), t * math.sqrt(va + vb)
+
+
+def seed_row(args, k: int) -> dict:
+    base = args.out / f"k{k}"
+    train_ours(args, k, base / "ours")
+    train_sb3(args, k, base / "ours", base / "sb3")
+    summary = json.loads((base / "sb3" / "summary.json").read_text())
+    return {"seed_index": k, "train_seed": train_seed(k), "transitions": summary["transitions"],
+            "ours_plateau": plateau(base / "ours" / "train.csv"),
+            "sb3_plateau": plateau(base / "sb3" / "train.csv"),
+            "ours_heldout": heldout(base / "sb3" / "heldout.csv", "ddqn"),
+            "sb3_heldout": heldout(base / "sb3" / "heldout.csv", "sb3-dqn")}
+
+
+def verdict(diff: float, half: float) -> str:
+    if diff - half > 0:
+        return "ours above SB3"
+    if diff + half < 0:
+        return "ours below SB3"
+    return "not separable"
+
+
+def variant_lines(args) -> list[str]:
+    lines = []
+    if args.ours_config:
+        lines.append(f"Our DDQN ran with `[agents.ddqn]` {', '.join(args.ours_config)}.")
+    if args.sb3_from:
+        lines.append(f"SB3's policies are those of `{args.sb3_from}` (trained there on the "
+                     "same seeds, on the transitions of that run's DDQN); the transitions "
+                     "column is theirs.")
+    return ["", *lines] if lines else []
+
+
+def write_report(args, table: list[dict]) -> None:
+    with (args.out / "summary.csv").open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(table[0]), lineterminator="\n")
+        w.writeheader()
+        w.writerows(table)
+    lines = [
+        "# Our DDQN against Stable-Baselines3's DQN, over training seeds",
+        "",
+        f"`{' '.join(['.venv/bin/python', 'scripts/sb3_seeds.py'] + sys.argv[1:])}`",
+        "",
+        f"{args.uavs} UAVs, {args.stations} stations, {args.episodes} training episodes of ours; SB3 "
+        "trains on the same number of transitions with DdqnConfig's hyper-parameters "
+        "(`scripts/sb3_crosscheck.py`). Plateau: mean total reward of the last "
+        f"{PLATEAU} training episodes (with exploration). Held out: the greedy policy on "
+        "100 held-out seeds (42-141).",
+        *variant_lines(args),
+        "",
+        "| seed | transitions | ours, plateau | SB3, plateau | ours, held out | SB3, held out |",
+        "|---|---|---|---|---|---|",
+    ]
+    lines += [f"| {r['seed_index']} | {r['transitions']} | {r['ours_plateau']:.2f} | "
+              f"{r['sb3_plateau']:.2f} | {r['ours_heldout']:.2f} | {r['sb3_heldout']:.2f} |"
+              for r in table]
+    lines += ["", "| measure | ours (mean ± 95% CI) | SB3 | ours − SB3 (Welch 95% CI) | verdict |",
+              "|---|---|---|---|---|"]
+    for name, key in (("plateau", "plateau"), ("held out", "heldout")):
+        ours = [r[f"ours_{key}"] for r in table]
+        sb3 = [r[f"sb3_{key}"] for r in table]
+        (om, oh), (sm, sh) = mean_ci(ours), mean_ci(sb3)
+        diff, half = welch(ours, sb3)
+        lines.append(f"| {name} | {om:.2f} ± {oh:.2f} | {sm:.2f} ± {sh:.2f} | "
+                     f"{diff:+.2f} ± {half:.2f} | {verdict(diff, half)} |")
+    (args.out / "README.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+def ensure_sb3() -> None:
+    """Installs PyTorch and SB3 into this venv, as reproduce-paper's sb3 stage does."""
+    if importlib.util.find_spec("stable_baselines3") is None:
+        print("installing PyTorch and Stable-Baselines3 into the venv (several GB the first time)",
+              flush=True)
+        subprocess.run([sys.executable, "-m", "pip", "install", "-q", "-r",
+                        str(ROOT / "scripts/requirements-sb3.txt")], check=True)
+
+
+def draw_curves(args) -> None:
+    """OUT/curves/learning_*.png: both learners' curves, mean of the seeds with a 95% CI."""
+    curves = args.out / "curves"
+    for k in range(args.seeds):
+        for name, src in (("sb3-dqn", args.out / f"k{k}" / "sb3" / "train.csv"),
+                          ("ddqn", args.out / f"k{k}" / "sb3" / "ddqn" / "train.csv")):
+            header = [c for c in read_csv_header(src) if c not in TIMING_COLUMNS]
+            write_csv(curves / f"{name}-seed{k}" / "train.csv", rows(src), header)
+    subprocess.run([str(args.bin), "plot", str(curves)], check=True, stdout=subprocess.DEVNULL)
+
+
+def main(argv) -> int:
+    args = parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    ensure_sb3()
+    if args.ours_config:
+        args.scenario = variant_scenario(args)
+    table = []
+    for k in range(args.seeds):
+        table.append(seed_row(args, k))
+        r = table[-1]
+        print(f"seed {k}: held out ours {r['ours_heldout']:.2f}, SB3 {r['sb3_heldout']:.2f}",
+              flush=True)
+    write_report(args, table)
+    draw_curves(args)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
