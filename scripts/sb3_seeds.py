@@ -23,8 +23,8 @@ import csv
 import importlib.util
 import json
 import math
-import statistics
 import shutil
+import statistics
 import subprocess
 import sys
 from pathlib import Path
@@ -37,6 +37,8 @@ from reproduce_paper import TIMING_COLUMNS, read_csv_header, write_csv  # noqa: 
 ROOT = Path(__file__).resolve().parent.parent
 EPISODES = 1000
 PLATEAU = 250
+# sb3_crosscheck.py's default held-out seeds, 42 to 141.
+HELDOUT_SEED, HELDOUT_EPISODES = 42, 100
 
 
 def parse_args(argv):
@@ -87,7 +89,8 @@ def train_seed(k: int) -> int:
 
 
 def train_ours(args, k: int, out: Path) -> None:
-    if (out / "checkpoint" / "rl-manifest.json").is_file() and len(rows(out / "train.csv")) == args.episodes:
+    finished = (out / "checkpoint" / "rl-manifest.json").is_file()
+    if finished and len(rows(out / "train.csv")) == args.episodes:
         return
     scenario = args.scenario
     subprocess.run([str(args.bin), "train", "--policy", "ddqn", "--episodes", str(args.episodes),
@@ -118,16 +121,22 @@ def heldout_ours_only(args, ours: Path, out: Path) -> None:
     (out / "ddqn").mkdir(exist_ok=True)
     shutil.copy(ours / "train.csv", out / "ddqn" / "train.csv")
     run = SimpleNamespace(out=out, bin=args.bin, ours=ours, scenario=args.scenario,
-                          uavs=args.uavs, stations=args.stations, heldout_seed=42,
-                          heldout_episodes=100)
+                          uavs=args.uavs, stations=args.stations, heldout_seed=HELDOUT_SEED,
+                          heldout_episodes=HELDOUT_EPISODES)
     mine = heldout_ours(run)
     sb3 = [r for r in rows(source / "heldout.csv") if r["policy"] == "sb3-dqn"]
     write_rows(out / "heldout.csv",
-               sb3 + [{"policy": "ddqn", "episode": e, "seed": 42 + e, **t}
+               sb3 + [{"policy": "ddqn", "episode": e, "seed": HELDOUT_SEED + e, **t}
                       for e, t in enumerate(mine)])
+    totals = [t["total_reward"] for t in mine]
+    ours_rows = rows(ours / "train.csv")
     summary = json.loads((source / "summary.json").read_text())
-    summary["transitions_ours"] = int(rows(ours / "train.csv")[-1]["transitions"])
-    summary["sb3_from"] = str(source)
+    summary.update({
+        "sb3_from": str(source), "transitions_ours": int(ours_rows[-1]["transitions"]),
+        "episodes_ours": len(ours_rows),
+        "ours_train_wall_s": round(sum(float(r["wall_s"]) for r in ours_rows), 1),
+        "heldout_mean_ours": statistics.fmean(totals), "heldout_sd_ours": statistics.stdev(totals),
+    })
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
 
 
@@ -199,7 +208,8 @@ def write_report(args, table: list[dict]) -> None:
         "trains on the same number of transitions with DdqnConfig's hyper-parameters "
         "(`scripts/sb3_crosscheck.py`). Plateau: mean total reward of the last "
         f"{PLATEAU} training episodes (with exploration). Held out: the greedy policy on "
-        "100 held-out seeds (42-141).",
+        f"{HELDOUT_EPISODES} held-out seeds ({HELDOUT_SEED}-"
+        f"{HELDOUT_SEED + HELDOUT_EPISODES - 1}).",
         *variant_lines(args),
         "",
         "| seed | transitions | ours, plateau | SB3, plateau | ours, held out | SB3, held out |",
