@@ -3,10 +3,10 @@
 For each seed in OUT (a finished `sb3_seeds.py` output), it plays our DDQN's online net, its
 target net (both from the checkpoint) and SB3's DQN (OUT/k<k>/sb3/sb3-dqn.zip) greedily on
 the held-out seeds through `skylane.parallel_env`, and writes OUT/qvalues.csv: per net, the
-mean total reward, the mean greedy Q, the mean spread of Q over the 15 actions, the share of
-choices that request a lane change, the greedy Q at an episode's first step beside the
-discounted return (γ = 0.95) that followed it up to the episode's end, and the share of choices whose telecom target differs
-from the same UAV's previous choice, and the share of each telecom action.
+mean total reward; the mean greedy Q and the mean spread of Q over the 15 actions; the
+greedy Q at an episode's first step beside the discounted return that followed it up to the
+episode's end; the share of choices that request a lane change; the share whose telecom
+action differs from the same UAV's previous one; and the share of each telecom action.
 
     .venv/bin/python scripts/sb3_qvalues.py --out results/sb3-seeds --seeds 6
 """
@@ -121,10 +121,9 @@ def play(env, q, episodes: int) -> dict:
         first_return.extend(discounted.values())
         totals.append(env.last_episode["total_reward"])
     return {"total_reward": statistics.fmean(totals), "mean_greedy_q": float(np.mean(max_q)),
-            "mean_q_spread": float(np.mean(spread)),
-            "first_step_q": float(np.mean(first_q)),
-            "first_step_return": statistics.fmean(first_return), "lane_change_choices": lane_choices / choices,
-            "telecom_switches": switches / choices,
+            "mean_q_spread": float(np.mean(spread)), "first_step_q": float(np.mean(first_q)),
+            "first_step_return": statistics.fmean(first_return),
+            "lane_change_choices": lane_choices / choices, "telecom_switches": switches / choices,
             **{f"telecom_{t}": n / choices for t, n in picked.items()}}
 
 
