@@ -80,15 +80,14 @@ impl DdqnPolicy {
         let a = core.n_actions;
         let batch = core.replay.sample(&mut core.rng, b);
         let next = Core::matrix(batch.next_states, b)?;
-        let q_next_target = core.target.forward(&next)?.flatten_all()?.to_vec1()?;
+        let q_next_target: Vec<f32> = core.target.forward(&next)?.flatten_all()?.to_vec1()?;
+        let q_next_online: Vec<f32>;
         let q_next_chooser = match self.config.next_action_by {
-            NextActionBy::Online => core
-                .online
-                .forward(&next)?
-                .detach()
-                .flatten_all()?
-                .to_vec1()?,
-            NextActionBy::Target => q_next_target.clone(),
+            NextActionBy::Online => {
+                q_next_online = core.online.forward(&next)?.flatten_all()?.to_vec1()?;
+                &q_next_online
+            }
+            NextActionBy::Target => &q_next_target,
         };
         let w = self.config.reward_weights.map(|x| x as f32);
         let rewards: Vec<f32> = batch
@@ -97,7 +96,7 @@ impl DdqnPolicy {
             .map(|r: &[f32; OBJECTIVES]| w[0] * r[0] + w[1] * r[1])
             .collect();
         let y = td_targets(
-            &q_next_chooser,
+            q_next_chooser,
             &q_next_target,
             &rewards,
             &batch.dones,
