@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import importlib.util
 import json
 import math
 import os
@@ -519,23 +520,33 @@ def sb3_stage(args) -> None:
     seeds = range(min(args.sb3_seeds, args.seeds) if args.sb3_seeds else args.seeds)
     todo = [k for k in seeds if not (sb3_dir(args, k) / "summary.json").is_file()]
     if todo:
-        log("installing PyTorch and Stable-Baselines3 into .venv (several GB the first time)")
-        run_streamed([sys.executable, "-m", "pip", "install", "-q", "-r",
-                      ROOT / "scripts/requirements-sb3.txt"])
+        ensure_sb3()
     for k in todo:
         run_streamed([sys.executable, ROOT / "scripts/sb3_crosscheck.py",
                       "--ours", train_dir(args, uavs, k, "ddqn"), "--bin", args.bin,
                       "--out", sb3_dir(args, k), "--uavs", uavs,
                       "--stations", args.train_stations, "--train-seed", train_seed(k),
                       "--scenario", args.scenario])
-    curves = args.out / "sb3" / "curves"
-    for k in seeds:
-        for name, src in (("sb3-dqn", sb3_dir(args, k) / "train.csv"),
-                          ("ddqn", sb3_dir(args, k) / "ddqn" / "train.csv")):
-            rows = read_csv(src)
+    draw_sb3_curves(args.bin, args.out / "sb3" / "curves", [sb3_dir(args, k) for k in seeds])
+
+
+def ensure_sb3() -> None:
+    """Installs the pinned PyTorch and SB3 (scripts/requirements-sb3.txt) into .venv; pip
+    leaves them be when they are there."""
+    if importlib.util.find_spec("stable_baselines3") is None:
+        log("installing PyTorch and Stable-Baselines3 into .venv (several GB the first time)")
+    run_streamed([sys.executable, "-m", "pip", "install", "-q", "-r",
+                  ROOT / "scripts/requirements-sb3.txt"])
+
+
+def draw_sb3_curves(skylane: Path, curves: Path, seed_dirs: list[Path]) -> None:
+    """Both learners' curves of each sb3_crosscheck.py output in seed_dirs (seed k = index
+    k), drawn by `skylane plot` as means over the seeds with 95% CIs."""
+    for k, d in enumerate(seed_dirs):
+        for name, src in (("sb3-dqn", d / "train.csv"), ("ddqn", d / "ddqn" / "train.csv")):
             header = [c for c in read_csv_header(src) if c not in TIMING_COLUMNS]
-            write_csv(curves / f"{name}-seed{k}" / "train.csv", rows, header)
-    run([args.bin, "plot", curves])
+            write_csv(curves / f"{name}-seed{k}" / "train.csv", read_csv(src), header)
+    run([skylane, "plot", curves])
 
 
 def sb3_dir(args, seed_index: int) -> Path:

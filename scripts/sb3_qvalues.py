@@ -17,12 +17,12 @@ import argparse
 import csv
 import json
 import statistics
-import struct
 import sys
 from pathlib import Path
 
 import numpy as np
 import torch
+from safetensors.numpy import load_file
 from stable_baselines3 import DQN
 
 import skylane
@@ -44,18 +44,10 @@ def parse_args(argv):
     return p.parse_args(argv)
 
 
-def safetensors_arrays(path: Path, prefix: str) -> list[np.ndarray]:
+def layer_arrays(state: dict, prefix: str) -> list[np.ndarray]:
     """The weight and bias of each layer of net `prefix` in our checkpoint's state file."""
-    data = path.read_bytes()
-    header_len = struct.unpack("<Q", data[:8])[0]
-    header = json.loads(data[8:8 + header_len])
-    out = []
-    for layer in range(LAYERS):
-        for part in ("weight", "bias"):
-            meta = header[f"{prefix}.l{layer}.{part}"]
-            start, end = (8 + header_len + o for o in meta["data_offsets"])
-            out.append(np.frombuffer(data[start:end], dtype=np.float32).reshape(meta["shape"]))
-    return out
+    return [state[f"{prefix}.l{layer}.{part}"] for layer in range(LAYERS)
+            for part in ("weight", "bias")]
 
 
 def relu_mlp(params: list[np.ndarray]):
@@ -78,9 +70,9 @@ def sb3_q(model: DQN):
 def nets(seed_dir: Path) -> dict:
     checkpoint = seed_dir / "ours" / "checkpoint"
     manifest = json.loads((checkpoint / "rl-manifest.json").read_text())
-    state = checkpoint / manifest["state_file"]
-    return {"ours-online": relu_mlp(safetensors_arrays(state, "online")),
-            "ours-target": relu_mlp(safetensors_arrays(state, "target")),
+    state = load_file(checkpoint / manifest["state_file"])
+    return {"ours-online": relu_mlp(layer_arrays(state, "online")),
+            "ours-target": relu_mlp(layer_arrays(state, "target")),
             "sb3-dqn": sb3_q(DQN.load(sb3_model(seed_dir), device="cpu"))}
 
 

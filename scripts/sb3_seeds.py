@@ -19,10 +19,7 @@ with the SB3 policies already trained there on the same seeds instead of trainin
 from __future__ import annotations
 
 import argparse
-import csv
-import importlib.util
 import json
-import math
 import shutil
 import statistics
 import subprocess
@@ -31,8 +28,9 @@ from pathlib import Path
 from types import SimpleNamespace
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from ci import T975, mean_ci  # noqa: E402
-from reproduce_paper import TIMING_COLUMNS, read_csv_header, write_csv  # noqa: E402
+from ci import mean_ci, welch_ci  # noqa: E402
+from reproduce_paper import (  # noqa: E402
+    Failure, draw_sb3_curves, ensure_sb3, read_csv, write_csv)
 
 ROOT = Path(__file__).resolve().parent.parent
 EPISODES = 1000
@@ -90,7 +88,7 @@ def train_seed(k: int) -> int:
 
 def train_ours(args, k: int, out: Path) -> None:
     finished = (out / "checkpoint" / "rl-manifest.json").is_file()
-    if finished and len(rows(out / "train.csv")) == args.episodes:
+    if finished and len(read_csv(out / "train.csv")) == args.episodes:
         return
     scenario = args.scenario
     subprocess.run([str(args.bin), "train", "--policy", "ddqn", "--episodes", str(args.episodes),
@@ -124,12 +122,12 @@ def heldout_ours_only(args, ours: Path, out: Path) -> None:
                           uavs=args.uavs, stations=args.stations, heldout_seed=HELDOUT_SEED,
                           heldout_episodes=HELDOUT_EPISODES)
     mine = heldout_ours(run)
-    sb3 = [r for r in rows(source / "heldout.csv") if r["policy"] == "sb3-dqn"]
+    sb3 = [r for r in read_csv(source / "heldout.csv") if r["policy"] == "sb3-dqn"]
     write_rows(out / "heldout.csv",
                sb3 + [{"policy": "ddqn", "episode": e, "seed": HELDOUT_SEED + e, **t}
                       for e, t in enumerate(mine)])
     totals = [t["total_reward"] for t in mine]
-    ours_rows = rows(ours / "train.csv")
+    ours_rows = read_csv(ours / "train.csv")
     summary = json.loads((source / "summary.json").read_text())
     summary.update({
         "sb3_from": str(source), "transitions_ours": int(ours_rows[-1]["transitions"]),
@@ -140,27 +138,13 @@ def heldout_ours_only(args, ours: Path, out: Path) -> None:
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
 
 
-def rows(path: Path) -> list[dict]:
-    if not path.is_file():
-        return []
-    with path.open(newline="") as f:
-        return list(csv.DictReader(f))
-
-
 def plateau(path: Path) -> float:
-    return statistics.fmean(float(r["total_reward"]) for r in rows(path)[-PLATEAU:])
+    return statistics.fmean(float(r["total_reward"]) for r in read_csv(path)[-PLATEAU:])
 
 
 def heldout(path: Path, policy: str) -> float:
-    return statistics.fmean(float(r["total_reward"]) for r in rows(path) if r["policy"] == policy)
-
-
-def welch(a: list[float], b: list[float]) -> tuple[float, float]:
-    """Mean of a − b and its 95% half-width (Welch–Satterthwaite degrees of freedom)."""
-    va, vb = statistics.variance(a) / len(a), statistics.variance(b) / len(b)
-    df = (va + vb) ** 2 / (va ** 2 / (len(a) - 1) + vb ** 2 / (len(b) - 1))
-    t = T975[max(1, math.floor(df)) - 1] if df <= len(T975) else 1.96
-    return statistics.fmean(a) - statistics.fmean(b), t * math.sqrt(va + vb)
+    return statistics.fmean(float(r["total_reward"]) for r in read_csv(path)
+                            if r["policy"] == policy)
 
 
 def seed_row(args, k: int) -> dict:
@@ -195,10 +179,7 @@ def variant_lines(args) -> list[str]:
 
 
 def write_report(args, table: list[dict]) -> None:
-    with (args.out / "summary.csv").open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(table[0]), lineterminator="\n")
-        w.writeheader()
-        w.writerows(table)
+    write_csv(args.out / "summary.csv", table, list(table[0]))
     lines = [
         "# Our DDQN against Stable-Baselines3's DQN, over training seeds",
         "",
@@ -224,35 +205,22 @@ def write_report(args, table: list[dict]) -> None:
         ours = [r[f"ours_{key}"] for r in table]
         sb3 = [r[f"sb3_{key}"] for r in table]
         (om, oh), (sm, sh) = mean_ci(ours), mean_ci(sb3)
-        diff, half = welch(ours, sb3)
+        diff, half = welch_ci(ours, sb3)
         lines.append(f"| {name} | {om:.2f} ± {oh:.2f} | {sm:.2f} ± {sh:.2f} | "
                      f"{diff:+.2f} ± {half:.2f} | {verdict(diff, half)} |")
     (args.out / "README.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
 
-def ensure_sb3() -> None:
-    """Installs PyTorch and SB3 into this venv, as reproduce-paper's sb3 stage does."""
-    if importlib.util.find_spec("stable_baselines3") is None:
-        print("installing PyTorch and Stable-Baselines3 into the venv (several GB the first time)",
-              flush=True)
-        subprocess.run([sys.executable, "-m", "pip", "install", "-q", "-r",
-                        str(ROOT / "scripts/requirements-sb3.txt")], check=True)
-
-
-def draw_curves(args) -> None:
-    """OUT/curves/learning_*.png: both learners' curves, mean of the seeds with a 95% CI."""
-    curves = args.out / "curves"
-    for k in range(args.seeds):
-        for name, src in (("sb3-dqn", args.out / f"k{k}" / "sb3" / "train.csv"),
-                          ("ddqn", args.out / f"k{k}" / "sb3" / "ddqn" / "train.csv")):
-            header = [c for c in read_csv_header(src) if c not in TIMING_COLUMNS]
-            write_csv(curves / f"{name}-seed{k}" / "train.csv", rows(src), header)
-    subprocess.run([str(args.bin), "plot", str(curves)], check=True, stdout=subprocess.DEVNULL)
-
-
 def main(argv) -> int:
-    args = parse_args(argv)
+    try:
+        return compare(parse_args(argv))
+    except (Failure, subprocess.CalledProcessError) as e:
+        print(f"sb3_seeds: {e}", file=sys.stderr)
+        return 1
+
+
+def compare(args) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     ensure_sb3()
     if args.ours_config:
@@ -264,7 +232,8 @@ def main(argv) -> int:
         print(f"seed {k}: held out ours {r['ours_heldout']:.2f}, SB3 {r['sb3_heldout']:.2f}",
               flush=True)
     write_report(args, table)
-    draw_curves(args)
+    draw_sb3_curves(args.bin, args.out / "curves",
+                    [args.out / f"k{k}" / "sb3" for k in range(args.seeds)])
     return 0
 
 
