@@ -10,7 +10,7 @@ plays it. SB3's DQN is not double (its target takes the target net's max); ours 
 Writes OUT/train.csv (SB3's learning curve, the columns `skylane plot` reads), next to
 OUT/ddqn/train.csv (ours, copied), the figure OUT/learning_total.png with both, and
 OUT/heldout.csv: both greedy policies on the same held-out seeds, and SB3's model,
-OUT/sb3-dqn.zip.
+OUT/sb3-dqn.zip, with its replay buffer, OUT/sb3-replay.pkl.
 
     .venv/bin/python scripts/sb3_crosscheck.py --ours runs/paper/train/u5/seed0/ddqn \
         --bin SKYLANE --out results/paper/sb3
@@ -214,6 +214,8 @@ def main(argv) -> int:
     subprocess.run([str(args.bin), "plot", str(args.out)], check=True, capture_output=True)
     sb3, mine = heldout_sb3(args, model), heldout_ours(args)
     model.save(args.out / "sb3-dqn.zip")
+    # For scripts/sb3_update_check.py --sb3-replay: SB3's last 50,000 transitions.
+    model.save_replay_buffer(args.out / "sb3-replay.pkl")
     write_rows(args.out / "heldout.csv",
                [{"policy": p, "episode": e, "seed": args.heldout_seed + e, **t}
                 for p, totals in (("sb3-dqn", sb3), ("ddqn", mine)) for e, t in enumerate(totals)])

@@ -303,9 +303,14 @@ impl Core {
             && self.replay.len() >= self.learn_start()
     }
 
-    /// Books a finished update and syncs the target net on schedule.
+    /// Books a finished update of the learning cadence and syncs the target net on schedule.
     pub fn after_update(&mut self, loss: f64) -> Result<(), RlError> {
         self.counters.since_learn -= self.p.learn_every as u64;
+        self.count_update(loss)
+    }
+
+    /// Counts an update, cadence or not, and syncs the target net on schedule.
+    pub fn count_update(&mut self, loss: f64) -> Result<(), RlError> {
         self.counters.updates += 1;
         self.last_loss = Some(loss);
         if self

@@ -13,7 +13,7 @@ use candle_core::{DType, Tensor};
 use super::config::{ActionSpace, DdqnConfig, NextActionBy};
 use super::core::{Core, masked_argmax};
 use super::net::DEVICE;
-use super::replay::OBJECTIVES;
+use super::replay::{Batch, OBJECTIVES};
 use super::{RlError, TrainStats, Trainable};
 use crate::{JointAction, Observation, Policy, StepFeedback, TelecomAction, TransportAction};
 
@@ -73,12 +73,18 @@ impl DdqnPolicy {
         }
     }
 
-    /// One gradient step on a replay mini-batch; returns the Huber loss.
+    /// One gradient step on a uniformly drawn replay mini-batch; returns the Huber loss.
     fn update(&mut self) -> Result<f64, RlError> {
         let core = &mut self.core;
-        let b = core.p.batch_size;
+        let batch = core.replay.sample(&mut core.rng, core.p.batch_size);
+        self.update_on(batch)
+    }
+
+    /// One gradient step on `batch`; returns the Huber loss.
+    fn update_on(&mut self, batch: Batch) -> Result<f64, RlError> {
+        let core = &mut self.core;
+        let b = batch.actions.len();
         let a = core.n_actions;
-        let batch = core.replay.sample(&mut core.rng, b);
         let next = Core::matrix(batch.next_states, b)?;
         let q_next_target: Vec<f32> = core.target.forward(&next)?.flatten_all()?.to_vec1()?;
         let q_next_online: Vec<f32>;
@@ -115,6 +121,22 @@ impl DdqnPolicy {
         let grads = loss.backward()?;
         core.adam.step(&core.online, &grads, core.p.max_grad_norm)?;
         Ok(f64::from(loss.to_dtype(DType::F32)?.to_scalar::<f32>()?))
+    }
+
+    /// One gradient step on the replay rows `rows`, in storage order as a checkpoint's
+    /// `replay.*` arrays hold them, then the target sync when due; returns the Huber loss.
+    /// This is how `scripts/sb3_update_check.py` feeds our learner and SB3's DQN the same
+    /// mini-batches; training draws its own batches at each `feedback`.
+    pub fn update_on_rows(&mut self, rows: &[usize]) -> Result<f64, RlError> {
+        let stored = self.core.replay.len();
+        if let Some(bad) = rows.iter().find(|&&row| row >= stored) {
+            return Err(RlError::InvalidConfig(format!(
+                "replay row {bad} out of range: the buffer holds {stored} transitions"
+            )));
+        }
+        let loss = self.update_on(self.core.replay.gather(rows))?;
+        self.core.count_update(loss)?;
+        Ok(loss)
     }
 
     /// Takes every gradient update now due.
@@ -281,5 +303,33 @@ mod tests {
         let grads = huber(d.as_tensor(), 1.0).unwrap().backward().unwrap();
         let g = grads.get(d.as_tensor()).unwrap().to_vec1::<f32>().unwrap();
         assert_eq!(g, vec![0.125, -0.25, 0.0625, 0.25]);
+    }
+
+    #[test]
+    fn update_on_rows_checks_rows_counts_updates_and_syncs_the_target() {
+        let config = DdqnConfig {
+            target_sync_every: 2,
+            ..DdqnConfig::default()
+        };
+        let mut p = DdqnPolicy::new(config).unwrap();
+        let state = vec![0.5; p.core.state_len];
+        for action in 0..3 {
+            p.core
+                .replay
+                .push(&state, action, [1.0, 0.0], Some((&state, u32::MAX)));
+        }
+        let e = p.update_on_rows(&[0, 3]).unwrap_err().to_string();
+        assert!(e.contains("replay row 3 out of range"), "{e}");
+        let before = p.core.target.export().unwrap();
+        p.update_on_rows(&[0, 1, 2]).unwrap();
+        assert_eq!(p.core.counters.updates, 1);
+        assert_eq!(p.core.target.export().unwrap(), before, "synced too early");
+        p.update_on_rows(&[2, 2]).unwrap();
+        assert_eq!(p.core.counters.updates, 2);
+        assert_eq!(
+            p.core.target.export().unwrap(),
+            p.core.online.export().unwrap()
+        );
+        assert_ne!(p.core.online.export().unwrap(), before, "no step was taken");
     }
 }

@@ -104,17 +104,24 @@ impl Replay {
 
     /// `batch` transitions drawn uniformly with replacement.
     pub fn sample(&self, rng: &mut ChaCha8Rng, batch: usize) -> Batch {
+        let indices: Vec<usize> = (0..batch)
+            .map(|_| rng.random_range(0..self.len()))
+            .collect();
+        self.gather(&indices)
+    }
+
+    /// The transitions at storage `indices`, in that order.
+    pub fn gather(&self, indices: &[usize]) -> Batch {
         let s = self.state_len;
         let mut out = Batch {
-            states: Vec::with_capacity(batch * s),
-            next_states: Vec::with_capacity(batch * s),
-            actions: Vec::with_capacity(batch),
-            rewards: Vec::with_capacity(batch),
-            dones: Vec::with_capacity(batch),
-            next_masks: Vec::with_capacity(batch),
+            states: Vec::with_capacity(indices.len() * s),
+            next_states: Vec::with_capacity(indices.len() * s),
+            actions: Vec::with_capacity(indices.len()),
+            rewards: Vec::with_capacity(indices.len()),
+            dones: Vec::with_capacity(indices.len()),
+            next_masks: Vec::with_capacity(indices.len()),
         };
-        for _ in 0..batch {
-            let i = rng.random_range(0..self.len());
+        for &i in indices {
             out.states
                 .extend_from_slice(&self.states[i * s..(i + 1) * s]);
             out.next_states
