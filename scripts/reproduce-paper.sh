@@ -14,6 +14,12 @@
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
+# --help needs neither setup nor a build once the venv exists.
+for arg in "$@"; do
+    if [[ "$arg" == -h || "$arg" == --help ]] && [[ -x .venv/bin/python ]]; then
+        exec .venv/bin/python scripts/reproduce_paper.py --help
+    fi
+done
 [[ "${SKYLANE_SKIP_SETUP:-0}" == 1 ]] || scripts/setup.sh >&2
 cargo build --release --quiet
 export SKYLANE_BIN="${SKYLANE_BIN:-${CARGO_TARGET_DIR:-$root/target}/release/skylane}"

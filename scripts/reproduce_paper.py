@@ -72,7 +72,13 @@ def name_list(text: str) -> list[str]:
 
 
 class HelpFormatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
-    """The module docs as written, and every option's default."""
+    """The module docs as written, and every option's default where its help does not
+    already say what the default means."""
+
+    def _get_help_string(self, action):
+        if "(default:" in (action.help or ""):
+            return action.help
+        return super()._get_help_string(action)
 
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
