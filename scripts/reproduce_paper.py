@@ -663,6 +663,19 @@ def report(args) -> None:
     log(f"wrote {args.out}")
 
 
+# Node-local temporary directories, as `skylane eval --executor slurm` refuses them.
+NODE_LOCAL = (Path("/tmp"), Path("/var/tmp"), Path("/dev/shm"))
+
+
+def check_shared(work: Path) -> None:
+    """Refuses --work under a node-local directory before any stage spends time: the
+    Slurm tasks on other nodes would write where this machine never sees them."""
+    for local in NODE_LOCAL:
+        if work.is_relative_to(local.resolve()):
+            raise Failure(f"--work '{work}' is under {local}, which is local to each node; "
+                          "the Slurm executor needs a directory on a filesystem every node shares")
+
+
 def main(argv: list[str]) -> int:
     args = parse_args(argv)
     args.raw_argv = list(argv)
@@ -677,6 +690,8 @@ def main(argv: list[str]) -> int:
     args.bin = (args.bin or Path(os.environ.get("SKYLANE_BIN", ""))).resolve()
     if not args.bin.is_file():
         raise Failure(f"no skylane binary at '{args.bin}' (pass --bin or SKYLANE_BIN)")
+    if args.executor == "slurm":
+        check_shared(args.work)
     if args.bundled_llm:
         llm_stage(args)
         return 0

@@ -134,3 +134,25 @@ fn reproduce_paper_resumes_to_the_same_files_after_a_kill() {
         );
     }
 }
+
+#[test]
+fn the_slurm_executor_refuses_a_node_local_work_dir_before_any_stage() {
+    let tmp = tempfile::tempdir_in("/tmp").expect("a directory under /tmp");
+    let started = Instant::now();
+    let output = driver(&tmp.path().join("out"), &tmp.path().join("work"))
+        .args(["--executor", "slurm"])
+        .output()
+        .expect("the driver runs");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success(), "a /tmp work dir was accepted");
+    assert!(
+        stderr.contains("is under /tmp, which is local to each node"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("Traceback"), "{stderr}");
+    assert!(
+        !tmp.path().join("work").exists(),
+        "a stage ran before the refusal"
+    );
+    assert!(started.elapsed() < Duration::from_secs(30));
+}

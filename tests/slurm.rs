@@ -414,3 +414,71 @@ fn a_per_task_llm_server_serves_its_cell_and_is_stopped_after_it() {
         "the task's llama-server on port {port} outlived the task"
     );
 }
+
+/// `scripts/reproduce_paper.py`'s train and eval stages at a tiny scale with `executor`,
+/// in `dir`; returns the eval table of the one density and seed, wall times aside.
+fn reproduce_paper(executor: &str, dir: &Path) -> Table {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let python = root.join(".venv/bin/python");
+    assert!(
+        python.is_file(),
+        "no project venv at {}; run scripts/setup.sh",
+        python.display()
+    );
+    let output = Command::new(python)
+        .arg(root.join("scripts/reproduce_paper.py"))
+        .args([
+            "--uavs",
+            "5",
+            "--stations",
+            "5",
+            "--seeds",
+            "1",
+            "--methods",
+            "rule,ddqn",
+        ])
+        .args(["--shields", "none", "--train-shielded", ""])
+        .args([
+            "--max-episodes",
+            "20",
+            "--min-episodes",
+            "10",
+            "--check-every",
+            "10",
+        ])
+        .args([
+            "--eval-episodes",
+            "2",
+            "--stages",
+            "train,eval",
+            "--executor",
+            executor,
+        ])
+        .arg("--out")
+        .arg(dir.join("out"))
+        .arg("--work")
+        .arg(dir.join("work"))
+        .env("SKYLANE_BIN", env!("CARGO_BIN_EXE_skylane"))
+        .current_dir(root)
+        .output()
+        .expect("the driver runs");
+    ok(&output);
+    without_wall_times(&dir.join("work/eval/none/u5-seed0/eval.csv"))
+}
+
+#[test]
+fn reproduce_paper_through_slurm_trains_and_evaluates_as_the_local_executor_does() {
+    let _cluster = cluster();
+    let dir = work_dir("reproduce-paper");
+    let local = reproduce_paper("local", &dir.join("local"));
+    let slurm = reproduce_paper("slurm", &dir.join("slurm"));
+    assert_eq!(local.1.len(), 4, "2 methods x 2 episodes");
+    assert_eq!(slurm, local, "eval.csv: local vs slurm");
+    let jobs = std::fs::read_dir(dir.join("slurm/work/eval/none/u5-seed0/slurm"))
+        .expect("the slurm eval writes its job files")
+        .count();
+    assert!(
+        jobs > 0,
+        "no Slurm job files: the eval did not go through Slurm"
+    );
+}
