@@ -358,3 +358,47 @@ fn per_step_exploration_explores_with_every_uav_or_none() {
     assert!(per_uav <= 5, "per UAV: {per_uav} of 200");
     assert_eq!(DdqnConfig::default().exploration, Exploration::PerUav);
 }
+
+/// The updates taken after each of `steps` one-UAV steps with this cadence.
+fn updates_after_each_step(learn_every: usize, gradient_steps: usize, steps: u32) -> Vec<u64> {
+    let mut p = DdqnPolicy::new(DdqnConfig {
+        learn_every,
+        gradient_steps,
+        ..fast_config()
+    })
+    .unwrap();
+    p.begin_episode(0, 0);
+    (0..steps)
+        .map(|step| {
+            let o = observation(step, vec![uav(0, 1)]);
+            p.decide(&o).unwrap();
+            // Every transition terminal, so each step's lands in the replay at once.
+            p.feedback(&o, &feedback(&o, vec![0.1], vec![true], false))
+                .unwrap();
+            p.stats().updates
+        })
+        .collect()
+}
+
+#[test]
+fn gradient_steps_take_the_same_updates_in_bursts() {
+    let warmup = fast_config().warmup as u32;
+    let steady = updates_after_each_step(4, 1, warmup + 40);
+    let bursts = updates_after_each_step(20, 5, warmup + 40);
+    // Both reach 10 updates over the 40 transitions past the warm-up ...
+    assert_eq!((steady.last(), bursts.last()), (Some(&10), Some(&10)));
+    // ... one per 4 transitions, or five at once every 20.
+    let past_warmup = |u: &[u64]| u[warmup as usize - 1..].to_vec();
+    assert!(past_warmup(&steady).windows(2).all(|w| w[1] - w[0] <= 1));
+    let jumps: Vec<u64> = past_warmup(&bursts)
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|&d| d > 0)
+        .collect();
+    assert_eq!(jumps, vec![5, 5]);
+    let zero = DdqnPolicy::new(DdqnConfig {
+        gradient_steps: 0,
+        ..Default::default()
+    });
+    assert!(matches!(zero, Err(agents::rl::RlError::InvalidConfig(_))));
+}

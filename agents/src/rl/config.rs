@@ -102,6 +102,9 @@ pub struct DdqnConfig {
     pub warmup: usize,
     /// Transitions collected per gradient update (UAV-count independent replay ratio).
     pub learn_every: usize,
+    /// Updates taken together each time `learn_every` transitions are in, as SB3's
+    /// `gradient_steps`: `learn_every = 20` with 5 keeps the rate of 4 but in SB3's bursts.
+    pub gradient_steps: usize,
     /// Gradient updates between copies of the online net into the target net.
     pub target_sync_every: u64,
     /// Exploration rate at the first training decision.
@@ -143,6 +146,7 @@ impl Default for DdqnConfig {
             replay_capacity: 50_000,
             warmup: 1_000,
             learn_every: 4,
+            gradient_steps: 1,
             target_sync_every: 250,
             epsilon_start: 1.0,
             epsilon_end: 0.05,
@@ -187,6 +191,9 @@ pub struct EnvelopeConfig {
     pub warmup: usize,
     /// Transitions collected per gradient update.
     pub learn_every: usize,
+    /// Updates taken together each time `learn_every` transitions are in (SB3's
+    /// `gradient_steps`).
+    pub gradient_steps: usize,
     /// Gradient updates between copies of the online net into the target net.
     pub target_sync_every: u64,
     /// Exploration rate at the first training decision.
@@ -231,6 +238,7 @@ impl Default for EnvelopeConfig {
             replay_capacity: base.replay_capacity,
             warmup: base.warmup,
             learn_every: base.learn_every,
+            gradient_steps: base.gradient_steps,
             target_sync_every: base.target_sync_every,
             epsilon_start: base.epsilon_start,
             epsilon_end: base.epsilon_end,
@@ -260,6 +268,7 @@ pub(crate) struct LearnerParams {
     pub replay_capacity: usize,
     pub warmup: usize,
     pub learn_every: usize,
+    pub gradient_steps: usize,
     pub target_sync_every: u64,
     pub epsilon_start: f64,
     pub epsilon_end: f64,
@@ -313,8 +322,15 @@ impl LearnerParams {
         if !(0.0..=1.0).contains(&self.gamma) {
             return bad(format!("gamma must be in [0, 1], got {}", self.gamma));
         }
-        if self.batch_size == 0 || self.learn_every == 0 || self.target_sync_every == 0 {
-            return bad("batch_size, learn_every and target_sync_every must be at least 1".into());
+        if self.batch_size == 0
+            || self.learn_every == 0
+            || self.gradient_steps == 0
+            || self.target_sync_every == 0
+        {
+            return bad(
+                "batch_size, learn_every, gradient_steps and target_sync_every must be at least 1"
+                    .into(),
+            );
         }
         if self.replay_capacity < self.batch_size {
             return bad(format!(
@@ -358,6 +374,7 @@ impl DdqnConfig {
             replay_capacity: self.replay_capacity,
             warmup: self.warmup,
             learn_every: self.learn_every,
+            gradient_steps: self.gradient_steps,
             target_sync_every: self.target_sync_every,
             epsilon_start: self.epsilon_start,
             epsilon_end: self.epsilon_end,
@@ -401,6 +418,7 @@ impl EnvelopeConfig {
             replay_capacity: self.replay_capacity,
             warmup: self.warmup,
             learn_every: self.learn_every,
+            gradient_steps: self.gradient_steps,
             target_sync_every: self.target_sync_every,
             epsilon_start: self.epsilon_start,
             epsilon_end: self.epsilon_end,

@@ -296,17 +296,16 @@ impl Core {
         self.p.warmup.max(self.p.batch_size)
     }
 
-    /// Whether a gradient update is due now.
+    /// Whether a round of gradient updates is due now.
     pub fn update_due(&self) -> bool {
         self.training
             && self.counters.since_learn >= self.p.learn_every as u64
             && self.replay.len() >= self.learn_start()
     }
 
-    /// Books a finished update of the learning cadence and syncs the target net on schedule.
-    pub fn after_update(&mut self, loss: f64) -> Result<(), RlError> {
+    /// Books a round of `gradient_steps` updates: `learn_every` transitions are spent.
+    pub fn after_learn_round(&mut self) {
         self.counters.since_learn -= self.p.learn_every as u64;
-        self.count_update(loss)
     }
 
     /// Counts an update, cadence or not, and syncs the target net on schedule.
@@ -427,6 +426,8 @@ impl Core {
             stored
                 .entry("encoder")
                 .or_insert_with(|| RlEncoder::NAME.into());
+            // Likewise for checkpoints from before gradient_steps, which took one each time.
+            stored.entry("gradient_steps").or_insert_with(|| 1.into());
         }
         let mismatch = |what: &'static str, expected: String, found: String| RlError::Mismatch {
             path: dir.to_path_buf(),

@@ -153,8 +153,11 @@ impl EnvelopePolicy {
     /// Takes every gradient update now due.
     fn learn(&mut self) -> Result<(), RlError> {
         while self.core.update_due() {
-            let loss = self.update()?;
-            self.core.after_update(loss)?;
+            for _ in 0..self.core.p.gradient_steps {
+                let loss = self.update()?;
+                self.core.count_update(loss)?;
+            }
+            self.core.after_learn_round();
         }
         Ok(())
     }
