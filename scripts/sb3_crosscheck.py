@@ -4,8 +4,10 @@ SB3's DQN trains through `skylane.parallel_env` with the UAVs sharing one networ
 our DDQN does: the env's agents become the slots of an SB3 VecEnv, so every UAV's
 transition goes into one replay buffer. Hyper-parameters are mapped from
 `agents/src/rl/config.rs` (DdqnConfig's defaults) and the budget is our run's: the same
-number of transitions, with training episode e on seed base + e as `skylane train`
-plays it. SB3's DQN is not double (its target takes the target net's max); ours is.
+number of transitions, with training episode e on seed base + e and the stations laid
+out from the base seed, as `skylane train --seed base` plays it. Both greedy policies are
+then evaluated on the same held-out seeds and the scenario seed's layout, as `skylane run`
+lays it out. SB3's DQN is not double (its target takes the target net's max); ours is.
 
 Writes OUT/train.csv (SB3's learning curve, the columns `skylane plot` reads), next to
 OUT/ddqn/train.csv (ours, copied), the figure OUT/learning_total.png with both, and
@@ -136,7 +138,10 @@ def train_sb3(args, transitions: int) -> DQN:
             print(f"sb3-dqn: episode {episode}, {row['total_reward']:.2f}", flush=True)
 
     demand = args.scenario / f"uavs-{args.uavs}.rou.xml"
-    env = skylane.parallel_env(scenario=args.scenario, demand=demand, stations=args.stations)
+    # `skylane train --seed S` lays its stations out (and seeds its radio) from S, so SB3
+    # must train on that layout too; both are then evaluated on the scenario seed's.
+    env = skylane.parallel_env(scenario=args.scenario, demand=demand, stations=args.stations,
+                               seed=args.train_seed)
     vec = SharedPolicyVecEnv(env, args.train_seed, on_episode)
     n = vec.num_envs
     model = DQN(

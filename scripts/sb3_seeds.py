@@ -138,13 +138,26 @@ def heldout_ours_only(args, ours: Path, out: Path) -> None:
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
 
 
-def plateau(path: Path) -> float:
-    return statistics.fmean(float(r["total_reward"]) for r in read_csv(path)[-PLATEAU:])
+# Compared over seeds: (table label, summary.csv key, where, the train/held-out column).
+# The parts of the total say which trade-off each learner settled on.
+MEASURES = (
+    ("plateau", "plateau", "plateau", "total_reward"),
+    ("held out", "heldout", "heldout", "total_reward"),
+    ("plateau collision rate", "plateau_collision_rate", "plateau", "collision_rate"),
+    ("plateau transport reward", "plateau_transport", "plateau", "transport_reward"),
+    ("plateau telecom reward", "plateau_telecom", "plateau", "telecom_reward"),
+    ("held-out transport reward", "heldout_transport", "heldout", "transport_reward"),
+    ("held-out telecom reward", "heldout_telecom", "heldout", "telecom_reward"),
+    ("held-out lane changes per episode", "heldout_lane_changes", "heldout", "lane_changes"),
+)
 
 
-def heldout(path: Path, policy: str) -> float:
-    return statistics.fmean(float(r["total_reward"]) for r in read_csv(path)
-                            if r["policy"] == policy)
+def plateau(path: Path, column: str = "total_reward") -> float:
+    return statistics.fmean(float(r[column]) for r in read_csv(path)[-PLATEAU:])
+
+
+def heldout(path: Path, policy: str, column: str = "total_reward") -> float:
+    return statistics.fmean(float(r[column]) for r in read_csv(path) if r["policy"] == policy)
 
 
 def seed_row(args, k: int) -> dict:
@@ -152,11 +165,15 @@ def seed_row(args, k: int) -> dict:
     train_ours(args, k, base / "ours")
     train_sb3(args, k, base / "ours", base / "sb3")
     summary = json.loads((base / "sb3" / "summary.json").read_text())
-    return {"seed_index": k, "train_seed": train_seed(k), "transitions": summary["transitions"],
-            "ours_plateau": plateau(base / "ours" / "train.csv"),
-            "sb3_plateau": plateau(base / "sb3" / "train.csv"),
-            "ours_heldout": heldout(base / "sb3" / "heldout.csv", "ddqn"),
-            "sb3_heldout": heldout(base / "sb3" / "heldout.csv", "sb3-dqn")}
+    row = {"seed_index": k, "train_seed": train_seed(k), "transitions": summary["transitions"]}
+    for _, key, where, column in MEASURES:
+        if where == "plateau":
+            row[f"ours_{key}"] = plateau(base / "ours" / "train.csv", column)
+            row[f"sb3_{key}"] = plateau(base / "sb3" / "train.csv", column)
+        else:
+            row[f"ours_{key}"] = heldout(base / "sb3" / "heldout.csv", "ddqn", column)
+            row[f"sb3_{key}"] = heldout(base / "sb3" / "heldout.csv", "sb3-dqn", column)
+    return row
 
 
 def verdict(diff: float, half: float) -> str:
@@ -178,12 +195,24 @@ def variant_lines(args) -> list[str]:
     return ["", *lines] if lines else []
 
 
+def shown_argv(argv: list[str]) -> list[str]:
+    """`argv` with the machine-specific --bin path shown as SKYLANE."""
+    shown = list(argv)
+    for i, arg in enumerate(shown):
+        if arg == "--bin" and i + 1 < len(shown):
+            shown[i + 1] = "SKYLANE"
+        elif arg.startswith("--bin="):
+            shown[i] = "--bin=SKYLANE"
+    return shown
+
+
 def write_report(args, table: list[dict]) -> None:
     write_csv(args.out / "summary.csv", table, list(table[0]))
     lines = [
         "# Our DDQN against Stable-Baselines3's DQN, over training seeds",
         "",
-        f"`{' '.join(['.venv/bin/python', 'scripts/sb3_seeds.py'] + sys.argv[1:])}`",
+        f"`{' '.join(['.venv/bin/python', 'scripts/sb3_seeds.py'] + shown_argv(sys.argv[1:]))}`,"
+        " where SKYLANE is a release `skylane`",
         "",
         f"{args.uavs} UAVs, {args.stations} stations, {args.episodes} training episodes of ours; SB3 "
         "trains on the same number of transitions with DdqnConfig's hyper-parameters "
@@ -201,13 +230,14 @@ def write_report(args, table: list[dict]) -> None:
               for r in table]
     lines += ["", "| measure | ours (mean ± 95% CI) | SB3 | ours − SB3 (Welch 95% CI) | verdict |",
               "|---|---|---|---|---|"]
-    for name, key in (("plateau", "plateau"), ("held out", "heldout")):
+    for name, key, _, _ in MEASURES:
         ours = [r[f"ours_{key}"] for r in table]
         sb3 = [r[f"sb3_{key}"] for r in table]
         (om, oh), (sm, sh) = mean_ci(ours), mean_ci(sb3)
         diff, half = welch_ci(ours, sb3)
-        lines.append(f"| {name} | {om:.2f} ± {oh:.2f} | {sm:.2f} ± {sh:.2f} | "
-                     f"{diff:+.2f} ± {half:.2f} | {verdict(diff, half)} |")
+        d = 3 if "collision" in key else 2
+        lines.append(f"| {name} | {om:.{d}f} ± {oh:.{d}f} | {sm:.{d}f} ± {sh:.{d}f} | "
+                     f"{diff:+.{d}f} ± {half:.{d}f} | {verdict(diff, half)} |")
     (args.out / "README.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
