@@ -21,8 +21,10 @@ every 5,000 updates, beside r̄/(1 − γ), the value of the replay's mean rewar
 
     cargo build --release -p agents --example ddqn_replay_updates
     .venv/bin/python scripts/sb3_update_check.py --bin TARGET/release/examples/ddqn_replay_updates \\
-        --checkpoint results/sb3-seeds-sb3like/k5/ours/checkpoint --out results/sb3-update-check \\
-        --sb3-replay results/sb3-seeds/k5/sb3/sb3-replay.pkl
+        --checkpoint results/sb3-seeds-sb3like/k5/ours/checkpoint --out results/sb3-update-check
+
+(the checkpoint is remade by `scripts/sb3_seeds.py`'s SB3-like run, README; add
+`--sb3-replay results/sb3-seeds/k5/sb3/sb3-replay.pkl` for the fixed-replay study)
 """
 
 from __future__ import annotations
