@@ -49,9 +49,9 @@ from stable_baselines3.common.utils import polyak_update
 import skylane
 from reproduce_paper import write_csv
 from sb3_crosscheck import SharedPolicyVecEnv
+from sb3_qvalues import layer_arrays
 
 ROOT = Path(__file__).resolve().parent.parent
-LAYERS = 3
 PROBE_STATES = 5_000
 
 
@@ -102,23 +102,20 @@ def sb3_learner_from(args, manifest: dict, state: dict) -> DQN:
     model = sb3_learner(args, manifest["config"])
     load_net(model.q_net, state, "online")
     load_net(model.q_net_target, state, "target")
-    for param, name in zip(model.q_net.parameters(), param_names()):
+    moments = zip(model.q_net.parameters(), layer_arrays(state, "adam_m"),
+                  layer_arrays(state, "adam_v"))
+    for param, m, v in moments:
         model.policy.optimizer.state[param] = {
             "step": th.tensor(float(manifest["adam_step"])),
-            "exp_avg": th.from_numpy(state[f"adam_m.{name}"].copy()),
-            "exp_avg_sq": th.from_numpy(state[f"adam_v.{name}"].copy()),
+            "exp_avg": th.from_numpy(m.copy()), "exp_avg_sq": th.from_numpy(v.copy()),
         }
     return model
 
 
-def param_names() -> list[str]:
-    return [f"l{layer}.{part}" for layer in range(LAYERS) for part in ("weight", "bias")]
-
-
 def load_net(q_network, state: dict, prefix: str) -> None:
     with th.no_grad():
-        for param, name in zip(q_network.parameters(), param_names()):
-            param.copy_(th.from_numpy(state[f"{prefix}.{name}"]))
+        for param, value in zip(q_network.parameters(), layer_arrays(state, prefix)):
+            param.copy_(th.from_numpy(value))
 
 
 def ours_replay(state: dict) -> dict:
@@ -189,7 +186,7 @@ def same_batches(args, manifest: dict, state: dict, marks: list[int]) -> list[di
     table = []
     for update in train_steps(model, manifest, marks[-1], manifest["counters"]["updates"]):
         if update in marks:
-            mine = flat(ours[update][f"online.{n}"] for n in param_names())
+            mine = flat(layer_arrays(ours[update], "online"))
             theirs = flat(p.detach().numpy() for p in model.q_net.parameters())
             table.append({
                 "update": update, "max_abs_weight_diff": float(np.abs(mine - theirs).max()),

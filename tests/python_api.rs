@@ -1,18 +1,17 @@
 //! The Python package against real SUMO: runs `python/tests` with pytest in the project
 //! venv, handing it this build's CLI for the CLI-consistency test.
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
+
+use common::venv_python;
 
 #[test]
 fn python_envs_pass_their_pytest_suite() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let python = root.join(".venv/bin/python");
-    assert!(
-        python.is_file(),
-        "no project venv at {}; run scripts/setup.sh",
-        python.display()
-    );
+    let python = venv_python();
     let import = Command::new(&python)
         .args(["-c", "import skylane, pytest"])
         .output()

@@ -2,29 +2,23 @@
 //! killed in the middle of its training stage and rerun, it ends with the same files,
 //! byte for byte, as a run that was never interrupted.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 
+use common::venv_python;
+
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn python() -> PathBuf {
-    let python = root().join(".venv/bin/python");
-    assert!(
-        python.is_file(),
-        "no project venv at {}; run scripts/setup.sh",
-        python.display()
-    );
-    python
-}
-
 /// The driver at a scale that runs in seconds: one density, one seed, rule and ddqn.
 fn driver(out: &Path, work: &Path) -> Command {
-    let mut command = Command::new(python());
+    let mut command = Command::new(venv_python());
     command
         .arg(root().join("scripts/reproduce_paper.py"))
         .args(["--uavs", "5", "--stations", "5", "--seeds", "1"])

@@ -419,13 +419,7 @@ fn a_per_task_llm_server_serves_its_cell_and_is_stopped_after_it() {
 /// in `dir`; returns the eval table of the one density and seed, wall times aside.
 fn reproduce_paper(executor: &str, dir: &Path) -> Table {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let python = root.join(".venv/bin/python");
-    assert!(
-        python.is_file(),
-        "no project venv at {}; run scripts/setup.sh",
-        python.display()
-    );
-    let output = Command::new(python)
+    let output = Command::new(venv_python())
         .arg(root.join("scripts/reproduce_paper.py"))
         .args([
             "--uavs",

@@ -20,6 +20,17 @@ pub fn skylane(args: &[&str]) -> Output {
         .expect("skylane binary runs")
 }
 
+/// The project venv's Python; fails, saying how to make it, when there is none.
+pub fn venv_python() -> PathBuf {
+    let python = Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python");
+    assert!(
+        python.is_file(),
+        "no project venv at {}; run scripts/setup.sh",
+        python.display()
+    );
+    python
+}
+
 /// Asserts success and returns stdout.
 pub fn ok(output: &Output) -> String {
     assert!(
