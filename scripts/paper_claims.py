@@ -242,6 +242,15 @@ def sb3_lines(args) -> list[str]:
     return lines
 
 
+def layout_line(args) -> str:
+    if args.layout_seed == "run":
+        return ("each run's `--seed` lays its own out (`--layout-seed run`), so every learner "
+                "is evaluated over deployments it never trained on.")
+    return (f"one deployment per station count, laid out from seed {args.layout_seed} "
+            "(`--layout-seed`) for every training and evaluation run; the seeds vary the "
+            "traffic, fading and exploration, not the stations.")
+
+
 def write(args, summary: list[dict], llm: list[dict]) -> None:
     first = sorted(args.uavs)[0]
     lines = [
@@ -260,6 +269,7 @@ def write(args, summary: list[dict], llm: list[dict]) -> None:
         f"- **Training:** each learner at each density on {args.train_stations} stations, up to "
         f"{args.max_episodes} episodes, stopped by the convergence test (`scripts/reproduce-paper.sh --help`: "
         f"window {args.check_every}, tolerance {args.tolerance}, at least {args.min_episodes} episodes).",
+        "- **Stations:** " + layout_line(args),
         "",
         "## The paper's claims",
         "",

@@ -95,6 +95,10 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     p.add_argument("--uavs", type=ints, default=[5, 10, 20, 30, 40])
     p.add_argument("--stations", type=ints, default=[5, 10, 15, 20])
     p.add_argument("--train-stations", type=int, default=10)
+    p.add_argument("--layout-seed", type=layout_seed, default=None,
+                   help="seed of the one station deployment every training and evaluation "
+                   "run flies over (default: the scenario's episode.seed); 'run' lets each "
+                   "run's --seed lay out its own, so learners are tested on unseen stations")
     p.add_argument("--seeds", type=int, default=3, help="training seeds per density")
     p.add_argument("--methods", type=names, default=["sumo", "rule", "rule-meta", *LEARNERS])
     p.add_argument("--shields", type=names, default=["none", "ttc"], help="eval modes")
@@ -127,6 +131,24 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         help="comma-separated subset of " + ",".join(STAGES),
     )
     return p.parse_args(argv)
+
+
+def layout_seed(text: str) -> int | str:
+    if text == "run":
+        return text
+    try:
+        seed = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is neither a seed nor 'run'") from None
+    if seed < 0:
+        raise argparse.ArgumentTypeError(f"'{text}' is negative")
+    return seed
+
+
+def layout_flags(args) -> list:
+    """`--layout-seed S` for every training and evaluation run, unless each run's own
+    --seed lays its stations out."""
+    return [] if args.layout_seed == "run" else ["--layout-seed", args.layout_seed]
 
 
 def run(cmd: list, **kw) -> subprocess.CompletedProcess:
@@ -322,7 +344,7 @@ def train_one(args, uavs: int, seed_index: int, learner: str, trained: str) -> d
         cmd = [args.bin, "train", "--policy", learner, "--episodes", target,
                "--seed", train_seed(seed_index), "--demand", demand(args, uavs),
                "--stations", args.train_stations, "--checkpoint-every", args.check_every,
-               "--checkpoint", out / "checkpoint", "--out", out]
+               "--checkpoint", out / "checkpoint", "--out", out, *layout_flags(args)]
         if trained != "none":
             cmd += ["--shield", trained]
         if done:
@@ -393,7 +415,7 @@ def eval_all(args) -> None:
                      "--seed", eval_seed(seed_index), "--shield", shield,
                      "--checkpoint-root", checkpoint_root(args, uavs, seed_index, trained),
                      "--scenario", args.scenario, "--jobs", args.jobs,
-                     "--out", out, *executor_flags(args)])
+                     "--out", out, *layout_flags(args), *executor_flags(args)])
         log(f"evaluated {','.join(methods)} (trained with shield {trained}) with --shield {shield}")
 
 
@@ -467,7 +489,7 @@ def llm_cells(args, url: str, model: str | None) -> None:
                    args.llm_train_episodes, "--seed", train_seed(0), "--demand",
                    demand(args, uavs), "--stations", args.train_stations,
                    "--llm-base-url", url, "--checkpoint", ckpt, "--out", train_out,
-                   *model_flags]
+                   *layout_flags(args), *model_flags]
             if ckpt.exists():
                 cmd.append("--resume")
             run(cmd)
@@ -476,7 +498,8 @@ def llm_cells(args, url: str, model: str | None) -> None:
              "--stations", ",".join(map(str, stations)), "--episodes", episodes,
              "--seeds", 1, "--seed", eval_seed(0), "--checkpoint-root", root,
              "--llm-base-url", url, "--scenario", args.scenario, "--jobs", 1,
-             "--out", args.work / "llm" / "eval" / f"u{uavs}", *model_flags])
+             "--out", args.work / "llm" / "eval" / f"u{uavs}", *layout_flags(args),
+             *model_flags])
 
 
 def llm_stage(args) -> None:
@@ -688,6 +711,9 @@ def main(argv: list[str]) -> int:
     args.work = args.work.resolve()
     args.out = args.out.resolve()
     args.bin = (args.bin or Path(os.environ.get("SKYLANE_BIN", ""))).resolve()
+    if args.layout_seed is None:
+        args.layout_seed = scenario_value(
+            args, "channel", "tbs_layout_seed", scenario_value(args, "episode", "seed", 42))
     if not args.bin.is_file():
         raise Failure(f"no skylane binary at '{args.bin}' (pass --bin or SKYLANE_BIN)")
     if args.executor == "slurm":

@@ -5,9 +5,11 @@ our DDQN does: the env's agents become the slots of an SB3 VecEnv, so every UAV'
 transition goes into one replay buffer. Hyper-parameters are mapped from
 `agents/src/rl/config.rs` (DdqnConfig's defaults) and the budget is our run's: the same
 number of transitions, with training episode e on seed base + e and the stations laid
-out from the base seed, as `skylane train --seed base` plays it. Both greedy policies are
-then evaluated on the same held-out seeds and the scenario seed's layout, as `skylane run`
-lays it out. SB3's DQN is not double (its target takes the target net's max); ours is.
+out as our run laid them out: from its `--layout-seed` when its run.json records one,
+else from the base seed, as `skylane train --seed base` plays it. Both greedy policies are
+then evaluated on the same held-out seeds and layout (that layout seed, else the held-out
+base seed's), as `skylane run` lays it out. SB3's DQN is not double (its target takes the
+target net's max); ours is.
 
 Writes OUT/train.csv (SB3's learning curve, the columns `skylane plot` reads), next to
 OUT/ddqn/train.csv (ours, copied), the figure OUT/learning_total.png with both, and
@@ -138,10 +140,10 @@ def train_sb3(args, transitions: int) -> DQN:
             print(f"sb3-dqn: episode {episode}, {row['total_reward']:.2f}", flush=True)
 
     demand = args.scenario / f"uavs-{args.uavs}.rou.xml"
-    # `skylane train --seed S` lays its stations out (and seeds its radio) from S, so SB3
-    # must train on that layout too; both are then evaluated on the scenario seed's.
+    # `skylane train --seed S` lays its stations out (and seeds its radio) from S unless
+    # --layout-seed fixed them, so SB3 must train on that layout too.
     env = skylane.parallel_env(scenario=args.scenario, demand=demand, stations=args.stations,
-                               seed=args.train_seed)
+                               seed=args.train_seed, layout_seed=args.layout_seed)
     vec = SharedPolicyVecEnv(env, args.train_seed, on_episode)
     n = vec.num_envs
     model = DQN(
@@ -177,7 +179,8 @@ HELDOUT_COLUMNS = ("total_reward", "transport_reward", "telecom_reward", "collis
 
 def heldout_sb3(args, model: DQN) -> list[dict]:
     demand = args.scenario / f"uavs-{args.uavs}.rou.xml"
-    env = skylane.parallel_env(scenario=args.scenario, demand=demand, stations=args.stations)
+    env = skylane.parallel_env(scenario=args.scenario, demand=demand, stations=args.stations,
+                               seed=args.heldout_seed, layout_seed=args.layout_seed)
     totals = []
     for e in range(args.heldout_episodes):
         obs, _ = env.reset(seed=args.heldout_seed + e)
@@ -190,6 +193,17 @@ def heldout_sb3(args, model: DQN) -> list[dict]:
     return totals
 
 
+def layout_flags(args) -> list[str]:
+    return [] if args.layout_seed is None else ["--layout-seed", str(args.layout_seed)]
+
+
+def layout_seed_of(train_dir: Path) -> int | None:
+    """The station-layout seed our run trained with (its run.json), or None when its
+    --seed laid the stations out."""
+    run = json.loads((train_dir / "run.json").read_text())
+    return run["scenario"]["channel"].get("tbs_layout_seed")
+
+
 def heldout_ours(args) -> list[dict]:
     out = args.out / "heldout-ours"
     shutil.rmtree(out, ignore_errors=True)
@@ -197,7 +211,8 @@ def heldout_ours(args) -> list[dict]:
                     str(args.ours / "checkpoint"), "--scenario", str(args.scenario),
                     "--demand", str(args.scenario / f"uavs-{args.uavs}.rou.xml"),
                     "--stations", str(args.stations), "--seed", str(args.heldout_seed),
-                    "--episodes", str(args.heldout_episodes), "--out", str(out)],
+                    "--episodes", str(args.heldout_episodes), "--out", str(out),
+                    *layout_flags(args)],
                    check=True, capture_output=True)
     with (out / "episodes.csv").open() as f:
         totals = [{c: float(r[c]) for c in HELDOUT_COLUMNS} for r in csv.DictReader(f)]
@@ -207,6 +222,7 @@ def heldout_ours(args) -> list[dict]:
 
 def main(argv) -> int:
     args = parse_args(argv)
+    args.layout_seed = layout_seed_of(args.ours)
     with (args.ours / "train.csv").open() as f:
         ours = list(csv.DictReader(f))
     transitions = int(ours[-1]["transitions"])
@@ -227,7 +243,7 @@ def main(argv) -> int:
     sb3 = [t["total_reward"] for t in sb3]
     mine = [t["total_reward"] for t in mine]
     summary = {
-        "transitions": transitions, "episodes_ours": len(ours),
+        "transitions": transitions, "episodes_ours": len(ours), "layout_seed": args.layout_seed,
         "sb3_train_wall_s": round(sb3_wall, 1),
         "ours_train_wall_s": round(sum(float(r["wall_s"]) for r in ours), 1),
         "heldout_episodes": args.heldout_episodes,

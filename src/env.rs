@@ -88,6 +88,8 @@ pub struct EnvConfig {
     pub stations: Option<usize>,
     /// Base seed (station layout; episode e runs with seed + e unless reset names one).
     pub seed: Option<u64>,
+    /// Seed of the station layout alone, replacing the scenario's `tbs_layout_seed`.
+    pub layout_seed: Option<u64>,
     /// State encoder from the encoder registry (`rl`, `llm-grid`, ...).
     pub encoder: String,
     /// Decision steps per episode, replacing the scenario's `episode.steps`.
@@ -192,6 +194,7 @@ impl Env {
             scenario: config.scenario.clone(),
             demand: config.demand.clone(),
             seed: config.seed,
+            layout_seed: config.layout_seed,
             stations: config.stations,
             shield: config.shield,
         }

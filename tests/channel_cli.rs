@@ -175,3 +175,55 @@ fn coverage_writes_png_and_csv() {
         assert_eq!(v[2], v[0].max(v[1]), "best station is the better layer");
     }
 }
+
+#[test]
+fn a_layout_seed_keeps_the_stations_across_run_seeds() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = positions(dir.path(), "a,500,-20,120\n");
+    let stations = |scenario: &str, seed: &str| {
+        let stdout = ok(&skylane(&[
+            "channel",
+            "--scenario",
+            scenario,
+            "--positions",
+            p.to_str().unwrap(),
+            "--no-fading",
+            "--seed",
+            seed,
+        ]));
+        let json: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+        json["stations"].clone()
+    };
+    let bundled = scenario_dir();
+    let bundled = bundled.to_str().unwrap();
+    let fixed = scenario_copy(
+        dir.path(),
+        &[(
+            "tbs_lateral_band_m = 200.0",
+            "tbs_layout_seed = 7\ntbs_lateral_band_m = 200.0",
+        )],
+    );
+    let fixed = fixed.to_str().unwrap();
+    assert_ne!(stations(bundled, "7"), stations(bundled, "8"));
+    assert_eq!(stations(fixed, "8"), stations(bundled, "7"));
+
+    // --layout-seed sets the same key for a run, and run.json records it.
+    let out = dir.path().join("run");
+    ok(&skylane(&[
+        "run",
+        "--policy",
+        "rule",
+        "--episodes",
+        "1",
+        "--seed",
+        "9",
+        "--layout-seed",
+        "7",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    let run: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(run["seed"], 9);
+    assert_eq!(run["scenario"]["channel"]["tbs_layout_seed"], 7);
+}

@@ -95,6 +95,10 @@ pub struct ChannelConfig {
     pub n_tbs: usize,
     /// `along_roads` TBS are offset from the road's centre line by up to ± this many metres.
     pub tbs_lateral_band_m: f64,
+    /// Seed of the station layout's draws (positions, azimuths); unset, the run's base seed,
+    /// so every `--seed` is also a new deployment. Set it to train and test on one deployment.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tbs_layout_seed: Option<u64>,
     /// Explicit TBS ground positions (x, y) in metres; overrides `n_tbs`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tbs_positions: Option<Vec<[f64; 2]>>,
@@ -197,6 +201,7 @@ impl Default for ChannelConfig {
             n_tbs: 10,
             tbs_layout: None,
             tbs_lateral_band_m: 200.0,
+            tbs_layout_seed: None,
             tbs_positions: None,
             tbs_azimuths_deg: None,
             tbs_heights_m: None,

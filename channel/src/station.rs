@@ -187,8 +187,8 @@ const FULL_TURN_DEG: f64 = 360.0;
 /// The TBS of `cfg`'s layout ([`TbsLayout`]) plus one HAPS (20 km up, above the network's
 /// centre unless `haps_xy` places it). The HAPS is the last station.
 ///
-/// Draws come from ChaCha8 seeded with `seed`, so a layout depends only on (config, roads,
-/// seed):
+/// Draws come from ChaCha8 seeded with `cfg.tbs_layout_seed`, or `seed` (the run's base
+/// seed) when that is unset, so a layout depends only on (config, roads, that seed):
 /// - `along_roads`: TBS k sits at fraction (k + ½)/N of the roads' total length, offset
 ///   along the road's left normal by U(−band, band); two draws per station (offset, then
 ///   azimuth). On one straight road this is the straight-corridor layout of old.
@@ -211,7 +211,7 @@ pub fn layout_stations(
             reason: format!("span {lo:?} to {hi:?}, which must be finite"),
         });
     }
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut rng = ChaCha8Rng::seed_from_u64(cfg.tbs_layout_seed.unwrap_or(seed));
     let per_station = |list: &Option<Vec<f64>>, id: usize, default: f64| {
         list.as_ref().map_or(default, |values| values[id])
     };
@@ -406,6 +406,23 @@ mod tests {
         assert_eq!(st, layout_stations(&cfg, &corridor(), 7).unwrap());
         assert_ne!(st, layout_stations(&cfg, &corridor(), 8).unwrap());
         validate_stations(&st).unwrap();
+    }
+
+    #[test]
+    fn a_layout_seed_fixes_the_stations_whatever_the_run_seed() {
+        let fixed = ChannelConfig {
+            tbs_layout_seed: Some(7),
+            ..ChannelConfig::default()
+        };
+        let by_run_seed = layout_stations(&ChannelConfig::default(), &corridor(), 7).unwrap();
+        assert_eq!(
+            layout_stations(&fixed, &corridor(), 8).unwrap(),
+            by_run_seed
+        );
+        assert_eq!(
+            layout_stations(&fixed, &corridor(), 100_000).unwrap(),
+            by_run_seed
+        );
     }
 
     #[test]

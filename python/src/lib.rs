@@ -35,13 +35,14 @@ impl Engine {
     /// Opens the scenario and claims this process's libsumo; `ego` or `others` given
     /// makes an ego engine, else a parallel one with `meta` inside.
     #[new]
-    #[pyo3(signature = (scenario, demand=None, stations=None, seed=None, encoder="rl", max_steps=None, trace_dir=None, meta="none", ego=None, others=None, shield=None))]
+    #[pyo3(signature = (scenario, demand=None, stations=None, seed=None, layout_seed=None, encoder="rl", max_steps=None, trace_dir=None, meta="none", ego=None, others=None, shield=None))]
     #[allow(clippy::too_many_arguments)] // mirrors the Python keyword arguments one to one
     fn new(
         scenario: PathBuf,
         demand: Option<PathBuf>,
         stations: Option<usize>,
         seed: Option<u64>,
+        layout_seed: Option<u64>,
         encoder: &str,
         max_steps: Option<u32>,
         trace_dir: Option<PathBuf>,
@@ -67,6 +68,7 @@ impl Engine {
             demand,
             stations,
             seed,
+            layout_seed,
             encoder: encoder.to_string(),
             max_steps,
             trace_dir,

@@ -105,20 +105,22 @@ def joint_index(row):
     return index
 
 
-def test_replaying_the_clis_random_actions_gives_the_clis_traces(tmp_path):
-    seed = 17
-    cli_out = tmp_path / "cli"
+def replay_cli_episode(out, seed, layout_seed=None):
+    """Runs one CLI random episode, replays its actions through an env on the same seeds,
+    checks every reward and position, and returns the CLI's steps.csv."""
+    layout = [] if layout_seed is None else ["--layout-seed", str(layout_seed)]
+    cli_out = out / "cli"
     subprocess.run(
         [cli_binary(), "run", "--policy", "random", "--seed", str(seed), "--episodes", "1",
-         "--out", str(cli_out)],
+         "--out", str(cli_out), *layout],
         check=True, capture_output=True,
     )
     cli_steps = read_rows(cli_out / "steps.csv")
     by_step = {}
     for row in cli_steps:
         by_step.setdefault(int(row["step"]), []).append(row)
-    env_out = tmp_path / "env"
-    with opened(skylane.parallel_env(seed=seed, trace_dir=env_out)) as env:
+    env_out = out / "env"
+    with opened(skylane.parallel_env(seed=seed, layout_seed=layout_seed, trace_dir=env_out)) as env:
         env.reset(seed=seed)
         for step in sorted(by_step):
             rows = by_step[step]
@@ -135,6 +137,17 @@ def test_replaying_the_clis_random_actions_gives_the_clis_traces(tmp_path):
     # One engine, not two: the env's own traces are the CLI's, byte for byte.
     for name in ["steps.csv", "haps.csv"]:
         assert (env_out / name).read_bytes() == (cli_out / name).read_bytes(), name
+    return (cli_out / "steps.csv").read_bytes()
+
+
+def test_replaying_the_clis_random_actions_gives_the_clis_traces(tmp_path):
+    replay_cli_episode(tmp_path, 17)
+
+
+def test_layout_seed_is_the_clis_layout_seed(tmp_path):
+    own_layout = replay_cli_episode(tmp_path / "own", 17)
+    other_layout = replay_cli_episode(tmp_path / "fixed", 17, layout_seed=3)
+    assert own_layout != other_layout, "another layout seed places the stations elsewhere"
 
 
 def test_a_second_env_in_one_process_is_refused_with_the_reason_and_the_fix():

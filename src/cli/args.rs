@@ -22,6 +22,10 @@ pub struct ScenarioArgs {
     /// see --seed-cycle).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Seed of the station layout, so runs with different --seed share one deployment;
+    /// overrides the scenario's channel.tbs_layout_seed (unset: the base seed lays it out).
+    #[arg(long)]
+    pub layout_seed: Option<u64>,
     /// Number of terrestrial base stations, laid out from the seed; overrides the
     /// scenario's channel.n_tbs.
     #[arg(long)]

@@ -109,7 +109,7 @@ impl ScenarioArgs {
         Resolved::new(scenario)
     }
 
-    /// Applies --demand, --seed and --stations, then validates the channel they change.
+    /// Applies --demand, --seed, --layout-seed and --stations, then validates the channel they change.
     fn apply(&self, scenario: &mut Scenario) -> anyhow::Result<()> {
         if let Some(demand) = &self.demand {
             if !demand.is_file() {
@@ -119,6 +119,9 @@ impl ScenarioArgs {
         }
         if let Some(seed) = self.seed {
             scenario.episode.seed = seed;
+        }
+        if let Some(seed) = self.layout_seed {
+            scenario.channel.tbs_layout_seed = Some(seed);
         }
         if let Some(shield) = self.shield {
             scenario.shield.mode = shield;

@@ -45,6 +45,10 @@ pub struct EvalArgs {
     /// Base seed; overrides the scenario's episode.seed.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Seed of the station layout every cell shares (e.g. the one a checkpoint trained on);
+    /// overrides the scenario's channel.tbs_layout_seed (unset: each cell's seed lays it out).
+    #[arg(long)]
+    pub layout_seed: Option<u64>,
     /// Cells run at once, each its own process with its own SUMO (with Slurm: the array's
     /// %P, tasks running at once).
     #[arg(long, default_value_t = 1)]
@@ -75,6 +79,9 @@ impl EvalArgs {
         self.llm.apply(&mut scenario)?;
         if let Some(shield) = self.shield {
             scenario.shield.mode = shield;
+        }
+        if let Some(seed) = self.layout_seed {
+            scenario.channel.tbs_layout_seed = Some(seed);
         }
         scenario.validate()?;
         Ok(scenario)

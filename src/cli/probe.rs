@@ -33,7 +33,8 @@ pub struct ChannelArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = ProbeFormat::Json)]
     pub format: ProbeFormat,
-    /// Seed of the station layout and fading; overrides the scenario's episode.seed.
+    /// Seed of the station layout (unless the scenario sets channel.tbs_layout_seed) and
+    /// fading; overrides the scenario's episode.seed.
     #[arg(long)]
     pub seed: Option<u64>,
 }
@@ -53,7 +54,8 @@ pub struct CoverageArgs {
     /// How far the map reaches beyond the network's extent on every side (m).
     #[arg(long, default_value_t = 400.0)]
     pub half_width: f64,
-    /// Seed of the station layout; overrides the scenario's episode.seed.
+    /// Seed of the station layout (unless the scenario sets channel.tbs_layout_seed);
+    /// overrides the scenario's episode.seed.
     #[arg(long)]
     pub seed: Option<u64>,
     /// Output directory for coverage.png and coverage.csv.
