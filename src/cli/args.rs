@@ -26,8 +26,8 @@ pub struct ScenarioArgs {
     /// overrides the scenario's channel.tbs_layout_seed (unset: the base seed lays it out).
     #[arg(long)]
     pub layout_seed: Option<u64>,
-    /// Number of terrestrial base stations, laid out from the seed; overrides the
-    /// scenario's channel.n_tbs.
+    /// Number of terrestrial base stations, laid out from the layout seed (else the base
+    /// seed); overrides the scenario's channel.n_tbs.
     #[arg(long)]
     pub stations: Option<usize>,
     /// Safety shield between the policy and SUMO; overrides the scenario's shield.mode

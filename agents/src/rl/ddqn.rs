@@ -129,10 +129,8 @@ impl DdqnPolicy {
     /// mini-batches; training draws its own batches at each `feedback`.
     pub fn update_on_rows(&mut self, rows: &[usize]) -> Result<f64, RlError> {
         let stored = self.core.replay.len();
-        if let Some(bad) = rows.iter().find(|&&row| row >= stored) {
-            return Err(RlError::InvalidConfig(format!(
-                "replay row {bad} out of range: the buffer holds {stored} transitions"
-            )));
+        if let Some(&row) = rows.iter().find(|&&row| row >= stored) {
+            return Err(RlError::ReplayRow { row, stored });
         }
         let loss = self.update_on(self.core.replay.gather(rows))?;
         self.core.count_update(loss)?;
@@ -321,8 +319,8 @@ mod tests {
                 .replay
                 .push(&state, action, [1.0, 0.0], Some((&state, u32::MAX)));
         }
-        let e = p.update_on_rows(&[0, 3]).unwrap_err().to_string();
-        assert!(e.contains("replay row 3 out of range"), "{e}");
+        let e = p.update_on_rows(&[0, 3]).unwrap_err();
+        assert!(matches!(e, RlError::ReplayRow { row: 3, stored: 3 }), "{e}");
         let before = p.core.target.export().unwrap();
         p.update_on_rows(&[0, 1, 2]).unwrap();
         assert_eq!(p.core.counters.updates, 1);

@@ -8,6 +8,14 @@ pub enum RlError {
     /// A hyper-parameter is out of range.
     #[error("invalid RL config: {0}")]
     InvalidConfig(String),
+    /// A caller named a replay row the buffer does not hold.
+    #[error("replay row {row} out of range: the buffer holds {stored} transitions")]
+    ReplayRow {
+        /// The row asked for.
+        row: usize,
+        /// Transitions in the buffer.
+        stored: usize,
+    },
     /// candle failed on a tensor operation.
     #[error("tensor operation failed: {0}")]
     Tensor(#[from] candle_core::Error),
