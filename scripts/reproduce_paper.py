@@ -670,6 +670,10 @@ def draw_eval(args, rows: list[dict]) -> None:
 
 
 def report(args) -> None:
+    calibration = args.work / "calibration.json"
+    if calibration.is_file():  # the measured costs the calibrate stage printed
+        args.out.mkdir(parents=True, exist_ok=True)
+        shutil.copy(calibration, args.out / "calibration.json")
     rows = merge_eval(args)
     summary = summarise(args, rows)
     copy_curves(args)

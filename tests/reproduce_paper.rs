@@ -61,9 +61,17 @@ fn files(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
             let path = entry.expect("entry").path();
             if path.is_dir() {
                 pending.push(path);
-            } else if path.file_name() != Some("timings.json".as_ref()) {
-                // timings.json holds wall times, the one file that may differ.
-                let bytes = std::fs::read(&path).expect("readable");
+            } else {
+                // Wall times (timings.json) and the calibration's measured costs may differ:
+                // those two are compared by presence only.
+                let measured = ["timings.json", "calibration.json"]
+                    .iter()
+                    .any(|name| path.file_name() == Some(name.as_ref()));
+                let bytes = if measured {
+                    Vec::new()
+                } else {
+                    std::fs::read(&path).expect("readable")
+                };
                 found.insert(path.strip_prefix(dir).expect("inside").to_path_buf(), bytes);
             }
         }
