@@ -98,8 +98,8 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     p.add_argument("--layout-seed", type=layout_seed, default=None,
                    help="seed of the one station deployment every training and evaluation "
                    "run flies over (default: the scenario's channel.tbs_layout_seed, else its "
-                   "episode.seed); 'run' lets each "
-                   "run's --seed lay out its own, so learners are tested on unseen stations")
+                   "episode.seed); 'run' lets each run's --seed lay out its own, so learners "
+                   "are tested on unseen stations")
     p.add_argument("--seeds", type=int, default=3, help="training seeds per density")
     p.add_argument("--methods", type=names, default=["sumo", "rule", "rule-meta", *LEARNERS])
     p.add_argument("--shields", type=names, default=["none", "ttc"], help="eval modes")
