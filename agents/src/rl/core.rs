@@ -555,6 +555,29 @@ impl Core {
     }
 }
 
+/// A learner built on [`Core`]: it supplies one gradient update, and takes from here the
+/// cadence shared by DDQN and Envelope (a round of `gradient_steps` updates per
+/// `learn_every` transitions, SB3's `train_freq` and `gradient_steps`).
+pub(crate) trait GradientLearner {
+    /// The learner's shared state.
+    fn core_mut(&mut self) -> &mut Core;
+
+    /// One gradient update on a freshly drawn mini-batch; returns its loss.
+    fn gradient_step(&mut self) -> Result<f64, RlError>;
+
+    /// Takes every gradient update now due.
+    fn learn(&mut self) -> Result<(), RlError> {
+        while self.core_mut().update_due() {
+            for _ in 0..self.core_mut().p.gradient_steps {
+                let loss = self.gradient_step()?;
+                self.core_mut().count_update(loss)?;
+            }
+            self.core_mut().after_learn_round();
+        }
+        Ok(())
+    }
+}
+
 /// The action indices below `n` that `mask` allows; all of them when it allows none, so a
 /// learner always has something to pick.
 pub(crate) fn allowed_actions(mask: u32, n: usize) -> Vec<usize> {

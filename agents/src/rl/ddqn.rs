@@ -11,7 +11,7 @@ use std::path::Path;
 use candle_core::{DType, Tensor};
 
 use super::config::{ActionSpace, DdqnConfig, NextActionBy};
-use super::core::{Core, masked_argmax};
+use super::core::{Core, GradientLearner, masked_argmax};
 use super::net::DEVICE;
 use super::replay::{Batch, OBJECTIVES};
 use super::{RlError, TrainStats, Trainable};
@@ -136,18 +136,6 @@ impl DdqnPolicy {
         self.core.count_update(loss)?;
         Ok(loss)
     }
-
-    /// Takes every gradient update now due.
-    fn learn(&mut self) -> Result<(), RlError> {
-        while self.core.update_due() {
-            for _ in 0..self.core.p.gradient_steps {
-                let loss = self.update()?;
-                self.core.count_update(loss)?;
-            }
-            self.core.after_learn_round();
-        }
-        Ok(())
-    }
 }
 
 /// Mean Huber loss of residuals `d`: ½d² inside ±δ, δ(|d| − ½δ) outside, written as
@@ -185,6 +173,16 @@ pub(crate) fn td_targets(
             r + gamma * q_next_target[row][best]
         })
         .collect()
+}
+
+impl GradientLearner for DdqnPolicy {
+    fn core_mut(&mut self) -> &mut Core {
+        &mut self.core
+    }
+
+    fn gradient_step(&mut self) -> Result<f64, RlError> {
+        self.update()
+    }
 }
 
 impl Policy for DdqnPolicy {

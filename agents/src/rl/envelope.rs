@@ -15,7 +15,7 @@ use candle_core::Tensor;
 use rand::Rng;
 
 use super::config::{EnvelopeConfig, normalise_preference};
-use super::core::{Core, allowed_actions};
+use super::core::{Core, GradientLearner, allowed_actions};
 use super::net::DEVICE;
 use super::replay::{ALL_ACTIONS, OBJECTIVES};
 use super::{RlError, TrainStats, Trainable};
@@ -149,18 +149,6 @@ impl EnvelopePolicy {
         core.adam.step(&core.online, &grads, core.p.max_grad_norm)?;
         Ok(f64::from(loss.to_scalar::<f32>()?))
     }
-
-    /// Takes every gradient update now due.
-    fn learn(&mut self) -> Result<(), RlError> {
-        while self.core.update_due() {
-            for _ in 0..self.core.p.gradient_steps {
-                let loss = self.update()?;
-                self.core.count_update(loss)?;
-            }
-            self.core.after_learn_round();
-        }
-        Ok(())
-    }
 }
 
 /// A preference drawn uniformly from the 2-simplex.
@@ -256,6 +244,16 @@ pub(crate) fn masked_envelope_targets(
         }
     }
     out
+}
+
+impl GradientLearner for EnvelopePolicy {
+    fn core_mut(&mut self) -> &mut Core {
+        &mut self.core
+    }
+
+    fn gradient_step(&mut self) -> Result<f64, RlError> {
+        self.update()
+    }
 }
 
 impl Policy for EnvelopePolicy {
