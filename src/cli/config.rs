@@ -8,7 +8,7 @@ use anyhow::bail;
 
 use super::args::{LlmArgs, ScenarioArgs};
 use crate::network::vehicle_class;
-use crate::scenario::{Fallbacks, Scenario, count_uav_demand};
+use crate::scenario::{Fallbacks, Scenario, ShieldMode, count_uav_demand};
 
 /// `agents.llm.client.base_url` when the scenario file names none.
 pub const BASE_URL_VAR: &str = "OPENAI_BASE_URL";
@@ -98,6 +98,20 @@ pub fn radio_engine(
     channel::RadioEngine::new(scenario.channel.clone(), stations, seed).map_err(in_file)
 }
 
+/// Applies the --shield and --layout-seed overrides that `run`, `train` and `eval` share.
+pub(super) fn apply_shield_and_layout(
+    scenario: &mut Scenario,
+    shield: Option<ShieldMode>,
+    layout_seed: Option<u64>,
+) {
+    if let Some(shield) = shield {
+        scenario.shield.mode = shield;
+    }
+    if let Some(seed) = layout_seed {
+        scenario.channel.tbs_layout_seed = Some(seed);
+    }
+}
+
 impl ScenarioArgs {
     /// The scenario as `run` and `train` use it: file, environment, these overrides and
     /// the LLM flags, in that order of increasing precedence.
@@ -120,12 +134,7 @@ impl ScenarioArgs {
         if let Some(seed) = self.seed {
             scenario.episode.seed = seed;
         }
-        if let Some(seed) = self.layout_seed {
-            scenario.channel.tbs_layout_seed = Some(seed);
-        }
-        if let Some(shield) = self.shield {
-            scenario.shield.mode = shield;
-        }
+        apply_shield_and_layout(scenario, self.shield, self.layout_seed);
         if let Some(stations) = self.stations {
             let channel = &mut scenario.channel;
             channel.n_tbs = stations;

@@ -77,12 +77,7 @@ impl EvalArgs {
     fn resolve(&self) -> anyhow::Result<Scenario> {
         let mut scenario = Scenario::read_with(&self.scenario, &env_fallbacks())?;
         self.llm.apply(&mut scenario)?;
-        if let Some(shield) = self.shield {
-            scenario.shield.mode = shield;
-        }
-        if let Some(seed) = self.layout_seed {
-            scenario.channel.tbs_layout_seed = Some(seed);
-        }
+        super::config::apply_shield_and_layout(&mut scenario, self.shield, self.layout_seed);
         scenario.validate()?;
         Ok(scenario)
     }
