@@ -105,12 +105,27 @@ fn curve_series(policy: &str, runs: &[Run], column: usize) -> Series {
         })
         .collect();
     Series {
-        label: format!(
-            "{policy} ({} runs, moving average of {window}, 95% CI over runs)",
-            runs.len()
-        ),
+        label: runs_label(policy, runs, window),
         points,
     }
+}
+
+/// The legend of several runs; runs of unequal length (each stopped by its own
+/// convergence test) say so, as the mean and CI past the shortest cover fewer runs.
+fn runs_label(policy: &str, runs: &[Run], window: usize) -> String {
+    let shortest = runs.iter().map(Vec::len).min().unwrap_or(0);
+    let longest = runs.iter().map(Vec::len).max().unwrap_or(0);
+    if shortest == longest {
+        return format!(
+            "{policy} ({} runs, moving average of {window}, 95% CI over runs)",
+            runs.len()
+        );
+    }
+    format!(
+        "{policy} ({} runs of {shortest}-{longest} episodes, moving average of {window}, \
+         95% CI over the runs still going)",
+        runs.len()
+    )
 }
 
 /// Moving average over a trailing window, with the window's standard deviation as band.
@@ -254,6 +269,25 @@ mod tests {
         assert!((series.points[0].2 - 12.706).abs() < 1e-3);
         // Episode 2 only the longer run reached: its value, no band.
         assert_eq!(series.points[2], (2.0, 9.0, 0.0));
-        assert!(series.label.contains("2 runs"));
+        assert!(
+            series.label.contains("2 runs of 2-3 episodes"),
+            "{}",
+            series.label
+        );
+        assert!(
+            series.label.contains("runs still going"),
+            "{}",
+            series.label
+        );
+    }
+
+    #[test]
+    fn runs_of_one_length_keep_the_plain_legend() {
+        let series = curve_series("ddqn", &[run(&[1.0, 2.0]), run(&[3.0, 4.0])], 1);
+        assert!(
+            series
+                .label
+                .contains("(2 runs, moving average of 1, 95% CI over runs)")
+        );
     }
 }
