@@ -230,7 +230,8 @@ def calibrate(args) -> dict:
             out = tmp / f"{learner}-u{uavs}"
             shutil.rmtree(out, ignore_errors=True)
             run([args.bin, "train", "--policy", learner, "--episodes", args.calibration_episodes,
-                 "--seed", 7, "--demand", demand(args, uavs), "--stations", args.train_stations,
+                 "--seed", 7, "--scenario", args.scenario, "--demand", demand(args, uavs),
+                 "--stations", args.train_stations,
                  "--checkpoint-every", args.calibration_episodes, "--out", out])
             rows = read_csv(out / "train.csv")
             # Time the episodes that learn (past the replay warm-up), as most of a run does.
@@ -241,8 +242,8 @@ def calibrate(args) -> dict:
         out = tmp / f"rule-u{uavs}"
         shutil.rmtree(out, ignore_errors=True)
         start = time.monotonic()
-        run([args.bin, "run", "--policy", "rule", "--episodes", 3, "--demand",
-             demand(args, uavs), "--stations", args.train_stations, "--out", out])
+        run([args.bin, "run", "--policy", "rule", "--episodes", 3, "--scenario", args.scenario,
+             "--demand", demand(args, uavs), "--stations", args.train_stations, "--out", out])
         cell = time.monotonic() - start
         per_episode = statistics.fmean(float(r["wall_s"]) for r in read_csv(out / "episodes.csv"))
         cal["eval_s_per_episode"][str(uavs)] = per_episode
@@ -343,7 +344,8 @@ def train_one(args, uavs: int, seed_index: int, learner: str, trained: str) -> d
             break
         target = min(args.max_episodes, (done // args.check_every + 1) * args.check_every)
         cmd = [args.bin, "train", "--policy", learner, "--episodes", target,
-               "--seed", train_seed(seed_index), "--demand", demand(args, uavs),
+               "--seed", train_seed(seed_index), "--scenario", args.scenario,
+               "--demand", demand(args, uavs),
                "--stations", args.train_stations, "--checkpoint-every", args.check_every,
                "--checkpoint", out / "checkpoint", "--out", out, *layout_flags(args)]
         if trained != "none":
@@ -368,6 +370,11 @@ def train_all(args) -> None:
 
     units = [(u, s, l, t) for u in args.uavs for s in range(args.seeds)
              for l, t in training_runs(args)]
+    # The dearest runs first (by the calibration), so the pool does not end on one long
+    # run while its other workers sit idle; each run's result is the same in any order.
+    path = args.work / "calibration.json"
+    per_step = json.loads(path.read_text())["train_s_per_step"] if path.is_file() else {}
+    units.sort(key=lambda unit: per_step.get(unit[2], {}).get(str(unit[0]), 0.0), reverse=True)
     with ThreadPoolExecutor(max_workers=max(args.jobs, 1)) as pool:
         for future in [pool.submit(train_one, args, *unit) for unit in units]:
             future.result()
@@ -429,20 +436,26 @@ def llm_plan(args) -> tuple[list[int], list[int], int]:
     return [5], [10], 2
 
 
+def llm_decisions_per_episode(args, method: str, uavs: int) -> tuple[int, int]:
+    """(UAV decisions, HAPS decisions) in a full-length episode of `method`: each UAV
+    every step, and the HAPS at step 0 and every agents.meta_every_steps steps after."""
+    steps = steps_per_episode(args)
+    meta_every = scenario_value(args, "agents", "meta_every_steps", 5)
+    return (steps * uavs * LLM_PER_UAV[method], math.ceil(steps / meta_every) * LLM_META[method])
+
+
 def llm_cost(args, s_per_decision: float) -> None:
     uavs_grid, stations, episodes = llm_plan(args)
     total = 0.0
     for method in LLM_METHODS:
         for uavs in uavs_grid:
-            # The HAPS asks once every agents.meta_every_steps steps.
-            meta_every = scenario_value(args, "agents", "meta_every_steps", 5)
-            per_step = uavs * LLM_PER_UAV[method] + LLM_META[method] / meta_every
-            decisions = round(episodes * steps_per_episode(args) * per_step * len(stations))
+            per_uav, meta = llm_decisions_per_episode(args, method, uavs)
+            decisions = episodes * (per_uav + meta) * len(stations)
             seconds = decisions * s_per_decision
             total += seconds
-            log(f"  {method:13} u{uavs:<3} {decisions:7} decisions (episodes {episodes} x steps "
-                f"{steps_per_episode(args)} x {per_step:g} per step x {len(stations)} station counts)"
-                f": {hours(seconds)}")
+            log(f"  {method:13} u{uavs:<3} {decisions:7} decisions (episodes {episodes} x "
+                f"({per_uav} UAV + {meta} HAPS per episode) x {len(stations)} station counts): "
+                f"{hours(seconds)}")
     for uavs in uavs_grid:
         # llm-ddqn's telecom DDQN trains with its LLM UAV agents first.
         decisions = args.llm_train_episodes * steps_per_episode(args) * uavs
@@ -461,8 +474,9 @@ def llm_probe(args, url: str, model: str | None) -> float:
         return json.loads(path.read_text())["s_per_decision"]
     out = args.work / "llm" / "probe"
     shutil.rmtree(out, ignore_errors=True)
-    cmd = [args.bin, "run", "--policy", "rule-llmmeta", "--episodes", 1, "--demand",
-           demand(args, 5), "--stations", args.train_stations, "--llm-base-url", url,
+    cmd = [args.bin, "run", "--policy", "rule-llmmeta", "--episodes", 1, "--scenario",
+           args.scenario, "--demand", demand(args, 5), "--stations", args.train_stations,
+           "--llm-base-url", url,
            "--out", out, *(["--llm-model", model] if model else [])]
     start = time.monotonic()
     run(cmd)
@@ -487,8 +501,8 @@ def llm_cells(args, url: str, model: str | None) -> None:
         train_out = args.work / "llm" / "train" / f"u{uavs}"
         if not (train_out / "status.json").is_file():
             cmd = [args.bin, "train", "--policy", "llm-ddqn", "--episodes",
-                   args.llm_train_episodes, "--seed", train_seed(0), "--demand",
-                   demand(args, uavs), "--stations", args.train_stations,
+                   args.llm_train_episodes, "--seed", train_seed(0), "--scenario",
+                   args.scenario, "--demand", demand(args, uavs), "--stations", args.train_stations,
                    "--llm-base-url", url, "--checkpoint", ckpt, "--out", train_out,
                    *layout_flags(args), *model_flags]
             if ckpt.exists():
@@ -704,17 +718,27 @@ def check_shared(work: Path) -> None:
                           "the Slurm executor needs a directory on a filesystem every node shares")
 
 
-def main(argv: list[str]) -> int:
-    args = parse_args(argv)
-    args.raw_argv = list(argv)
-    # The command as the README shows it: machine-specific paths left out.
-    # (--stages too: a run split into stages is one run, and its README says the same.)
+def shown_argv(argv: list[str], args) -> list[str]:
+    """The command as the README shows it: machine-specific paths left out, and --stages
+    (a run split into stages is one run, and its README says the same)."""
     shown = argv
     for option in ("--bin", "--work", "--out", "--stages"):
         shown = strip_option(shown, option)
-    args.argv = shown
+    # Other --out and --work dirs in the checkout are part of the command: without them a
+    # rerun would write over results/paper, or resume another run's training.
+    for option, path, default in (("--out", args.out, "results/paper"),
+                                  ("--work", args.work, "runs/paper")):
+        if path != ROOT / default and path.is_relative_to(ROOT):
+            shown = [*shown, option, str(path.relative_to(ROOT))]
+    return shown
+
+
+def main(argv: list[str]) -> int:
+    args = parse_args(argv)
+    args.raw_argv = list(argv)
     args.work = args.work.resolve()
     args.out = args.out.resolve()
+    args.argv = shown_argv(argv, args)
     args.bin = (args.bin or Path(os.environ.get("SKYLANE_BIN", ""))).resolve()
     if args.layout_seed is None:
         args.layout_seed = scenario_value(

@@ -158,3 +158,80 @@ fn the_slurm_executor_refuses_a_node_local_work_dir_before_any_stage() {
     );
     assert!(started.elapsed() < Duration::from_secs(30));
 }
+
+/// The rows of a CSV file as maps from column to value.
+fn csv_rows(path: &Path) -> Vec<BTreeMap<String, String>> {
+    let (header, rows) = common::read_csv(path);
+    rows.iter()
+        .map(|r| {
+            header
+                .iter()
+                .cloned()
+                .zip(r.iter().map(String::from))
+                .collect()
+        })
+        .collect()
+}
+
+/// The LLM stage on the real local llama-server (`SKYLANE_LLM_URL`, set by
+/// scripts/test.sh): it prices every cell from a probe of that server, then runs every
+/// LLM method, all on the scenario it was given (here one with 2-step episodes).
+#[test]
+fn the_llm_stage_prices_each_cell_then_runs_every_llm_method_on_the_given_scenario() {
+    let url = std::env::var("SKYLANE_LLM_URL").expect(
+        "SKYLANE_LLM_URL is not set: this test needs the real local llama-server; run it through \
+         scripts/test.sh, or `scripts/llm-server.sh with cargo test --test reproduce_paper`",
+    );
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let scenario = common::scenario_copy(tmp.path(), &[("steps = 30", "steps = 2")]);
+    let work = tmp.path().join("work");
+    let output = driver(&tmp.path().join("out"), &work)
+        .args(["--stages", "llm", "--llm-base-url", &url])
+        .args(["--llm-episodes", "1", "--llm-train-episodes", "1"])
+        .arg("--scenario")
+        .arg(&scenario)
+        .output()
+        .expect("the driver runs");
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        output.status.success(),
+        "the LLM stage failed:\n{stdout}{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+
+    let probe = csv_rows(&work.join("llm/probe/episodes.csv"));
+    assert_eq!(probe[0]["steps"], "2", "the probe ran on another scenario");
+    // 1 episode x 2 steps x 5 UAVs, plus the HAPS at step 0, on 1 station count.
+    let expected = [
+        ("llm-llm", 11),
+        ("llm-ddqn", 10),
+        ("llm-rulemeta", 10),
+        ("rule-llmmeta", 1),
+    ];
+    for (method, decisions) in expected {
+        let cell = format!("  {method:<13} u5 ");
+        let count = format!(" {decisions} decisions");
+        assert!(
+            stdout
+                .lines()
+                .any(|l| l.contains(&cell) && l.contains(&count)),
+            "no cost line of {decisions} decisions for {method}:\n{stdout}"
+        );
+    }
+    assert!(stdout.contains("LLM cells in total at most"), "{stdout}");
+
+    let cells = csv_rows(&work.join("llm/eval/u5/eval.csv"));
+    assert_eq!(cells.len(), expected.len(), "one episode per LLM method");
+    for (method, decisions) in expected {
+        let cell = cells
+            .iter()
+            .find(|r| r["policy"] == method)
+            .unwrap_or_else(|| panic!("no {method} episode in eval.csv"));
+        assert_eq!(cell["steps"], "2", "{method} ran on another scenario");
+        assert_eq!(
+            cell["llm_decisions"],
+            decisions.to_string(),
+            "{method}: the estimate counts other decisions than the run asks"
+        );
+    }
+}
