@@ -74,6 +74,11 @@ def u_shaped(summary, policy, name, uavs_grid) -> bool:
     return all(values[i][0] - values[i][1] > m + h for i in (0, len(values) - 1))
 
 
+def unchecked(needs: str) -> str:
+    """The verdict of a claim about density that this run's --uavs cannot test."""
+    return f"not checked: needs {needs} in --uavs"
+
+
 def claim_rows(args, summary: list[dict]) -> list[tuple[str, str, str, str]]:
     grid = sorted(args.uavs)
     first = grid[0]
@@ -103,22 +108,25 @@ def claim_rows(args, summary: list[dict]) -> list[tuple[str, str, str, str]]:
                      f"envelope {fmt(e, eh)} vs ddqn {fmt(d, dh)}",
                      "yes" if e + eh < d - dh else ("no" if e - eh > d + dh else "within the CIs")))
     for policy in args.methods:
+        shaped = u_shaped(summary, policy, "total_reward", grid)
         rows.append((f"U-shape of total reward against density ({policy})",
                      "falls from 5 to 20 UAVs, rises after (Fig. 3a)",
                      series(summary, policy, "none", "total_reward", grid),
-                     "yes" if u_shaped(summary, policy, "total_reward", grid) else "no"))
+                     unchecked("3 densities or more") if len(grid) < 3
+                     else "yes" if shaped else "no"))
     low = [u for u in grid if u <= 20]
     high = [u for u in grid if u > 30]
     for policy in learners:
         lows = [metric(summary, policy, "none", u, "collision_rate")[0] for u in low]
         highs = [metric(summary, policy, "none", u, "collision_rate")[0] for u in high]
         # "Sharply": every density above 30 at more than twice the worst low-density rate.
-        holds = bool(highs) and max(lows) < 0.12 and min(highs) > 2 * max(lows)
+        holds = bool(lows and highs) and max(lows) < 0.12 and min(highs) > 2 * max(lows)
         rows.append((f"collision rate below 0.12 at low density (M ≤ 20), rising sharply "
                      f"(to over twice that) at M > 30 ({policy})",
                      "< 0.12, then up (Fig. 3c); dual LLM < 0.08",
                      series(summary, policy, "none", "collision_rate", grid),
-                     "yes" if holds else "no"))
+                     unchecked("densities both at most 20 and above 30") if not (lows and highs)
+                     else "yes" if holds else "no"))
     if "ddqn" in learners and 20 in grid and any(u > 25 for u in grid):
         base, bh = metric(summary, "ddqn", "none", 20, "telecom_reward")
         beyond = [metric(summary, "ddqn", "none", u, "telecom_reward") for u in grid if u > 25]
@@ -132,7 +140,8 @@ def claim_rows(args, summary: list[dict]) -> list[tuple[str, str, str, str]]:
         rows.append((f"average steps grow nearly linearly with density ({policy})",
                      "rise with M (Fig. 3d)",
                      series(summary, policy, "none", "steps", grid),
-                     "yes" if rising else "no: episodes are capped at 30 steps and end at the first collision"))
+                     unchecked("2 densities or more") if len(grid) < 2 else "yes" if rising
+                     else "no: episodes are capped at 30 steps and end at the first collision"))
     for learner in learners:
         w = args.check_every
         early, late = [], []
