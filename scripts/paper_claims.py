@@ -180,7 +180,7 @@ def shield_table(args, summary) -> list[str]:
 def fallback_reasons(args, policy: str, uavs: int) -> str:
     """Why the cell's LLM decisions fell back, counted from its decisions.csv."""
     counts: dict[str, int] = {}
-    for path in sorted((args.work / "llm" / "eval" / f"u{uavs}" / "cells").glob(f"{policy}-u{uavs}-*/decisions.csv")):
+    for path in sorted((rp.llm_work(args) / "eval" / f"u{uavs}" / "cells").glob(f"{policy}-u{uavs}-*/decisions.csv")):
         for row in rp.read_csv(path):
             if row["fell_back"] == "true":
                 counts[row["reason"]] = counts.get(row["reason"], 0) + 1

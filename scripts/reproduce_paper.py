@@ -31,6 +31,7 @@ import importlib.util
 import json
 import math
 import os
+import re
 import shutil
 import statistics
 import subprocess
@@ -319,6 +320,14 @@ def converged(rows: list[dict], args) -> bool:
     return abs(last - before) <= args.tolerance * abs(before)
 
 
+def run_settings(args) -> dict:
+    """The options that decide where a run stops and what it trains on (not
+    --max-episodes, which may grow), recorded with each run that stopped."""
+    return {"min_episodes": args.min_episodes, "check_every": args.check_every,
+            "tolerance": args.tolerance, "layout_seed": args.layout_seed,
+            "train_stations": args.train_stations}
+
+
 def checkpointed_episodes(checkpoint: Path) -> int:
     manifest = checkpoint / "rl-manifest.json"
     if not manifest.is_file():
@@ -332,6 +341,10 @@ def train_one(args, uavs: int, seed_index: int, learner: str, trained: str) -> d
     status = out / "status.json"
     if status.is_file():
         result = json.loads(status.read_text())
+        stopped_under = result.get("settings", run_settings(args))  # older runs: unrecorded
+        if stopped_under != run_settings(args):
+            raise Failure(f"{out} stopped under other settings ({stopped_under}); rerun with "
+                          "those options, or give these another --work")
         if result["converged"] or result["episodes"] >= args.max_episodes:
             return result  # a larger --max-episodes continues an unconverged run
     curve = out / "train.csv"
@@ -358,7 +371,8 @@ def train_one(args, uavs: int, seed_index: int, learner: str, trained: str) -> d
             cmd = ["srun", "--ntasks=1", "--cpus-per-task=1", f"--job-name=train-{learner}"] + cmd
         run(cmd)
     rows = read_csv(curve)
-    result = {"episodes": len(rows), "converged": converged(rows, args)}
+    result = {"episodes": len(rows), "converged": converged(rows, args),
+              "settings": run_settings(args)}
     status.write_text(json.dumps(result, indent=1, sort_keys=True))
     log(f"trained {out.name} u{uavs} seed {seed_index}: {result['episodes']} episodes, "
         f"{'converged' if result['converged'] else 'horizon reached, not converged'}")
@@ -430,6 +444,16 @@ def eval_all(args) -> None:
 # --- LLM methods -------------------------------------------------------------------
 
 
+def llm_work(args) -> Path:
+    """The LLM stage's work dir, one per server and model: a probe, a trained llm-ddqn or
+    an eval cell of one server is never resumed as another's (the smoke run on the bundled
+    model and a later run on a GPU server share --work)."""
+    if args.bundled_llm or not args.llm_base_url:
+        return args.work / "llm" / "bundled"
+    server = f"{args.llm_base_url} {args.llm_model or 'default-model'}"
+    return args.work / "llm" / re.sub(r"[^A-Za-z0-9.]+", "-", server).strip("-")
+
+
 def llm_plan(args) -> tuple[list[int], list[int], int]:
     if args.llm_base_url and not args.bundled_llm:
         return args.uavs, args.stations, args.llm_episodes
@@ -469,10 +493,10 @@ def llm_cost(args, s_per_decision: float) -> None:
 def llm_probe(args, url: str, model: str | None) -> float:
     """Seconds per LLM decision on the server, from one rule-llmmeta episode at 5 UAVs
     (one decision per step, the HAPS's: the cheapest probe that asks the real prompts)."""
-    path = args.work / "llm" / "probe.json"
+    path = llm_work(args) / "probe.json"
     if path.is_file():
         return json.loads(path.read_text())["s_per_decision"]
-    out = args.work / "llm" / "probe"
+    out = llm_work(args) / "probe"
     shutil.rmtree(out, ignore_errors=True)
     cmd = [args.bin, "run", "--policy", "rule-llmmeta", "--episodes", 1, "--scenario",
            args.scenario, "--demand", demand(args, 5), "--stations", args.train_stations,
@@ -496,9 +520,9 @@ def llm_cells(args, url: str, model: str | None) -> None:
     uavs_grid, stations, episodes = llm_plan(args)
     model_flags = ["--llm-model", model] if model else []
     for uavs in uavs_grid:
-        root = args.work / "llm" / "checkpoints" / f"u{uavs}"
+        root = llm_work(args) / "checkpoints" / f"u{uavs}"
         ckpt = root / "llm-ddqn"
-        train_out = args.work / "llm" / "train" / f"u{uavs}"
+        train_out = llm_work(args) / "train" / f"u{uavs}"
         if not (train_out / "status.json").is_file():
             cmd = [args.bin, "train", "--policy", "llm-ddqn", "--episodes",
                    args.llm_train_episodes, "--seed", train_seed(0), "--scenario",
@@ -513,7 +537,7 @@ def llm_cells(args, url: str, model: str | None) -> None:
              "--stations", ",".join(map(str, stations)), "--episodes", episodes,
              "--seeds", 1, "--seed", eval_seed(0), "--checkpoint-root", root,
              "--llm-base-url", url, "--scenario", args.scenario, "--jobs", 1,
-             "--out", args.work / "llm" / "eval" / f"u{uavs}", *layout_flags(args),
+             "--out", llm_work(args) / "eval" / f"u{uavs}", *layout_flags(args),
              *model_flags])
 
 
@@ -694,7 +718,7 @@ def report(args) -> None:
     draw_eval(args, rows)
     llm = []
     for uavs in llm_plan(args)[0]:
-        path = args.work / "llm" / "eval" / f"u{uavs}" / "eval.csv"
+        path = llm_work(args) / "eval" / f"u{uavs}" / "eval.csv"
         if path.is_file():
             llm += read_csv(path)
     if llm:

@@ -159,6 +159,22 @@ fn the_slurm_executor_refuses_a_node_local_work_dir_before_any_stage() {
     assert!(started.elapsed() < Duration::from_secs(30));
 }
 
+#[test]
+fn a_rerun_under_other_settings_is_refused_not_mixed_in() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let (out, work) = (tmp.path().join("out"), tmp.path().join("work"));
+    finish(driver(&out, &work).args(["--stages", "calibrate,train"]));
+    let output = driver(&out, &work)
+        .args(["--stages", "train", "--tolerance", "0.5"])
+        .output()
+        .expect("the driver runs");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success(), "a looser test reused the runs");
+    assert!(stderr.contains("'tolerance': 0.02"), "{stderr}");
+    assert!(stderr.contains("stopped under other settings"), "{stderr}");
+    assert_eq!(stderr.trim().lines().count(), 1, "not one line: {stderr}");
+}
+
 /// The rows of a CSV file as maps from column to value.
 fn csv_rows(path: &Path) -> Vec<BTreeMap<String, String>> {
     let (header, rows) = common::read_csv(path);
@@ -199,7 +215,22 @@ fn the_llm_stage_prices_each_cell_then_runs_every_llm_method_on_the_given_scenar
         String::from_utf8_lossy(&output.stderr)
     );
 
-    let probe = csv_rows(&work.join("llm/probe/episodes.csv"));
+    // One work dir per server and model, so no other server's probe or cell is resumed.
+    let dirs: Vec<PathBuf> = std::fs::read_dir(work.join("llm"))
+        .expect("the LLM work dir")
+        .map(|e| e.expect("entry").path())
+        .collect();
+    let port = url
+        .rsplit(':')
+        .next()
+        .expect("a port")
+        .trim_end_matches("/v1");
+    assert!(
+        matches!(dirs.as_slice(), [dir] if dir.to_string_lossy().contains(port)),
+        "not one work dir named after the server: {dirs:?}"
+    );
+    let llm = &dirs[0];
+    let probe = csv_rows(&llm.join("probe/episodes.csv"));
     assert_eq!(probe[0]["steps"], "2", "the probe ran on another scenario");
     // 1 episode x 2 steps x 5 UAVs, plus the HAPS at step 0, on 1 station count.
     let expected = [
@@ -220,7 +251,7 @@ fn the_llm_stage_prices_each_cell_then_runs_every_llm_method_on_the_given_scenar
     }
     assert!(stdout.contains("LLM cells in total at most"), "{stdout}");
 
-    let cells = csv_rows(&work.join("llm/eval/u5/eval.csv"));
+    let cells = csv_rows(&llm.join("eval/u5/eval.csv"));
     assert_eq!(cells.len(), expected.len(), "one episode per LLM method");
     for (method, decisions) in expected {
         let cell = cells
