@@ -482,7 +482,7 @@ def llm_cost(args, s_per_decision: float) -> None:
                 f"{hours(seconds)}")
     for uavs in uavs_grid:
         # llm-ddqn's telecom DDQN trains with its LLM UAV agents first.
-        decisions = args.llm_train_episodes * steps_per_episode(args) * uavs
+        decisions = args.llm_train_episodes * llm_decisions_per_episode(args, "llm-ddqn", uavs)[0]
         total += decisions * s_per_decision
         log(f"  train llm-ddqn u{uavs:<3} {decisions:7} decisions (episodes "
             f"{args.llm_train_episodes} x steps {steps_per_episode(args)} x {uavs} per step): "
@@ -750,9 +750,10 @@ def shown_argv(argv: list[str], args) -> list[str]:
         shown = strip_option(shown, option)
     # Other --out and --work dirs in the checkout are part of the command: without them a
     # rerun would write over results/paper, or resume another run's training.
-    for option, path, default in (("--out", args.out, "results/paper"),
-                                  ("--work", args.work, "runs/paper")):
-        if path != ROOT / default and path.is_relative_to(ROOT):
+    defaults = parse_args([])
+    for option, path, default in (("--out", args.out, defaults.out),
+                                  ("--work", args.work, defaults.work)):
+        if path != default.resolve() and path.is_relative_to(ROOT):
             shown = [*shown, option, str(path.relative_to(ROOT))]
     return shown
 
