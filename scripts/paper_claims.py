@@ -177,6 +177,24 @@ def shield_table(args, summary) -> list[str]:
     return lines
 
 
+def seed_table(args, rows: list[dict]) -> list[str]:
+    """Each trained learner's greedy total reward per training seed, without the shield:
+    one poor final checkpoint shows here, where the pooled mean hides it."""
+    lines = ["| learner | UAVs | " + " | ".join(f"seed {k}" for k in range(args.seeds)) + " |",
+             "|---|---|" + "---|" * args.seeds]
+    for learner in [m for m in args.methods if m in rp.LEARNERS]:
+        for u in sorted(args.uavs):
+            cells = []
+            for k in range(args.seeds):
+                values = [float(r["total_reward"]) for r in rows
+                          if r["policy"] == learner and r["shield"] == "none"
+                          and r["trained_shield"] == "none" and int(r["uavs_grid"]) == u
+                          and r["train_seed"] == str(k)]
+                cells.append(fmt(*mean_ci(values)) if values else "-")
+            lines.append(f"| {learner} | {u} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def fallback_reasons(args, policy: str, uavs: int) -> str:
     """Why the cell's LLM decisions fell back, counted from its decisions.csv."""
     counts: dict[str, int] = {}
@@ -260,7 +278,7 @@ def layout_line(args) -> str:
             "traffic, fading and exploration, not the stations.")
 
 
-def write(args, summary: list[dict], llm: list[dict]) -> None:
+def write(args, summary: list[dict], rows: list[dict], llm: list[dict]) -> None:
     first = sorted(args.uavs)[0]
     lines = [
         "# Reproduction of the seed paper's Figs. 2-3 (issue 14)",
@@ -290,6 +308,10 @@ def write(args, summary: list[dict], llm: list[dict]) -> None:
               "Collision rate (collided UAVs / UAVs) and total reward, mean ± 95% CI, beside "
               "the paper's 0.08 line for its dual LLM agent."]
     lines += shield_table(args, summary)
+    lines += ["", "## The trained learners per training seed", "",
+              "Total reward without the shield, mean ± 95% CI over each seed's evaluation "
+              "episodes (all station counts), from `eval.csv`.", ""]
+    lines += seed_table(args, rows)
     lines += ["", "## Reward scale", "",
               "Our total reward sums, over an episode's steps, the mean reward over its UAVs "
               "(`src/sim/stats.rs`); `total_reward_per_uav_step` in `eval.csv` and `summary.csv` "

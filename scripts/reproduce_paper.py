@@ -725,7 +725,7 @@ def report(args) -> None:
         write_csv(args.out / "llm" / "eval.csv", llm, read_csv_header(path))
     import paper_claims
 
-    paper_claims.write(args, summary, llm)
+    paper_claims.write(args, summary, rows, llm)
     log(f"wrote {args.out}")
 
 
