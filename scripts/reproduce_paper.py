@@ -220,39 +220,55 @@ def episodes_per_seed(args) -> int:
 
 
 def calibrate(args) -> dict:
-    """Seconds per training step and per eval episode at each density, measured once."""
+    """Seconds per training step and per eval episode at each density, each measured once:
+    a later run over the same --work with more densities or learners measures only those."""
     path = args.work / "calibration.json"
-    if path.is_file():
-        return json.loads(path.read_text())
-    cal = {"train_s_per_step": {}, "eval_s_per_episode": {}, "eval_s_per_cell": {}}
+    empty = {"train_s_per_step": {}, "eval_s_per_episode": {}, "eval_s_per_cell": {}}
+    cal = json.loads(path.read_text()) if path.is_file() else empty
     tmp = args.work / "calibration"
+    measured = False
     for uavs in args.uavs:
-        for learner in [m for m in args.methods if m in LEARNERS]:
-            out = tmp / f"{learner}-u{uavs}"
-            shutil.rmtree(out, ignore_errors=True)
-            run([args.bin, "train", "--policy", learner, "--episodes", args.calibration_episodes,
-                 "--seed", 7, "--scenario", args.scenario, "--demand", demand(args, uavs),
-                 "--stations", args.train_stations,
-                 "--checkpoint-every", args.calibration_episodes, "--out", out])
-            rows = read_csv(out / "train.csv")
-            # Time the episodes that learn (past the replay warm-up), as most of a run does.
-            learning = [r for r in rows if int(r["updates"]) > 0] or rows
-            steps = sum(int(r["steps"]) for r in learning)
-            wall = sum(float(r["wall_s"]) for r in learning)
-            cal["train_s_per_step"].setdefault(learner, {})[str(uavs)] = wall / max(steps, 1)
-        out = tmp / f"rule-u{uavs}"
-        shutil.rmtree(out, ignore_errors=True)
-        start = time.monotonic()
-        run([args.bin, "run", "--policy", "rule", "--episodes", 3, "--scenario", args.scenario,
-             "--demand", demand(args, uavs), "--stations", args.train_stations, "--out", out])
-        cell = time.monotonic() - start
-        per_episode = statistics.fmean(float(r["wall_s"]) for r in read_csv(out / "episodes.csv"))
-        cal["eval_s_per_episode"][str(uavs)] = per_episode
-        cal["eval_s_per_cell"][str(uavs)] = max(cell - 3 * per_episode, 0.0)
+        for learner in learners(args):
+            if str(uavs) not in cal["train_s_per_step"].get(learner, {}):
+                per_step = time_training(args, tmp / f"{learner}-u{uavs}", learner, uavs)
+                cal["train_s_per_step"].setdefault(learner, {})[str(uavs)] = per_step
+                measured = True
+        if str(uavs) not in cal["eval_s_per_episode"]:
+            per_episode, per_cell = time_eval(args, tmp / f"rule-u{uavs}", uavs)
+            cal["eval_s_per_episode"][str(uavs)] = per_episode
+            cal["eval_s_per_cell"][str(uavs)] = per_cell
+            measured = True
     shutil.rmtree(tmp, ignore_errors=True)
-    args.work.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(cal, indent=1, sort_keys=True))
+    if measured:
+        args.work.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(cal, indent=1, sort_keys=True))
     return cal
+
+
+def time_training(args, out: Path, learner: str, uavs: int) -> float:
+    """Seconds per step of a short training run, over the episodes that learn."""
+    shutil.rmtree(out, ignore_errors=True)
+    run([args.bin, "train", "--policy", learner, "--episodes", args.calibration_episodes,
+         "--seed", 7, "--scenario", args.scenario, "--demand", demand(args, uavs),
+         "--stations", args.train_stations,
+         "--checkpoint-every", args.calibration_episodes, "--out", out])
+    rows = read_csv(out / "train.csv")
+    # Time the episodes that learn (past the replay warm-up), as most of a run does.
+    learning = [r for r in rows if int(r["updates"]) > 0] or rows
+    steps = sum(int(r["steps"]) for r in learning)
+    wall = sum(float(r["wall_s"]) for r in learning)
+    return wall / max(steps, 1)
+
+
+def time_eval(args, out: Path, uavs: int) -> tuple[float, float]:
+    """Seconds per rule episode, and a cell's fixed cost (start-up) beyond its episodes."""
+    shutil.rmtree(out, ignore_errors=True)
+    start = time.monotonic()
+    run([args.bin, "run", "--policy", "rule", "--episodes", 3, "--scenario", args.scenario,
+         "--demand", demand(args, uavs), "--stations", args.train_stations, "--out", out])
+    cell = time.monotonic() - start
+    per_episode = statistics.fmean(float(r["wall_s"]) for r in read_csv(out / "episodes.csv"))
+    return per_episode, max(cell - 3 * per_episode, 0.0)
 
 
 def hours(seconds: float) -> str:
@@ -322,10 +338,24 @@ def converged(rows: list[dict], args) -> bool:
 
 def run_settings(args) -> dict:
     """The options that decide where a run stops and what it trains on (not
-    --max-episodes, which may grow), recorded with each run that stopped."""
+    --max-episodes, which may grow), recorded when a run starts and when it stops."""
     return {"min_episodes": args.min_episodes, "check_every": args.check_every,
             "tolerance": args.tolerance, "layout_seed": args.layout_seed,
             "train_stations": args.train_stations}
+
+
+def check_settings(args, out: Path) -> None:
+    """Refuses to resume or reuse a run begun under other settings: its episodes so far
+    were stopped, or checked, by another test. Runs from before settings were recorded
+    (neither file holds them) are accepted."""
+    for name, verb in (("status.json", "stopped"), ("settings.json", "started")):
+        path = out / name
+        recorded = json.loads(path.read_text()) if path.is_file() else {}
+        if name == "status.json":
+            recorded = recorded.get("settings", {})
+        if recorded and recorded != run_settings(args):
+            raise Failure(f"{out} {verb} under other settings ({recorded}); rerun with "
+                          "those options, or give these another --work")
 
 
 def checkpointed_episodes(checkpoint: Path) -> int:
@@ -339,12 +369,9 @@ def train_one(args, uavs: int, seed_index: int, learner: str, trained: str) -> d
     """Trains one run to convergence or the horizon; its status.json marks it done."""
     out = train_dir(args, uavs, seed_index, learner, trained)
     status = out / "status.json"
+    check_settings(args, out)
     if status.is_file():
         result = json.loads(status.read_text())
-        stopped_under = result.get("settings", run_settings(args))  # older runs: unrecorded
-        if stopped_under != run_settings(args):
-            raise Failure(f"{out} stopped under other settings ({stopped_under}); rerun with "
-                          "those options, or give these another --work")
         if result["converged"] or result["episodes"] >= args.max_episodes:
             return result  # a larger --max-episodes continues an unconverged run
     curve = out / "train.csv"
@@ -367,6 +394,8 @@ def train_one(args, uavs: int, seed_index: int, learner: str, trained: str) -> d
             cmd.append("--resume")
         else:
             shutil.rmtree(out, ignore_errors=True)  # killed before its first checkpoint
+            out.mkdir(parents=True)
+            (out / "settings.json").write_text(json.dumps(run_settings(args), sort_keys=True))
         if args.executor == "slurm":
             cmd = ["srun", "--ntasks=1", "--cpus-per-task=1", f"--job-name=train-{learner}"] + cmd
         run(cmd)

@@ -175,6 +175,59 @@ fn a_rerun_under_other_settings_is_refused_not_mixed_in() {
     assert_eq!(stderr.trim().lines().count(), 1, "not one line: {stderr}");
 }
 
+#[test]
+fn a_killed_run_resumed_under_other_settings_is_refused() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let (out, work) = (tmp.path().join("out"), tmp.path().join("work"));
+    let child = driver(&out, &work)
+        .args(["--stages", "calibrate,train"])
+        .process_group(0)
+        .spawn()
+        .expect("the driver starts");
+    kill_mid_training(child, &work);
+    let output = driver(&out, &work)
+        .args(["--stages", "train", "--check-every", "5"])
+        .output()
+        .expect("the driver runs");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        !output.status.success(),
+        "a killed run went on under another test"
+    );
+    assert!(stderr.contains("started under other settings"), "{stderr}");
+    assert!(stderr.contains("'check_every': 10"), "{stderr}");
+    assert_eq!(stderr.trim().lines().count(), 1, "not one line: {stderr}");
+}
+
+#[test]
+fn calibration_measures_only_the_densities_it_has_not_timed() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let (out, work) = (tmp.path().join("out"), tmp.path().join("work"));
+    finish(driver(&out, &work).args(["--stages", "calibrate"]));
+    let first = std::fs::read_to_string(work.join("calibration.json")).expect("calibrated");
+    finish(driver(&out, &work).args(["--stages", "calibrate", "--uavs", "5,10"]));
+    let both: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(work.join("calibration.json")).unwrap())
+            .expect("json");
+    let first: serde_json::Value = serde_json::from_str(&first).expect("json");
+    for table in ["train_s_per_step", "eval_s_per_episode"] {
+        let (kept, grown) = (&first[table], &both[table]);
+        let at = |v: &serde_json::Value, uavs: &str| match table {
+            "train_s_per_step" => v["ddqn"][uavs].clone(),
+            _ => v[uavs].clone(),
+        };
+        assert_eq!(
+            at(grown, "5"),
+            at(kept, "5"),
+            "{table} at 5 UAVs was measured again"
+        );
+        assert!(
+            at(grown, "10").is_f64(),
+            "{table} has no time at 10 UAVs: {grown}"
+        );
+    }
+}
+
 /// The rows of a CSV file as maps from column to value.
 fn csv_rows(path: &Path) -> Vec<BTreeMap<String, String>> {
     let (header, rows) = common::read_csv(path);
