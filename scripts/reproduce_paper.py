@@ -280,21 +280,23 @@ def print_costs(args, cal: dict) -> None:
     log("cost on this machine, from the calibration (wall time at --jobs parallel):")
     jobs = max(args.jobs, 1)
     bounds = [0.0, 0.0]
-    for learner, per_uavs in sorted(cal["train_s_per_step"].items()):
+    for learner, trained in training_runs(args):
+        name = learner if trained == "none" else f"{learner}+{trained}"
         for uavs in args.uavs:
-            s_step = per_uavs.get(str(uavs), math.nan)
+            s_step = cal["train_s_per_step"][learner][str(uavs)]  # the shield's cost unmeasured
             most = args.max_episodes * steps_per_episode(args) * s_step * args.seeds / jobs
             least = args.min_episodes * steps_per_episode(args) * s_step * args.seeds / jobs
             bounds[0] += least
             bounds[1] += most
-            log(f"  train {learner:9} u{uavs:<3} {s_step * 1000:6.2f} ms/step: "
+            log(f"  train {name:9} u{uavs:<3} {s_step * 1000:6.2f} ms/step: "
                 f"{hours(least)} (converged at --min-episodes) to {hours(most)} "
                 f"(--max-episodes, every episode full length), {args.seeds} seeds")
     log(f"  train total {hours(bounds[0])} to {hours(bounds[1])}; early episodes end at the "
         "first collision, so the real cost sits well under the upper bound")
     total = 0.0
     for uavs in args.uavs:
-        cells = len(args.methods) * len(args.stations) * args.seeds * len(args.shields)
+        methods = sum(len(m) for _, _, m in eval_cells(args))
+        cells = methods * len(args.stations) * args.seeds
         per_cell = cal["eval_s_per_cell"][str(uavs)]
         per_episode = cal["eval_s_per_episode"][str(uavs)]
         seconds = cells * (per_cell + episodes_per_seed(args) * per_episode) / jobs

@@ -20,6 +20,75 @@ use serde::Serialize;
 /// as done, under either executor.
 pub const DONE: &str = "DONE";
 
+/// File in eval's output directory recording the settings its cells ran under, so a
+/// resumed grid is not mixed with cells run under others.
+pub const CELL_SETTINGS: &str = "cell-settings.toml";
+
+/// Refuses to resume the grid in `out` when its finished cells ran under other settings
+/// than `now`, naming the first that differs. A directory whose cells predate the record,
+/// or with no finished cell, is accepted.
+pub fn check_cell_settings(out: &Path, now: &toml::Table) -> anyhow::Result<()> {
+    let path = out.join(CELL_SETTINGS);
+    if !path.is_file() || !any_cell_done(out) {
+        return Ok(());
+    }
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("cannot read '{}'", path.display()))?;
+    let before: toml::Table =
+        toml::from_str(&text).with_context(|| format!("cannot parse '{}'", path.display()))?;
+    // Through text, as the record went, so a value compares equal to itself read back.
+    let now: toml::Table = toml::from_str(&toml::to_string(now)?)?;
+    match first_difference("", &before.into(), &now.into()) {
+        None => Ok(()),
+        Some(difference) => bail!(
+            "'{}' holds cells finished under other settings ({difference}); rerun with those, \
+             or give another --out",
+            out.display()
+        ),
+    }
+}
+
+/// Writes `settings` as the record [`check_cell_settings`] compares with.
+pub fn record_cell_settings(out: &Path, settings: &toml::Table) -> anyhow::Result<()> {
+    let path = out.join(CELL_SETTINGS);
+    std::fs::write(&path, toml::to_string(settings)?)
+        .with_context(|| format!("cannot write '{}'", path.display()))
+}
+
+/// Whether any cell under `out` has its `DONE` marker.
+fn any_cell_done(out: &Path) -> bool {
+    let Ok(entries) = std::fs::read_dir(out.join("cells")) else {
+        return false;
+    };
+    entries
+        .flatten()
+        .any(|entry| entry.path().join(DONE).is_file())
+}
+
+/// The first key (dotted) whose value differs between two records, with both values.
+fn first_difference(at: &str, before: &toml::Value, now: &toml::Value) -> Option<String> {
+    let (toml::Value::Table(before), toml::Value::Table(now)) = (before, now) else {
+        return (before != now).then(|| format!("{at} was {before}, now {now}"));
+    };
+    let keys: std::collections::BTreeSet<&String> = before.keys().chain(now.keys()).collect();
+    keys.into_iter().find_map(|key| {
+        let path = if at.is_empty() {
+            key.clone()
+        } else {
+            format!("{at}.{key}")
+        };
+        match (before.get(key), now.get(key)) {
+            (Some(b), Some(n)) => first_difference(&path, b, n),
+            (b, n) => Some(format!("{path} was {}, now {}", shown(b), shown(n))),
+        }
+    })
+}
+
+/// A record's value as the refusal shows it.
+fn shown(value: Option<&toml::Value>) -> String {
+    value.map_or_else(|| "unset".to_string(), toml::Value::to_string)
+}
+
 /// One cell of the grid.
 #[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub struct Cell {

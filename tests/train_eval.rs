@@ -342,3 +342,36 @@ fn eval_cells_get_the_llm_flags_through_the_resolved_scenario() {
     ]));
     assert!(refused.contains("--llm-timeout"), "{refused}");
 }
+
+#[test]
+fn a_grid_resumed_under_other_settings_is_refused_and_one_that_grows_is_not() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("grid");
+    let grid = |extra: &[&str]| {
+        let mut args = vec!["eval", "--uavs", "5", "--stations", "5", "--seeds", "1"];
+        args.extend(["--out", out.to_str().unwrap()]);
+        args.extend(extra);
+        skylane(&args)
+    };
+    ok(&grid(&["--policies", "rule", "--episodes", "1"]));
+    let shielded = user_error(&grid(&[
+        "--policies",
+        "rule",
+        "--episodes",
+        "1",
+        "--shield",
+        "ttc",
+    ]));
+    assert!(
+        shielded.contains("other settings (scenario.shield.mode was \"none\", now \"ttc\")"),
+        "{shielded}"
+    );
+    let longer = user_error(&grid(&["--policies", "rule", "--episodes", "2"]));
+    assert!(longer.contains("episodes was 1, now 2"), "{longer}");
+    // More policies over the same settings extend the grid; the finished cell stays.
+    let grown = ok(&grid(&["--policies", "rule,sumo", "--episodes", "1"]));
+    assert!(
+        grown.contains("2 cells (1 run now, 1 done before)"),
+        "{grown}"
+    );
+}

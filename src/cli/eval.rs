@@ -10,7 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use super::args::{CountList, LlmArgs, checkpoint_root_help, count_list};
 use super::config::env_fallbacks;
 use super::slurm::{Executor, SlurmArgs};
-use crate::eval::{CellApiKey, Grid};
+use crate::eval::{CellApiKey, Grid, check_cell_settings, record_cell_settings};
 use crate::policies::lookup;
 use crate::scenario::{Scenario, ShieldMode};
 use crate::trace::prepare_out_dir;
@@ -124,11 +124,47 @@ impl EvalArgs {
 /// Writes `scenario` as a scenario file at `path` that loads back to the same scenario:
 /// its SUMO paths are made absolute, as they no longer sit next to the file.
 pub fn write_resolved(scenario: &Scenario, path: &Path) -> anyhow::Result<()> {
+    let text =
+        toml::to_string(&for_cells(scenario)).context("cannot write the resolved scenario")?;
+    std::fs::write(path, text).with_context(|| format!("cannot write '{}'", path.display()))
+}
+
+/// The scenario as the cells load it: its SUMO paths absolute, as the file no longer sits
+/// next to them.
+fn for_cells(scenario: &Scenario) -> Scenario {
     let mut scenario = scenario.clone();
     scenario.sumo.config = absolute(&scenario.sumo.config);
     scenario.sumo.demand = scenario.sumo.demand.as_deref().map(absolute);
-    let text = toml::to_string(&scenario).context("cannot write the resolved scenario")?;
-    std::fs::write(path, text).with_context(|| format!("cannot write '{}'", path.display()))
+    scenario
+}
+
+/// What decides a cell's rows besides its own policy, UAVs, stations and seed (the
+/// resumable part of a grid: more policies, counts or seeds may join it later).
+#[derive(serde::Serialize)]
+#[serde(rename_all = "kebab-case")] // as the flags are spelt, so a refusal names the flag
+struct CellSettings<'a> {
+    /// Episodes per cell.
+    episodes: u64,
+    /// Base seed of seed index 0.
+    seed: u64,
+    /// Checkpoints of the learning policies.
+    checkpoint_root: Option<&'a Path>,
+    /// Run options forwarded to every cell.
+    run_args: &'a [String],
+    /// The resolved scenario (last: TOML puts tables after plain values).
+    scenario: Scenario,
+}
+
+/// The record of [`CellSettings`] for `grid` run on `scenario`.
+fn cell_settings(grid: &Grid, scenario: &Scenario) -> anyhow::Result<toml::Table> {
+    let settings = CellSettings {
+        episodes: grid.episodes,
+        seed: grid.seed_base,
+        checkpoint_root: grid.checkpoint_root.as_deref(),
+        run_args: &grid.extra_args,
+        scenario: for_cells(scenario),
+    };
+    toml::Table::try_from(settings).context("cannot record the cell settings")
 }
 
 /// `path` made absolute against the working directory (unchanged if that fails).
@@ -143,6 +179,11 @@ pub fn eval(args: EvalArgs) -> anyhow::Result<()> {
     let grid = args.grid(&scenario);
     let cells = grid.cells()?;
     prepare_out_dir(&args.out)?;
+    let settings = cell_settings(&grid, &scenario)?;
+    check_cell_settings(&args.out, &settings)?;
+    if !(args.executor == Executor::Slurm && args.slurm.slurm_dry_run) {
+        record_cell_settings(&args.out, &settings)?;
+    }
     write_resolved(&scenario, &grid.scenario)?;
     let started = Instant::now();
     let ran = match args.executor {
