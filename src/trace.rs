@@ -2,6 +2,7 @@
 //! killed run leaves only complete rows.
 
 use std::fs::File;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use agents::{ActionMask, HapsCommand, TelecomAction, TransportAction};
@@ -228,7 +229,7 @@ pub struct TrainRow {
 }
 
 /// Where a trace's rows go: its file, or nowhere ([`Traces::discard`]).
-type Sink = Box<dyn std::io::Write + Send>;
+type Sink = Box<dyn Write + Send>;
 
 /// The CSV traces of a run directory (`steps.csv`, `haps.csv`, `episodes.csv`,
 /// `decisions.csv`) and the optional raw LLM log `llm.jsonl`.
@@ -281,7 +282,37 @@ fn open(dir: &Path, name: &str, append: bool) -> anyhow::Result<csv::Writer<Sink
     let (file, header) = open_for_rows(&path, append)?;
     Ok(csv::WriterBuilder::new()
         .has_headers(header)
-        .from_writer(Box::new(file) as Sink))
+        .from_writer(Box::new(WholeRows::new(file)) as Sink))
+}
+
+/// A trace file that receives its bytes only on `flush`, in one write. The csv writer
+/// empties its own 8 KiB buffer whenever it fills, which at 40 UAVs is mid-step and
+/// mid-row: a kill before the step's flush then left half a row on disk.
+struct WholeRows {
+    file: File,
+    pending: Vec<u8>,
+}
+
+impl WholeRows {
+    fn new(file: File) -> WholeRows {
+        WholeRows {
+            file,
+            pending: Vec::new(),
+        }
+    }
+}
+
+impl Write for WholeRows {
+    fn write(&mut self, bytes: &[u8]) -> std::io::Result<usize> {
+        self.pending.extend_from_slice(bytes);
+        Ok(bytes.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.file.write_all(&self.pending)?;
+        self.pending.clear();
+        self.file.flush()
+    }
 }
 
 fn discarding() -> csv::Writer<Sink> {
@@ -343,7 +374,6 @@ impl Traces {
             .serialize((DecisionAt { episode, step }, record))
             .context("cannot write decisions.csv")?;
         if let (Some(log), Some(raw)) = (self.llm_log.as_mut(), record.raw.as_ref()) {
-            use std::io::Write;
             let line = serde_json::json!({
                 "episode": episode,
                 "step": step,
@@ -386,9 +416,33 @@ impl Traces {
             .flush()
             .context("cannot write decisions.csv")?;
         if let Some(log) = self.llm_log.as_mut() {
-            use std::io::Write;
             log.flush().context("cannot write llm.jsonl")?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_step_larger_than_the_csv_buffer_reaches_the_file_only_whole() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut writer = open(dir.path(), "rows.csv", false).unwrap();
+        let row = ["x".repeat(300), "y".repeat(300)];
+        for _ in 0..100 {
+            writer.write_record(&row).unwrap(); // 60 kB, several csv buffers
+        }
+        let path = dir.path().join("rows.csv");
+        assert_eq!(
+            std::fs::metadata(&path).unwrap().len(),
+            0,
+            "rows before the flush"
+        );
+        writer.flush().unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(text.lines().count(), 100);
+        assert!(text.ends_with('\n'));
     }
 }

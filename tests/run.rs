@@ -247,16 +247,16 @@ fn a_killed_run_leaves_only_complete_rows() {
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    // Wait until some steps are written, then kill without warning.
+    // Wait until some steps are written, then kill without warning. Under a loaded
+    // machine SUMO may take seconds to start 40 UAVs: wait for rows, not a fixed time.
     let steps = out.join("steps.csv");
-    for _ in 0..200 {
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    while std::fs::metadata(&steps).map_or(0, |m| m.len()) <= 20_000 {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "no 20 kB of steps.csv within 120 s"
+        );
         std::thread::sleep(std::time::Duration::from_millis(25));
-        if std::fs::metadata(&steps)
-            .map(|m| m.len() > 20_000)
-            .unwrap_or(false)
-        {
-            break;
-        }
     }
     child.kill().unwrap();
     child.wait().unwrap();
