@@ -164,15 +164,22 @@ fn a_rerun_under_other_settings_is_refused_not_mixed_in() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let (out, work) = (tmp.path().join("out"), tmp.path().join("work"));
     finish(driver(&out, &work).args(["--stages", "calibrate,train"]));
-    let output = driver(&out, &work)
-        .args(["--stages", "train", "--tolerance", "0.5"])
-        .output()
-        .expect("the driver runs");
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(!output.status.success(), "a looser test reused the runs");
+    let stderr = refused(
+        driver(&out, &work).args(["--stages", "train", "--tolerance", "0.5"]),
+        "a looser test reused the runs",
+    );
     assert!(stderr.contains("'tolerance': 0.02"), "{stderr}");
     assert!(stderr.contains("stopped under other settings"), "{stderr}");
+}
+
+/// Runs the driver, asserts it failed (`why` otherwise) with one line on stderr, and
+/// returns that line.
+fn refused(command: &mut Command, why: &str) -> String {
+    let output = command.output().expect("the driver runs");
+    let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
+    assert!(!output.status.success(), "{why}");
     assert_eq!(stderr.trim().lines().count(), 1, "not one line: {stderr}");
+    stderr
 }
 
 #[test]
@@ -185,18 +192,12 @@ fn a_killed_run_resumed_under_other_settings_is_refused() {
         .spawn()
         .expect("the driver starts");
     kill_mid_training(child, &work);
-    let output = driver(&out, &work)
-        .args(["--stages", "train", "--check-every", "5"])
-        .output()
-        .expect("the driver runs");
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(
-        !output.status.success(),
-        "a killed run went on under another test"
+    let stderr = refused(
+        driver(&out, &work).args(["--stages", "train", "--check-every", "5"]),
+        "a killed run went on under another test",
     );
     assert!(stderr.contains("started under other settings"), "{stderr}");
     assert!(stderr.contains("'check_every': 10"), "{stderr}");
-    assert_eq!(stderr.trim().lines().count(), 1, "not one line: {stderr}");
 }
 
 #[test]
