@@ -65,7 +65,8 @@ def series(summary, policy, shield, name, uavs_grid) -> str:
 
 
 def u_shaped(summary, policy, name, uavs_grid) -> bool:
-    """Lowest at an interior density, with both ends above it by more than the CIs."""
+    """Lowest at an interior density, with both ends above it by more than the CIs. The
+    paper's minimum is near 20 UAVs, so a grid that stops there cannot show the rise."""
     values = [metric(summary, policy, "none", u, name) for u in uavs_grid]
     low = min(range(len(values)), key=lambda i: values[i][0])
     if low in (0, len(values) - 1):
@@ -112,8 +113,8 @@ def claim_rows(args, summary: list[dict]) -> list[tuple[str, str, str, str]]:
         rows.append((f"U-shape of total reward against density ({policy})",
                      "falls from 5 to 20 UAVs, rises after (Fig. 3a)",
                      series(summary, policy, "none", "total_reward", grid),
-                     unchecked("3 densities or more") if len(grid) < 3
-                     else "yes" if shaped else "no"))
+                     unchecked("3 densities or more, one above 20") if len(grid) < 3
+                     or grid[-1] <= 20 else "yes" if shaped else "no"))
     low = [u for u in grid if u <= 20]
     high = [u for u in grid if u > 30]
     for policy in learners:
@@ -193,6 +194,51 @@ def seed_table(args, rows: list[dict]) -> list[str]:
                 cells.append(fmt(*mean_ci(values)) if values else "-")
             lines.append(f"| {learner} | {u} | " + " | ".join(cells) + " |")
     return lines
+
+
+def greedy_rows(rows: list[dict], learner: str, uavs: int, seed_index: int,
+                stations: int) -> list[dict]:
+    """One trained seed's unshielded evaluation episodes at one station count."""
+    return [r for r in rows
+            if r["policy"] == learner and r["shield"] == "none" and r["trained_shield"] == "none"
+            and int(r["uavs_grid"]) == uavs and r["train_seed"] == str(seed_index)
+            and int(r["stations"]) == stations]
+
+
+def station_table(args, rows: list[dict]) -> list[str]:
+    """Each trained seed's greedy reward and collision rate per station count: a learner
+    trained on --train-stations stations meets the other counts only at evaluation, and a
+    seed that fails there fails in every episode, which the pooled means average away."""
+    header = [f"{s} stations" + (" (trained)" if s == args.train_stations else "")
+              for s in args.stations]
+    lines = ["| learner | UAVs | seed | " + " | ".join(header) + " |",
+             "|---|---|---|" + "---|" * len(args.stations)]
+    for learner in [m for m in args.methods if m in rp.LEARNERS]:
+        for u in sorted(args.uavs):
+            for k in range(args.seeds):
+                cells = []
+                for s in args.stations:
+                    got = greedy_rows(rows, learner, u, k, s)
+                    cells.append("-" if not got else "%s (%s)" % (
+                        fmt(statistics.fmean(float(r["total_reward"]) for r in got)),
+                        fmt(statistics.fmean(float(r["collision_rate"]) for r in got), digits=3)))
+                lines.append(f"| {learner} | {u} | {k} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def worst_collision_rates(args, rows: list[dict]) -> tuple[float, float]:
+    """The highest mean collision rate of any trained seed at the training station count,
+    and at the others."""
+    trained, other = [0.0], [0.0]
+    for learner in [m for m in args.methods if m in rp.LEARNERS]:
+        for u in args.uavs:
+            for k in range(args.seeds):
+                for s in args.stations:
+                    got = greedy_rows(rows, learner, u, k, s)
+                    if got:
+                        rate = statistics.fmean(float(r["collision_rate"]) for r in got)
+                        (trained if s == args.train_stations else other).append(rate)
+    return max(trained), max(other)
 
 
 def fallback_reasons(args, policy: str, uavs: int) -> str:
@@ -312,6 +358,14 @@ def write(args, summary: list[dict], rows: list[dict], llm: list[dict]) -> None:
               "Total reward without the shield, mean ± 95% CI over each seed's evaluation "
               "episodes (all station counts), from `eval.csv`.", ""]
     lines += seed_table(args, rows)
+    at_trained, elsewhere = worst_collision_rates(args, rows)
+    lines += ["", "## The trained learners per seed and station count", "",
+              "Total reward (collision rate), without the shield, mean over each seed's "
+              f"evaluation episodes, from `eval.csv`. Every learner trained on "
+              f"{args.train_stations} stations; the other counts are new to it. The highest "
+              f"collision rate of any seed is {fmt(at_trained, digits=3)} at the trained count "
+              f"and {fmt(elsewhere, digits=3)} at the others.", ""]
+    lines += station_table(args, rows)
     lines += ["", "## Reward scale", "",
               "Our total reward sums, over an episode's steps, the mean reward over its UAVs "
               "(`src/sim/stats.rs`); `total_reward_per_uav_step` in `eval.csv` and `summary.csv` "
