@@ -208,7 +208,7 @@ def greedy_rows(rows: list[dict], learner: str, uavs: int, seed_index: int,
 def station_table(args, rows: list[dict]) -> list[str]:
     """Each trained seed's greedy reward and collision rate per station count: a learner
     trained on --train-stations stations meets the other counts only at evaluation, and a
-    seed that fails there fails in every episode, which the pooled means average away."""
+    seed that fails there fails in nearly every episode, which the pooled means average away."""
     header = [f"{s} stations" + (" (trained)" if s == args.train_stations else "")
               for s in args.stations]
     lines = ["| learner | UAVs | seed | " + " | ".join(header) + " |",
