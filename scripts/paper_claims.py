@@ -376,5 +376,6 @@ def write(args, summary: list[dict], rows: list[dict], llm: list[dict]) -> None:
     lines += ["## LLM methods", ""] + llm_lines(args, llm) + [""]
     lines += ["## Cross-check against Stable-Baselines3", ""] + sb3_lines(args) + [""]
     lines += ["## Wall time", "", "`timings.json`: seconds per stage on this machine, summed over "
-              "every (resumed) invocation.", ""]
+              "every (resumed) invocation, and the training done before a kill up to its last "
+              "finished chunk.", ""]
     (args.out / "README.md").write_text("\n".join(lines) + "\n")

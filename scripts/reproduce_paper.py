@@ -36,6 +36,7 @@ import shutil
 import statistics
 import subprocess
 import sys
+import threading
 import time
 import tomllib
 from pathlib import Path
@@ -401,6 +402,7 @@ def train_one(args, uavs: int, seed_index: int, learner: str, trained: str) -> d
         if args.executor == "slurm":
             cmd = ["srun", "--ntasks=1", "--cpus-per-task=1", f"--job-name=train-{learner}"] + cmd
         run(cmd)
+        args.clock.lap()
     rows = read_csv(curve)
     result = {"episodes": len(rows), "converged": converged(rows, args),
               "settings": run_settings(args)}
@@ -825,14 +827,35 @@ def main(argv: list[str]) -> int:
     return 0
 
 
+class StageClock:
+    """A stage's wall time, appended to work/timings.jsonl in parts: each `lap` adds the
+    seconds since the last one. The train stage laps after every chunk, so a run killed
+    mid-stage (at a session's end, say) loses at most one chunk's time, not the stage's."""
+
+    def __init__(self, work: Path, stage: str):
+        self.path, self.stage = work / "timings.jsonl", stage
+        self.last = time.monotonic()
+        self.lock = threading.Lock()
+
+    def lap(self) -> None:
+        with self.lock:
+            now = time.monotonic()
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            with self.path.open("a") as f:
+                f.write(json.dumps({"stage": self.stage, "wall_s": round(now - self.last, 1)})
+                        + "\n")
+            self.last = now
+
+
 def timed(args, name: str, stage) -> None:
     """Runs a stage and adds its wall time to work/timings.jsonl (every invocation,
-    resumed ones included); the report sums them into OUT/timings.json."""
-    started = time.monotonic()
-    stage()
-    args.work.mkdir(parents=True, exist_ok=True)
-    with (args.work / "timings.jsonl").open("a") as f:
-        f.write(json.dumps({"stage": name, "wall_s": round(time.monotonic() - started, 1)}) + "\n")
+    resumed ones included, and an interrupted one up to its last lap); the report sums
+    them into OUT/timings.json."""
+    args.clock = StageClock(args.work, name)
+    try:
+        stage()
+    finally:
+        args.clock.lap()
     if name == "report":
         write_timings(args)
 

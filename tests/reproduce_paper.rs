@@ -119,6 +119,17 @@ fn reproduce_paper_resumes_to_the_same_files_after_a_kill() {
         "the kill came after the report"
     );
     finish(&mut driver(&out_b, &work_b));
+    // The train stage records its time after every chunk, not once at its end, so a kill
+    // loses at most one chunk's time: the rerun alone laps once per chunk and once more.
+    let laps = std::fs::read_to_string(work_b.join("timings.jsonl")).expect("timings.jsonl");
+    let train_laps = laps
+        .lines()
+        .filter(|l| l.contains(r#""stage": "train""#))
+        .count();
+    assert!(
+        train_laps >= 2,
+        "train's time is recorded only at its end:\n{laps}"
+    );
 
     let (a, b) = (files(&out_a), files(&out_b));
     assert!(a.contains_key(Path::new("README.md")) && a.contains_key(Path::new("eval.csv")));
