@@ -196,13 +196,18 @@ def seed_table(args, rows: list[dict]) -> list[str]:
     return lines
 
 
-def greedy_rows(rows: list[dict], learner: str, uavs: int, seed_index: int,
-                stations: int) -> list[dict]:
-    """One trained seed's unshielded evaluation episodes at one station count."""
-    return [r for r in rows
-            if r["policy"] == learner and r["shield"] == "none" and r["trained_shield"] == "none"
-            and int(r["uavs_grid"]) == uavs and r["train_seed"] == str(seed_index)
-            and int(r["stations"]) == stations]
+def greedy_means(rows: list[dict], learner: str, uavs: int, seed_index: int,
+                 stations: int) -> tuple[float, float] | None:
+    """One trained seed's unshielded mean total reward and collision rate at one station
+    count, or None when the grid has no such cell."""
+    got = [r for r in rows
+           if r["policy"] == learner and r["shield"] == "none" and r["trained_shield"] == "none"
+           and int(r["uavs_grid"]) == uavs and r["train_seed"] == str(seed_index)
+           and int(r["stations"]) == stations]
+    if not got:
+        return None
+    return (statistics.fmean(float(r["total_reward"]) for r in got),
+            statistics.fmean(float(r["collision_rate"]) for r in got))
 
 
 def station_table(args, rows: list[dict]) -> list[str]:
@@ -216,12 +221,9 @@ def station_table(args, rows: list[dict]) -> list[str]:
     for learner in [m for m in args.methods if m in rp.LEARNERS]:
         for u in sorted(args.uavs):
             for k in range(args.seeds):
-                cells = []
-                for s in args.stations:
-                    got = greedy_rows(rows, learner, u, k, s)
-                    cells.append("-" if not got else "%s (%s)" % (
-                        fmt(statistics.fmean(float(r["total_reward"]) for r in got)),
-                        fmt(statistics.fmean(float(r["collision_rate"]) for r in got), digits=3)))
+                means = [greedy_means(rows, learner, u, k, s) for s in args.stations]
+                cells = ["-" if m is None else f"{fmt(m[0])} ({fmt(m[1], digits=3)})"
+                         for m in means]
                 lines.append(f"| {learner} | {u} | {k} | " + " | ".join(cells) + " |")
     return lines
 
@@ -234,10 +236,9 @@ def worst_collision_rates(args, rows: list[dict]) -> tuple[float, float]:
         for u in args.uavs:
             for k in range(args.seeds):
                 for s in args.stations:
-                    got = greedy_rows(rows, learner, u, k, s)
-                    if got:
-                        rate = statistics.fmean(float(r["collision_rate"]) for r in got)
-                        (trained if s == args.train_stations else other).append(rate)
+                    means = greedy_means(rows, learner, u, k, s)
+                    if means is not None:
+                        (trained if s == args.train_stations else other).append(means[1])
     return max(trained), max(other)
 
 
