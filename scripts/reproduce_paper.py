@@ -368,8 +368,9 @@ def checkpointed_episodes(checkpoint: Path) -> int:
     return int(json.loads(manifest.read_text())["counters"]["episodes"])
 
 
-def train_one(args, uavs: int, seed_index: int, learner: str, trained: str) -> dict:
-    """Trains one run to convergence or the horizon; its status.json marks it done."""
+def train_one(args, uavs: int, seed_index: int, learner: str, trained: str) -> dict | None:
+    """Trains one run to convergence or the horizon; its status.json marks it done.
+    None when the stage stopped first (a Ctrl-C, or another run's failure)."""
     out = train_dir(args, uavs, seed_index, learner, trained)
     status = out / "status.json"
     check_settings(args, out)
@@ -379,6 +380,8 @@ def train_one(args, uavs: int, seed_index: int, learner: str, trained: str) -> d
             return result  # a larger --max-episodes continues an unconverged run
     curve = out / "train.csv"
     while True:
+        if args.stopping.is_set():
+            return None  # the stage is ending; the checkpoint resumes this run next time
         # The checkpoint, not train.csv, says how far the run got: rows written after the
         # last checkpoint are replayed (and the file truncated) by `train --resume`.
         done = checkpointed_episodes(out / "checkpoint")
@@ -413,8 +416,9 @@ def train_one(args, uavs: int, seed_index: int, learner: str, trained: str) -> d
 
 
 def train_all(args) -> None:
-    from concurrent.futures import ThreadPoolExecutor
+    from concurrent.futures import ThreadPoolExecutor, as_completed
 
+    args.stopping = threading.Event()
     units = [(u, s, l, t) for u in args.uavs for s in range(args.seeds)
              for l, t in training_runs(args)]
     # The dearest runs first (by the calibration), so the pool does not end on one long
@@ -422,9 +426,17 @@ def train_all(args) -> None:
     path = args.work / "calibration.json"
     per_step = json.loads(path.read_text())["train_s_per_step"] if path.is_file() else {}
     units.sort(key=lambda unit: per_step.get(unit[2], {}).get(str(unit[0]), 0.0), reverse=True)
-    with ThreadPoolExecutor(max_workers=max(args.jobs, 1)) as pool:
-        for future in [pool.submit(train_one, args, *unit) for unit in units]:
-            future.result()
+    pool = ThreadPoolExecutor(max_workers=max(args.jobs, 1))
+    futures = [pool.submit(train_one, args, *unit) for unit in units]
+    try:
+        for future in as_completed(futures):
+            future.result()  # the first failure (or a Ctrl-C while waiting) ends the stage
+    finally:
+        # A `with` block would wait for every queued run, so after a Ctrl-C or a failed
+        # run new runs would go on starting: drop the queue, and let the running ones
+        # stop at their next chunk (a Ctrl-C at a terminal has already stopped them).
+        args.stopping.set()
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 # --- evaluation --------------------------------------------------------------------

@@ -148,6 +148,46 @@ fn reproduce_paper_resumes_to_the_same_files_after_a_kill() {
     }
 }
 
+/// Ctrl-C at a terminal signals the whole foreground group: the driver and its
+/// `skylane train`. With one job and two runs, the second is still queued then.
+#[test]
+fn a_ctrl_c_mid_training_ends_the_stage_without_starting_the_queued_run() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let (out, work) = (tmp.path().join("out"), tmp.path().join("work"));
+    let child = driver(&out, &work)
+        .args(["--jobs", "1"])
+        .process_group(0)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the driver starts");
+    let runs = work.join("train/u5/seed0");
+    let deadline = Instant::now() + Duration::from_secs(300);
+    while !first_checkpoint_saved(&runs) {
+        assert!(Instant::now() < deadline, "no checkpoint within 300 s");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    Command::new("kill")
+        .args(["-INT", "--", &format!("-{}", child.id())])
+        .status()
+        .expect("kill runs");
+    let output = child.wait_with_output().expect("waitable");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("interrupted; rerun the same command to resume"), "{stderr}");
+    let started = std::fs::read_dir(&runs).expect("readable").count();
+    assert_eq!(started, 1, "the queued run started after the Ctrl-C:\n{stderr}");
+}
+
+/// Whether any run under `runs` has saved a checkpoint.
+fn first_checkpoint_saved(runs: &Path) -> bool {
+    std::fs::read_dir(runs).is_ok_and(|entries| {
+        entries
+            .flatten()
+            .any(|run| run.path().join("checkpoint/rl-manifest.json").is_file())
+    })
+}
+
 #[test]
 fn the_slurm_executor_refuses_a_node_local_work_dir_before_any_stage() {
     let tmp = tempfile::tempdir_in("/tmp").expect("a directory under /tmp");
