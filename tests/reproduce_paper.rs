@@ -174,9 +174,15 @@ fn a_ctrl_c_mid_training_ends_the_stage_without_starting_the_queued_run() {
     let output = child.wait_with_output().expect("waitable");
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(130), "{stderr}");
-    assert!(stderr.contains("interrupted; rerun the same command to resume"), "{stderr}");
+    assert!(
+        stderr.contains("interrupted; rerun the same command to resume"),
+        "{stderr}"
+    );
     let started = std::fs::read_dir(&runs).expect("readable").count();
-    assert_eq!(started, 1, "the queued run started after the Ctrl-C:\n{stderr}");
+    assert_eq!(
+        started, 1,
+        "the queued run started after the Ctrl-C:\n{stderr}"
+    );
 }
 
 /// Whether any run under `runs` has saved a checkpoint.
