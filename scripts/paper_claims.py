@@ -187,23 +187,27 @@ def seed_table(args, rows: list[dict]) -> list[str]:
         for u in sorted(args.uavs):
             cells = []
             for k in range(args.seeds):
-                values = [float(r["total_reward"]) for r in rows
-                          if r["policy"] == learner and r["shield"] == "none"
-                          and r["trained_shield"] == "none" and int(r["uavs_grid"]) == u
-                          and r["train_seed"] == str(k)]
+                values = [float(r["total_reward"]) for r in greedy_rows(rows, learner, u, k)]
                 cells.append(fmt(*mean_ci(values)) if values else "-")
             lines.append(f"| {learner} | {u} | " + " | ".join(cells) + " |")
     return lines
+
+
+def greedy_rows(rows: list[dict], learner: str, uavs: int, seed_index: int,
+                stations: int | None = None) -> list[dict]:
+    """One trained seed's unshielded eval rows at one density, at one station count or
+    (None) at every one."""
+    return [r for r in rows
+            if r["policy"] == learner and r["shield"] == "none" and r["trained_shield"] == "none"
+            and int(r["uavs_grid"]) == uavs and r["train_seed"] == str(seed_index)
+            and (stations is None or int(r["stations"]) == stations)]
 
 
 def greedy_means(rows: list[dict], learner: str, uavs: int, seed_index: int,
                  stations: int) -> tuple[float, float] | None:
     """One trained seed's unshielded mean total reward and collision rate at one station
     count, or None when the grid has no such cell."""
-    got = [r for r in rows
-           if r["policy"] == learner and r["shield"] == "none" and r["trained_shield"] == "none"
-           and int(r["uavs_grid"]) == uavs and r["train_seed"] == str(seed_index)
-           and int(r["stations"]) == stations]
+    got = greedy_rows(rows, learner, uavs, seed_index, stations)
     if not got:
         return None
     return (statistics.fmean(float(r["total_reward"]) for r in got),
