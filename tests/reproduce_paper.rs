@@ -154,7 +154,7 @@ fn reproduce_paper_resumes_to_the_same_files_after_a_kill() {
 fn a_ctrl_c_mid_training_ends_the_stage_without_starting_the_queued_run() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let (out, work) = (tmp.path().join("out"), tmp.path().join("work"));
-    let child = driver(&out, &work)
+    let mut child = driver(&out, &work)
         .args(["--jobs", "1"])
         .process_group(0)
         .stdout(std::process::Stdio::null())
@@ -164,6 +164,10 @@ fn a_ctrl_c_mid_training_ends_the_stage_without_starting_the_queued_run() {
     let runs = work.join("train/u5/seed0");
     let deadline = Instant::now() + Duration::from_secs(300);
     while !first_checkpoint_saved(&runs) {
+        assert!(
+            child.try_wait().expect("waitable").is_none(),
+            "the driver ended before its first checkpoint"
+        );
         assert!(Instant::now() < deadline, "no checkpoint within 300 s");
         std::thread::sleep(Duration::from_millis(20));
     }
