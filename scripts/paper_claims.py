@@ -49,12 +49,31 @@ def curves(args, learner: str, uavs: int) -> list[tuple[dict, list[dict]]]:
     return out
 
 
+def last_window(args, rows: list[dict], column: str) -> float:
+    """A training curve's mean over its last --check-every episodes."""
+    return statistics.fmean(float(r[column]) for r in rows[-args.check_every:])
+
+
 def plateau(args, learner: str, uavs: int, column: str = "total_reward") -> tuple[float, float]:
     """Mean over the last --check-every training episodes, mean and CI over seeds."""
-    w = args.check_every
-    per_seed = [statistics.fmean(float(r[column]) for r in rows[-w:])
-                for _, rows in curves(args, learner, uavs)]
-    return mean_ci(per_seed)
+    return mean_ci([last_window(args, rows, column) for _, rows in curves(args, learner, uavs)])
+
+
+def training_table(args) -> list[str]:
+    """Each training run's stop and its last window: with ε at its floor, a random action
+    among many UAVs ends episodes early, so beside the greedy scores this shows how far
+    exploration holds a curve under the policy it trains."""
+    lines = ["| run | UAVs | seed | episodes | total reward | steps |",
+             "|---|---|---|---|---|---|"]
+    for learner, trained in rp.training_runs(args):
+        name = rp.run_name(learner, trained)
+        for u in sorted(args.uavs):
+            for k, (status, rows) in enumerate(curves(args, name, u)):
+                stop = f"{status['episodes']}" + ("" if status["converged"] else " (not converged)")
+                lines.append(f"| {name} | {u} | {k} | {stop} | "
+                             f"{fmt(last_window(args, rows, 'total_reward'))} | "
+                             f"{fmt(last_window(args, rows, 'steps'), digits=1)} |")
+    return lines
 
 
 def series(summary, policy, shield, name, uavs_grid) -> str:
@@ -355,6 +374,10 @@ def write(args, summary: list[dict], rows: list[dict], llm: list[dict]) -> None:
         "|---|---|---|---|",
     ]
     lines += [f"| {c} | {p} | {o} | {h} |" for c, p, o, h in claim_rows(args, summary)]
+    lines += ["", "## The training runs", "",
+              f"Where each run stopped, and its mean total reward and steps over its last "
+              f"{args.check_every} training episodes (ε at its floor), from `curves/`.", ""]
+    lines += training_table(args)
     lines += ["", "## The trained learners with and without the shield", "",
               "Collision rate (collided UAVs / UAVs) and total reward, mean ± 95% CI, beside "
               "the paper's 0.08 line for its dual LLM agent."]

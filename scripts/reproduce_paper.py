@@ -310,10 +310,14 @@ def print_costs(args, cal: dict) -> None:
 # --- training ----------------------------------------------------------------------
 
 
+def run_name(learner: str, trained: str = "none") -> str:
+    """A training run's name (its directory and curve); `trained` is its shield."""
+    return learner if trained == "none" else f"{learner}-trained-{trained}"
+
+
 def train_dir(args, uavs: int, seed_index: int, learner: str, trained: str = "none") -> Path:
     """A run's directory; `trained` is the shield it trained under."""
-    name = learner if trained == "none" else f"{learner}-trained-{trained}"
-    return args.work / "train" / f"u{uavs}" / f"seed{seed_index}" / name
+    return args.work / "train" / f"u{uavs}" / f"seed{seed_index}" / run_name(learner, trained)
 
 
 def learners(args) -> list[str]:
