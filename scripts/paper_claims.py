@@ -84,8 +84,9 @@ def series(summary, policy, shield, name, uavs_grid) -> str:
 
 
 def u_shaped(summary, policy, name, uavs_grid) -> bool:
-    """Lowest at an interior density, with both ends above it by more than the CIs. The
-    paper's minimum is near 20 UAVs, so a grid that stops there cannot show the rise."""
+    """Lowest at an interior density, with both ends above it by more than the CIs
+    (`claim_rows` leaves the claim unchecked on a grid that stops at 20 UAVs, the paper's
+    minimum, as such a grid cannot show the rise)."""
     values = [metric(summary, policy, "none", u, name) for u in uavs_grid]
     low = min(range(len(values)), key=lambda i: values[i][0])
     if low in (0, len(values) - 1):
@@ -251,18 +252,29 @@ def station_table(args, rows: list[dict]) -> list[str]:
     return lines
 
 
-def worst_collision_rates(args, rows: list[dict]) -> tuple[float, float]:
+def worst_collision_rates(args, rows: list[dict]) -> tuple[dict[int, float], float]:
     """The highest mean collision rate of any trained seed at the training station count,
-    and at the others."""
-    trained, other = [0.0], [0.0]
+    per density, and at the other counts over every density."""
+    trained: dict[int, float] = {}
+    other = 0.0
     for learner in [m for m in args.methods if m in rp.LEARNERS]:
         for u in args.uavs:
             for k in range(args.seeds):
                 for s in args.stations:
                     means = greedy_means(rows, learner, u, k, s)
-                    if means is not None:
-                        (trained if s == args.train_stations else other).append(means[1])
-    return max(trained), max(other)
+                    if means is None:
+                        continue
+                    if s == args.train_stations:
+                        trained[u] = max(trained.get(u, 0.0), means[1])
+                    else:
+                        other = max(other, means[1])
+    return trained, other
+
+
+def worst_rates_line(at_trained: dict[int, float], elsewhere: float) -> str:
+    per_density = ", ".join(f"{fmt(rate, digits=3)} at {u} UAVs" for u, rate in at_trained.items())
+    return (f"The highest collision rate of any seed at the trained count is {per_density or '-'}; "
+            f"at the other counts it is {fmt(elsewhere, digits=3)}.")
 
 
 def fallback_reasons(args, policy: str, uavs: int) -> str:
@@ -390,9 +402,8 @@ def write(args, summary: list[dict], rows: list[dict], llm: list[dict]) -> None:
     lines += ["", "## The trained learners per seed and station count", "",
               "Total reward (collision rate), without the shield, mean over each seed's "
               f"evaluation episodes, from `eval.csv`. Every learner trained on "
-              f"{args.train_stations} stations; the other counts are new to it. The highest "
-              f"collision rate of any seed is {fmt(at_trained, digits=3)} at the trained count "
-              f"and {fmt(elsewhere, digits=3)} at the others.", ""]
+              f"{args.train_stations} stations; the other counts are new to it. "
+              + worst_rates_line(at_trained, elsewhere), ""]
     lines += station_table(args, rows)
     lines += ["", "## Reward scale", "",
               "Our total reward sums, over an episode's steps, the mean reward over its UAVs "
