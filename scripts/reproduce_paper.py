@@ -33,6 +33,7 @@ import math
 import os
 import re
 import shutil
+import signal
 import statistics
 import subprocess
 import sys
@@ -154,10 +155,59 @@ def layout_flags(args) -> list:
     return [] if args.layout_seed == "run" else ["--layout-seed", args.layout_seed]
 
 
-def run(cmd: list, **kw) -> subprocess.CompletedProcess:
-    """Runs a command; a failure is one line naming it and its last error line."""
+class Children:
+    """The commands `run` has going, so that a stage ending early (a Ctrl-C to the driver
+    alone, or another run's failure) stops them at once instead of after their chunk."""
+
+    def __init__(self):
+        self.procs: set[subprocess.Popen] = set()
+        self.lock = threading.Lock()
+
+    def add(self, proc: subprocess.Popen, stopping: threading.Event | None) -> None:
+        with self.lock:
+            self.procs.add(proc)
+        # A stop that came between the caller's check and this add found no proc to stop.
+        if stopping is not None and stopping.is_set():
+            proc.terminate()
+
+    def discard(self, proc: subprocess.Popen) -> None:
+        with self.lock:
+            self.procs.discard(proc)
+
+    def terminate(self) -> int:
+        """Sends SIGTERM to every running command; how many there were."""
+        with self.lock:
+            procs = list(self.procs)
+        for proc in procs:
+            try:
+                proc.terminate()
+            except ProcessLookupError:
+                pass  # it ended on its own meanwhile
+        return len(procs)
+
+
+CHILDREN = Children()
+
+
+def run(cmd: list, stopping: threading.Event | None = None, **kw) -> subprocess.CompletedProcess:
+    """Runs a command; a failure is one line naming it and its last error line. With
+    `stopping`, a stage that has begun to stop terminates it (see `Children`)."""
     cmd = [str(c) for c in cmd]
-    done = subprocess.run(cmd, capture_output=True, text=True, **kw)
+    with subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                          **kw) as proc:
+        CHILDREN.add(proc, stopping)
+        try:
+            stdout, stderr = proc.communicate()
+        except BaseException:
+            proc.kill()  # as subprocess.run does, so a Ctrl-C leaves no orphan
+            raise
+        finally:
+            CHILDREN.discard(proc)
+    done = subprocess.CompletedProcess(cmd, proc.returncode, stdout, stderr)
+    if done.returncode == -signal.SIGINT:
+        # A Ctrl-C at a terminal reaches the command and the driver together; whichever
+        # the driver sees first, it is an interruption (exit 130), not a failure.
+        raise KeyboardInterrupt
     if done.returncode != 0:
         lines = (done.stderr or done.stdout).strip().splitlines() or ["(no output)"]
         raise Failure(f"`{' '.join(cmd[:3])} ...` failed ({done.returncode}): {lines[-1]}")
@@ -408,7 +458,7 @@ def train_one(args, uavs: int, seed_index: int, learner: str, trained: str) -> d
             (out / "settings.json").write_text(json.dumps(run_settings(args), sort_keys=True))
         if args.executor == "slurm":
             cmd = ["srun", "--ntasks=1", "--cpus-per-task=1", f"--job-name=train-{learner}"] + cmd
-        run(cmd)
+        run(cmd, stopping=args.stopping)
         args.clock.lap()
     rows = read_csv(curve)
     result = {"episodes": len(rows), "converged": converged(rows, args),
@@ -417,6 +467,16 @@ def train_one(args, uavs: int, seed_index: int, learner: str, trained: str) -> d
     log(f"trained {out.name} u{uavs} seed {seed_index}: {result['episodes']} episodes, "
         f"{'converged' if result['converged'] else 'horizon reached, not converged'}")
     return result
+
+
+def train_or_stop(args, *unit) -> dict | None:
+    """`train_one`, setting `args.stopping` the moment it fails: its pool thread takes the
+    next queued run at once, before the main thread has seen the failure."""
+    try:
+        return train_one(args, *unit)
+    except BaseException:
+        args.stopping.set()
+        raise
 
 
 def train_all(args) -> None:
@@ -431,15 +491,18 @@ def train_all(args) -> None:
     per_step = json.loads(path.read_text())["train_s_per_step"] if path.is_file() else {}
     units.sort(key=lambda unit: per_step.get(unit[2], {}).get(str(unit[0]), 0.0), reverse=True)
     pool = ThreadPoolExecutor(max_workers=max(args.jobs, 1))
-    futures = [pool.submit(train_one, args, *unit) for unit in units]
+    futures = [pool.submit(train_or_stop, args, *unit) for unit in units]
     try:
         for future in as_completed(futures):
             future.result()  # the first failure (or a Ctrl-C while waiting) ends the stage
     finally:
         # A `with` block would wait for every queued run, so after a Ctrl-C or a failed
-        # run new runs would go on starting: drop the queue, and let the running ones
-        # stop at their next chunk (a Ctrl-C at a terminal has already stopped them).
+        # run new runs would go on starting: drop the queue, and stop the running ones
+        # now rather than at their chunk's end (up to minutes at high density). Each
+        # resumes from its last checkpoint; the chunk it was in is trained again.
         args.stopping.set()
+        if stopped := CHILDREN.terminate():
+            log(f"stopping {stopped} running training run(s); their last checkpoints resume them")
         pool.shutdown(wait=True, cancel_futures=True)
 
 

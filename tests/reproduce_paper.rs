@@ -189,6 +189,70 @@ fn a_ctrl_c_mid_training_ends_the_stage_without_starting_the_queued_run() {
     );
 }
 
+/// A SIGINT to the driver alone (`kill -INT PID`, not the group a terminal signals)
+/// reaches only Python: the driver must stop its running `skylane train` itself, not wait
+/// out the chunk, here the run's whole 5,000 episodes.
+#[test]
+fn a_ctrl_c_to_the_driver_alone_stops_the_running_chunk_at_once() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let (out, work) = (tmp.path().join("out"), tmp.path().join("work"));
+    let mut child = driver(&out, &work)
+        .args(["--jobs", "1", "--stages", "train", "--check-every", "5000"])
+        .args(["--min-episodes", "5000", "--max-episodes", "5000"])
+        .process_group(0)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the driver starts");
+    let runs = work.join("train/u5/seed0");
+    let deadline = Instant::now() + Duration::from_secs(300);
+    while training_rows(&runs) < 5 {
+        assert!(
+            child.try_wait().expect("waitable").is_none(),
+            "the driver ended before its first training episodes"
+        );
+        assert!(
+            Instant::now() < deadline,
+            "no training episode within 300 s"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while child.try_wait().expect("waitable").is_none() {
+        if Instant::now() > deadline {
+            let group = format!("-{}", child.id());
+            Command::new("kill")
+                .args(["-KILL", "--", &group])
+                .status()
+                .ok();
+            panic!("the driver was still waiting for its chunk to end 60 s after the SIGINT");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let output = child.wait_with_output().expect("waitable");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(130), "{stderr}");
+    let rows = training_rows(&runs);
+    assert!(rows < 5000, "the chunk ran to its end ({rows} episodes)");
+}
+
+/// The most training episodes any run under `runs` has written to its train.csv.
+fn training_rows(runs: &Path) -> usize {
+    let Ok(entries) = std::fs::read_dir(runs) else {
+        return 0;
+    };
+    entries
+        .flatten()
+        .filter_map(|run| std::fs::read_to_string(run.path().join("train.csv")).ok())
+        .map(|text| text.lines().count().saturating_sub(1))
+        .max()
+        .unwrap_or(0)
+}
+
 /// Whether any run under `runs` has saved a checkpoint.
 fn first_checkpoint_saved(runs: &Path) -> bool {
     std::fs::read_dir(runs).is_ok_and(|entries| {
