@@ -154,23 +154,13 @@ fn reproduce_paper_resumes_to_the_same_files_after_a_kill() {
 fn a_ctrl_c_mid_training_ends_the_stage_without_starting_the_queued_run() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let (out, work) = (tmp.path().join("out"), tmp.path().join("work"));
-    let mut child = driver(&out, &work)
-        .args(["--jobs", "1"])
-        .process_group(0)
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("the driver starts");
-    let runs = work.join("train/u5/seed0");
-    let deadline = Instant::now() + Duration::from_secs(300);
-    while !first_checkpoint_saved(&runs) {
-        assert!(
-            child.try_wait().expect("waitable").is_none(),
-            "the driver ended before its first checkpoint"
-        );
-        assert!(Instant::now() < deadline, "no checkpoint within 300 s");
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    let (child, runs) = driver_in_training(
+        &out,
+        &work,
+        &["--jobs", "1"],
+        "its first checkpoint",
+        first_checkpoint_saved,
+    );
     Command::new("kill")
         .args(["-INT", "--", &format!("-{}", child.id())])
         .status()
@@ -196,27 +186,22 @@ fn a_ctrl_c_mid_training_ends_the_stage_without_starting_the_queued_run() {
 fn a_ctrl_c_to_the_driver_alone_stops_the_running_chunk_at_once() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let (out, work) = (tmp.path().join("out"), tmp.path().join("work"));
-    let mut child = driver(&out, &work)
-        .args(["--jobs", "1", "--stages", "train", "--check-every", "5000"])
-        .args(["--min-episodes", "5000", "--max-episodes", "5000"])
-        .process_group(0)
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("the driver starts");
-    let runs = work.join("train/u5/seed0");
-    let deadline = Instant::now() + Duration::from_secs(300);
-    while training_rows(&runs) < 5 {
-        assert!(
-            child.try_wait().expect("waitable").is_none(),
-            "the driver ended before its first training episodes"
-        );
-        assert!(
-            Instant::now() < deadline,
-            "no training episode within 300 s"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    let flags = [
+        "--jobs",
+        "1",
+        "--stages",
+        "train",
+        "--check-every",
+        "5000",
+        "--min-episodes",
+        "5000",
+        "--max-episodes",
+        "5000",
+    ];
+    let (mut child, runs) =
+        driver_in_training(&out, &work, &flags, "its first training episodes", |runs| {
+            training_rows(runs) >= 5
+        });
     Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
@@ -251,6 +236,35 @@ fn training_rows(runs: &Path) -> usize {
         .map(|text| text.lines().count().saturating_sub(1))
         .max()
         .unwrap_or(0)
+}
+
+/// Spawns the driver with `flags` in its own process group (so a test can signal the
+/// group), and waits until its 5-UAV seed-0 runs reach `ready`, named `what` in a failure.
+fn driver_in_training(
+    out: &Path,
+    work: &Path,
+    flags: &[&str],
+    what: &str,
+    ready: impl Fn(&Path) -> bool,
+) -> (std::process::Child, std::path::PathBuf) {
+    let mut child = driver(out, work)
+        .args(flags)
+        .process_group(0)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the driver starts");
+    let runs = work.join("train/u5/seed0");
+    let deadline = Instant::now() + Duration::from_secs(300);
+    while !ready(&runs) {
+        assert!(
+            child.try_wait().expect("waitable").is_none(),
+            "the driver ended before {what}"
+        );
+        assert!(Instant::now() < deadline, "no {what} within 300 s");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    (child, runs)
 }
 
 /// Whether any run under `runs` has saved a checkpoint.
