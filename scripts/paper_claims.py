@@ -1,7 +1,9 @@
 """results/paper/README.md: one row per claim of the seed paper, ours beside it.
 
-Called by scripts/reproduce_paper.py's report stage; every number comes from the files
-that stage wrote (summary.csv, curves/*/status.json and train.csv, llm/eval.csv).
+Rendered by scripts/reproduce_paper.py's readme step (the report stage's last, or
+`--stages readme` alone) from the files beside the README and nothing else: summary.csv,
+eval.csv, curves/*/status.json and train.csv, sb3/, llm/eval.csv and llm/fallbacks.csv.
+So `--stages readme --check` can prove a committed README is what its files say.
 """
 
 from __future__ import annotations
@@ -252,11 +254,11 @@ def station_table(args, rows: list[dict]) -> list[str]:
     return lines
 
 
-def worst_collision_rates(args, rows: list[dict]) -> tuple[dict[int, float], float]:
+def worst_collision_rates(args, rows: list[dict]) -> tuple[dict[int, float], float | None]:
     """The highest mean collision rate of any trained seed at the training station count,
-    per density, and at the other counts over every density."""
+    per density, and at the other counts over every density (None on a grid without any)."""
     trained: dict[int, float] = {}
-    other = 0.0
+    other = None
     for learner in [m for m in args.methods if m in rp.LEARNERS]:
         for u in args.uavs:
             for k in range(args.seeds):
@@ -267,24 +269,27 @@ def worst_collision_rates(args, rows: list[dict]) -> tuple[dict[int, float], flo
                     if s == args.train_stations:
                         trained[u] = max(trained.get(u, 0.0), means[1])
                     else:
-                        other = max(other, means[1])
+                        other = means[1] if other is None else max(other, means[1])
     return trained, other
 
 
-def worst_rates_line(at_trained: dict[int, float], elsewhere: float) -> str:
+def worst_rates_line(at_trained: dict[int, float], elsewhere: float | None) -> str:
     per_density = ", ".join(f"{fmt(rate, digits=3)} at {u} UAVs" for u, rate in at_trained.items())
-    return (f"The highest collision rate of any seed at the trained count is {per_density or '-'}; "
-            f"at the other counts it is {fmt(elsewhere, digits=3)}.")
+    line = f"The highest collision rate of any seed at the trained count is {per_density or '-'}"
+    if elsewhere is None:
+        return line + "."
+    return line + f"; at the other counts it is {fmt(elsewhere, digits=3)}."
 
 
 def fallback_reasons(args, policy: str, uavs: int) -> str:
-    """Why the cell's LLM decisions fell back, counted from its decisions.csv."""
-    counts: dict[str, int] = {}
-    for path in sorted((rp.llm_work(args) / "eval" / f"u{uavs}" / "cells").glob(f"{policy}-u{uavs}-*/decisions.csv")):
-        for row in rp.read_csv(path):
-            if row["fell_back"] == "true":
-                counts[row["reason"]] = counts.get(row["reason"], 0) + 1
-    return ", ".join(f"{n} {reason}" for reason, n in sorted(counts.items())) or "-"
+    """Why the cell's LLM decisions fell back, from OUT/llm/fallbacks.csv."""
+    path = args.out / "llm" / "fallbacks.csv"
+    if not path.is_file():
+        return "not recorded (no llm/fallbacks.csv)"
+    rows = rp.read_csv(path)
+    counts = [(r["reason"], r["decisions"]) for r in rows
+              if r["policy"] == policy and int(r["uavs"]) == uavs]
+    return ", ".join(f"{n} {reason}" for reason, n in counts) or "-"
 
 
 def llm_lines(args, llm: list[dict]) -> list[str]:
@@ -360,7 +365,8 @@ def layout_line(args) -> str:
             "traffic, fading and exploration, not the stations.")
 
 
-def write(args, summary: list[dict], rows: list[dict], llm: list[dict]) -> None:
+def render(args, summary: list[dict], rows: list[dict], llm: list[dict]) -> str:
+    """OUT/README.md's text from summary.csv's, eval.csv's and llm/eval.csv's rows."""
     first = sorted(args.uavs)[0]
     lines = [
         "# Reproduction of the seed paper's Figs. 2-3 (issue 14)",
@@ -417,4 +423,4 @@ def write(args, summary: list[dict], rows: list[dict], llm: list[dict]) -> None:
     lines += ["## Wall time", "", "`timings.json`: seconds per stage on this machine, summed over "
               "every (resumed) invocation, and the training done before a kill up to its last "
               "finished chunk.", ""]
-    (args.out / "README.md").write_text("\n".join(lines) + "\n")
+    return "\n".join(lines) + "\n"

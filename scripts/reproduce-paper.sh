@@ -9,16 +9,24 @@
 #   scripts/reproduce-paper.sh --llm-base-url URL --llm-model NAME   LLM cells on a server
 #   scripts/reproduce-paper.sh --executor slurm        training via srun, eval as job arrays
 #   scripts/reproduce-paper.sh --help                  every option and the convergence test
+#   scripts/reproduce-paper.sh ARGS --stages readme --check   a committed README against its files
 #
 #   SKYLANE_SKIP_SETUP=1   do not run scripts/setup.sh (a .venv shared with another checkout)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
-# --help needs neither setup nor a build once the venv exists.
+# --help, --stages readme and --check (the README from the results dir alone, or a
+# one-line refusal) need neither setup nor a build once the venv exists.
+previous=""
 for arg in "$@"; do
     if [[ "$arg" == -h || "$arg" == --help ]] && [[ -x .venv/bin/python ]]; then
         exec .venv/bin/python scripts/reproduce_paper.py --help
     fi
+    if [[ "$previous" == --stages && "$arg" == *readme* || "$arg" == --stages=*readme* \
+        || "$arg" == --check ]] && [[ -x .venv/bin/python ]]; then
+        exec .venv/bin/python scripts/reproduce_paper.py "$@"
+    fi
+    previous="$arg"
 done
 [[ "${SKYLANE_SKIP_SETUP:-0}" == 1 ]] || scripts/setup.sh >&2
 cargo build --release --quiet

@@ -15,6 +15,9 @@ Stages, each resumable (a rerun skips what is done and ends with the same files)
              (installs PyTorch and SB3 into .venv; scripts/sb3_crosscheck.py);
   report     merges the grids, draws Figs. 2-3 (95% CIs) with `skylane plot`, and writes
              results/paper/README.md with one row per claim of the paper.
+Outside the default stages, `--stages readme` rebuilds OUT/README.md from the files in OUT
+alone (no --work, no binary), and with --check compares instead of writing, so a
+committed README can be proved to be what its files say.
 
 The convergence test: at a check point e (a multiple of --check-every, at least
 --min-episodes), with exploration at its floor (epsilon unchanged over the last
@@ -53,6 +56,8 @@ LLM_PER_UAV = {"llm-llm": True, "llm-ddqn": True, "llm-rulemeta": True, "rule-ll
 LLM_META = {"llm-llm": True, "llm-ddqn": False, "llm-rulemeta": False, "rule-llmmeta": True}
 TIMING_COLUMNS = {"wall_s", "reset_s", "llm_p50_ms", "llm_p95_ms"}
 STAGES = ("calibrate", "train", "eval", "llm", "sb3", "report")
+# Run only when named: the report's last step on its own, from OUT's files alone.
+README_STAGE = "readme"
 
 
 class Failure(Exception):
@@ -132,8 +137,12 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         "--stages",
         type=names,
         default=list(STAGES),
-        help="comma-separated subset of " + ",".join(STAGES),
+        help="comma-separated subset of " + ",".join(STAGES) + f", or {README_STAGE} "
+        "(rebuilds OUT/README.md from OUT's files alone)",
     )
+    p.add_argument("--check", action="store_true",
+                   help=f"with --stages {README_STAGE}: fail at the first line where "
+                   "OUT/README.md differs from what OUT's files say, instead of writing it")
     return p.parse_args(argv)
 
 
@@ -825,20 +834,89 @@ def report(args) -> None:
         args.out.mkdir(parents=True, exist_ok=True)
         shutil.copy(calibration, args.out / "calibration.json")
     rows = merge_eval(args)
-    summary = summarise(args, rows)
+    summarise(args, rows)
     copy_curves(args)
     draw_eval(args, rows)
-    llm = []
+    copy_llm(args)
+    readme(args)
+    log(f"wrote {args.out}")
+
+
+def copy_llm(args) -> None:
+    """OUT/llm/eval.csv, the LLM cells' rows, and OUT/llm/fallbacks.csv, how many of each
+    cell's decisions fell back and why (counted from its decisions.csv under --work)."""
+    rows, fallbacks = [], []
     for uavs in llm_plan(args)[0]:
-        path = llm_work(args) / "eval" / f"u{uavs}" / "eval.csv"
-        if path.is_file():
-            llm += read_csv(path)
-    if llm:
-        write_csv(args.out / "llm" / "eval.csv", llm, read_csv_header(path))
+        grid = llm_work(args) / "eval" / f"u{uavs}"
+        if not (grid / "eval.csv").is_file():
+            continue
+        rows += read_csv(grid / "eval.csv")
+        header = read_csv_header(grid / "eval.csv")
+        for policy in sorted({r["policy"] for r in rows if int(r["uavs_grid"]) == uavs}):
+            fallbacks += fallback_counts(grid, policy, uavs)
+    if rows:
+        write_csv(args.out / "llm" / "eval.csv", rows, header)
+        write_csv(args.out / "llm" / "fallbacks.csv", fallbacks,
+                  ["policy", "uavs", "reason", "decisions"])
+
+
+def fallback_counts(grid: Path, policy: str, uavs: int) -> list[dict]:
+    """One LLM cell's fell-back decisions per reason, from its decisions.csv files."""
+    counts: dict[str, int] = {}
+    for path in sorted((grid / "cells").glob(f"{policy}-u{uavs}-*/decisions.csv")):
+        for row in read_csv(path):
+            if row["fell_back"] == "true":
+                counts[row["reason"]] = counts.get(row["reason"], 0) + 1
+    return [{"policy": policy, "uavs": uavs, "reason": reason, "decisions": n}
+            for reason, n in sorted(counts.items())]
+
+
+def readme(args) -> None:
+    """OUT/README.md from OUT's summary.csv, eval.csv, curves/, sb3/ and llm/ alone, or,
+    with --check, a one-line failure at its first line that differs from them."""
+    for name in ("summary.csv", "eval.csv"):
+        if not (args.out / name).is_file():
+            raise Failure(f"{args.out} has no {name}; the report stage writes it")
+    llm_path = args.out / "llm" / "eval.csv"
     import paper_claims
 
-    paper_claims.write(args, summary, rows, llm)
-    log(f"wrote {args.out}")
+    try:
+        text = paper_claims.render(args, read_csv(args.out / "summary.csv"),
+                                   read_csv(args.out / "eval.csv"),
+                                   read_csv(llm_path) if llm_path.is_file() else [])
+    except FileNotFoundError as e:
+        raise Failure(f"{args.out} has no {Path(e.filename).relative_to(args.out)}, which "
+                      "these options need; give the options that made it (its README's "
+                      "'Made by' line)") from None
+    path = args.out / "README.md"
+    if args.check:
+        check_readme(path, text)
+        log(f"{path} is what the files beside it say")
+    else:
+        path.write_text(text)
+
+
+def excerpt(line: str, at: int, before: int = 20, after: int = 60) -> str:
+    """The part of `line` around column `at`, marked with '…' where it is cut."""
+    start, end = max(at - before, 0), at + after
+    return ("…" if start else "") + line[start:end] + ("…" if end < len(line) else "")
+
+
+def check_readme(path: Path, text: str) -> None:
+    """Fails, naming the first differing line, unless `path` holds exactly `text`."""
+    if not path.is_file():
+        raise Failure(f"no {path} to check")
+    have, want = path.read_text().splitlines(), text.splitlines()
+    for number, (line, wanted) in enumerate(zip(have, want), start=1):
+        if line != wanted:
+            at = next((i for i, (a, b) in enumerate(zip(line, wanted)) if a != b),
+                      min(len(line), len(wanted)))
+            raise Failure(f"{path}:{number}:{at + 1} has {excerpt(line, at)!r}, its files say "
+                          f"{excerpt(wanted, at)!r}; rerun with --stages {README_STAGE} "
+                          "(without --check) to rebuild it")
+    if len(have) != len(want):
+        raise Failure(f"{path} has {len(have)} lines, its files say {len(want)}; rerun with "
+                      f"--stages {README_STAGE} (without --check) to rebuild it")
 
 
 # Node-local temporary directories, as `skylane eval --executor slurm` refuses them.
@@ -860,6 +938,7 @@ def shown_argv(argv: list[str], args) -> list[str]:
     shown = argv
     for option in ("--bin", "--work", "--out", "--stages"):
         shown = strip_option(shown, option)
+    shown = [a for a in shown if a != "--check"]
     # Other --out and --work dirs in the checkout are part of the command: without them a
     # rerun would write over results/paper, or resume another run's training.
     defaults = parse_args([])
@@ -880,6 +959,17 @@ def main(argv: list[str]) -> int:
     if args.layout_seed is None:
         args.layout_seed = scenario_value(
             args, "channel", "tbs_layout_seed", scenario_value(args, "episode", "seed", 42))
+    unknown = set(args.stages) - {*STAGES, README_STAGE}
+    if unknown:
+        raise Failure(f"unknown stage(s) {sorted(unknown)}; stages: {','.join(STAGES)}, "
+                      f"or {README_STAGE}")
+    if args.stages == [README_STAGE]:  # from OUT's files alone: no binary, no --work
+        readme(args)
+        return 0
+    if README_STAGE in args.stages:
+        raise Failure(f"--stages {README_STAGE} runs alone (the report stage ends with it)")
+    if args.check:
+        raise Failure(f"--check goes with --stages {README_STAGE} alone")
     if not args.bin.is_file():
         raise Failure(f"no skylane binary at '{args.bin}' (pass --bin or SKYLANE_BIN)")
     if args.executor == "slurm":
@@ -887,9 +977,6 @@ def main(argv: list[str]) -> int:
     if args.bundled_llm:
         llm_stage(args)
         return 0
-    unknown = set(args.stages) - set(STAGES)
-    if unknown:
-        raise Failure(f"unknown stage(s) {sorted(unknown)}; stages: {','.join(STAGES)}")
     started = time.monotonic()
     stages = {
         "calibrate": lambda: print_costs(args, calibrate(args)),

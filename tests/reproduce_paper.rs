@@ -459,3 +459,117 @@ fn the_llm_stage_prices_each_cell_then_runs_every_llm_method_on_the_given_scenar
         );
     }
 }
+
+/// The driver's arguments in a reproduction README's "Made by `...`" line (split by
+/// Python's shlex, as the report joined them with it), without the script's name.
+fn made_by(readme: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(readme).expect("readable README");
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("Made by `scripts/reproduce-paper.sh"))
+        .unwrap_or_else(|| panic!("{} says no command that made it", readme.display()));
+    let command = line.split('`').nth(1).expect("a quoted command");
+    // NUL-separated, as an argument may be empty (`--train-shielded ''`).
+    let split = "import shlex, sys; sys.stdout.write('\\0'.join(shlex.split(sys.argv[1])[1:]))";
+    let output = Command::new(venv_python())
+        .args(["-c", split, command])
+        .output()
+        .expect("python runs");
+    assert!(output.status.success(), "shlex could not split {command}");
+    String::from_utf8(output.stdout)
+        .expect("utf-8")
+        .split('\0')
+        .map(str::to_owned)
+        .collect()
+}
+
+/// `--stages readme` (with `extra`) on the arguments that made a README, writing to `out`.
+fn readme_stage(args: &[String], out: Option<&Path>, extra: &[&str]) -> std::process::Output {
+    let mut command = Command::new(venv_python());
+    command
+        .arg(root().join("scripts/reproduce_paper.py"))
+        .args(args)
+        .args(["--stages", "readme"])
+        .args(extra)
+        .env_remove("SKYLANE_BIN")
+        .current_dir(root());
+    if let Some(out) = out {
+        command.arg("--out").arg(out);
+    }
+    command.output().expect("the driver runs")
+}
+
+/// The committed results made by the driver: every `results/*/README.md` it titled.
+fn committed_reproductions() -> Vec<PathBuf> {
+    let mut found: Vec<PathBuf> = std::fs::read_dir(root().join("results"))
+        .expect("results/")
+        .flatten()
+        .map(|entry| entry.path().join("README.md"))
+        .filter(|readme| {
+            std::fs::read_to_string(readme)
+                .is_ok_and(|t| t.starts_with("# Reproduction of the seed paper's Figs. 2-3"))
+        })
+        .collect();
+    found.sort();
+    found
+}
+
+#[test]
+fn every_committed_paper_readme_is_what_the_files_beside_it_say() {
+    let readmes = committed_reproductions();
+    for name in ["paper", "paper-fig2", "paper-horizon"] {
+        let expected = root().join("results").join(name).join("README.md");
+        assert!(
+            readmes.contains(&expected),
+            "{} is not checked",
+            expected.display()
+        );
+    }
+    for readme in readmes {
+        let output = readme_stage(&made_by(&readme), None, &["--check"]);
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+    }
+}
+
+#[test]
+fn a_readme_edited_by_hand_is_named_at_its_first_differing_line_and_rebuilt() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let out = tmp.path().join("out");
+    let copied = Command::new("cp")
+        .arg("-r")
+        .arg(root().join("results/paper-fig2"))
+        .arg(&out)
+        .status()
+        .expect("cp runs");
+    assert!(copied.success());
+    let args = made_by(&out.join("README.md"));
+    let rebuilt = readme_stage(&args, Some(&out), &[]);
+    assert!(rebuilt.status.success(), "{rebuilt:?}");
+    let text = std::fs::read_to_string(out.join("README.md")).expect("README");
+    let (number, line) = text
+        .lines()
+        .enumerate()
+        .find(|(_, l)| l.starts_with("| ddqn | 5 | 0 |"))
+        .expect("the training table's first DDQN row");
+    let edited = text.replacen(line, &line.replacen("| 1500 |", "| 10000 |", 1), 1);
+    std::fs::write(out.join("README.md"), &edited).expect("writable");
+
+    let checked = readme_stage(&args, Some(&out), &["--check"]);
+    let stderr = String::from_utf8_lossy(&checked.stderr);
+    assert!(!checked.status.success(), "the edit passed the check");
+    assert_eq!(stderr.trim().lines().count(), 1, "not one line: {stderr}");
+    assert!(
+        stderr.contains(&format!("README.md:{}:", number + 1)) && stderr.contains("10000"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("rerun with --stages readme"), "{stderr}");
+    assert!(readme_stage(&args, Some(&out), &[]).status.success());
+    assert_eq!(
+        std::fs::read_to_string(out.join("README.md")).expect("README"),
+        text
+    );
+}
