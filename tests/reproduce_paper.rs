@@ -247,7 +247,18 @@ fn driver_in_training(
     what: &str,
     ready: impl Fn(&Path) -> bool,
 ) -> (std::process::Child, std::path::PathBuf) {
-    let mut child = driver(out, work)
+    let mut command = driver(out, work);
+    // A terminal's foreground job has SIGINT at its default. A test run from a background
+    // shell (`.ci/run &`) inherits it ignored, and an ignored SIGINT stays ignored across
+    // exec: Python would then never raise KeyboardInterrupt, nor skylane train stop.
+    // SAFETY: signal(2) is async-signal-safe, and nothing else runs between fork and exec.
+    unsafe {
+        command.pre_exec(|| {
+            libc::signal(libc::SIGINT, libc::SIG_DFL);
+            Ok(())
+        });
+    }
+    let mut child = command
         .args(flags)
         .process_group(0)
         .stdout(std::process::Stdio::null())
