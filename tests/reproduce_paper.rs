@@ -584,3 +584,25 @@ fn a_readme_edited_by_hand_is_named_at_its_first_differing_line_and_rebuilt() {
         text
     );
 }
+
+#[test]
+fn timings_leave_out_the_laps_of_a_run_with_a_density_the_report_does_not_cover() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let (out, work) = (tmp.path().join("out"), tmp.path().join("work"));
+    finish(&mut driver(&out, &work));
+    // What a driver growing the grid to 40 UAVs over the same --work would have laid down.
+    let laps = work.join("timings.jsonl");
+    let mut text = std::fs::read_to_string(&laps).expect("timings.jsonl");
+    text.push_str("{\"stage\": \"train\", \"wall_s\": 100000.0, \"uavs\": [5, 40]}\n");
+    std::fs::write(&laps, text).expect("writable");
+    finish(driver(&out, &work).args(["--stages", "report"]));
+    let timings: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("timings.json")).expect("timings.json"),
+    )
+    .expect("json");
+    let train = timings["train"].as_f64().expect("a train entry");
+    assert!(
+        train > 0.0 && train < 100000.0,
+        "the 40-UAV run's training counts in a 5-UAV report: {train}"
+    );
+}
