@@ -213,9 +213,10 @@ def run(cmd: list, stopping: threading.Event | None = None, **kw) -> subprocess.
         finally:
             CHILDREN.discard(proc)
     done = subprocess.CompletedProcess(cmd, proc.returncode, stdout, stderr)
-    if done.returncode == -signal.SIGINT:
-        # A Ctrl-C at a terminal reaches the command and the driver together; whichever
-        # the driver sees first, it is an interruption (exit 130), not a failure.
+    if done.returncode in (-signal.SIGINT, -signal.SIGTERM):
+        # A Ctrl-C at a terminal (or a job manager's SIGTERM to the group) reaches the
+        # command and the driver together; whichever the driver sees first, it is an
+        # interruption (exit 130), not a failure.
         raise KeyboardInterrupt
     if done.returncode != 0:
         lines = (done.stderr or done.stdout).strip().splitlines() or ["(no output)"]
@@ -1043,8 +1044,16 @@ def write_timings(args) -> None:
     (args.out / "timings.json").write_text(json.dumps(totals, indent=1, sort_keys=True) + "\n")
 
 
+def interrupt(signum, frame) -> None:
+    """SIGTERM (`kill`, a job manager's stop) ends the driver as Ctrl-C does: it stops its
+    running commands, and a rerun resumes. Without this, the default action would end
+    Python at once and leave its `skylane train` running."""
+    raise KeyboardInterrupt
+
+
 if __name__ == "__main__":
     sys.path.insert(0, str(Path(__file__).resolve().parent))
+    signal.signal(signal.SIGTERM, interrupt)
     try:
         sys.exit(main(sys.argv[1:]))
     except Failure as e:

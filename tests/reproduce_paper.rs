@@ -184,6 +184,17 @@ fn a_ctrl_c_mid_training_ends_the_stage_without_starting_the_queued_run() {
 /// out the chunk, here the run's whole 5,000 episodes.
 #[test]
 fn a_ctrl_c_to_the_driver_alone_stops_the_running_chunk_at_once() {
+    signal_to_the_driver_alone_stops_the_running_chunk_at_once("-INT");
+}
+
+/// SIGTERM, what `kill` and job managers send, ends the driver as Ctrl-C does; by
+/// default it would end Python alone and leave its `skylane train` running.
+#[test]
+fn a_sigterm_to_the_driver_stops_the_running_chunk_at_once() {
+    signal_to_the_driver_alone_stops_the_running_chunk_at_once("-TERM");
+}
+
+fn signal_to_the_driver_alone_stops_the_running_chunk_at_once(signal: &str) {
     let tmp = tempfile::tempdir().expect("tempdir");
     let (out, work) = (tmp.path().join("out"), tmp.path().join("work"));
     let flags = [
@@ -203,26 +214,38 @@ fn a_ctrl_c_to_the_driver_alone_stops_the_running_chunk_at_once() {
             training_rows(runs) >= 5
         });
     Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args([signal, &child.id().to_string()])
         .status()
         .expect("kill runs");
+    let group = format!("-{}", child.id());
     let deadline = Instant::now() + Duration::from_secs(60);
     while child.try_wait().expect("waitable").is_none() {
         if Instant::now() > deadline {
-            let group = format!("-{}", child.id());
             Command::new("kill")
                 .args(["-KILL", "--", &group])
                 .status()
                 .ok();
-            panic!("the driver was still waiting for its chunk to end 60 s after the SIGINT");
+            panic!("the driver was still waiting for its chunk to end 60 s after {signal}");
         }
         std::thread::sleep(Duration::from_millis(50));
     }
     let output = child.wait_with_output().expect("waitable");
+    // Whatever of its group outlived the driver is killed before any assertion.
+    std::thread::sleep(Duration::from_secs(1));
+    let outlived = Command::new("kill")
+        .args(["-KILL", "--", &group])
+        .output()
+        .expect("kill runs")
+        .status
+        .success();
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(130), "{stderr}");
     let rows = training_rows(&runs);
     assert!(rows < 5000, "the chunk ran to its end ({rows} episodes)");
+    assert!(
+        !outlived,
+        "a process of the driver's group outlived it after {signal}"
+    );
 }
 
 /// The most training episodes any run under `runs` has written to its train.csv.
