@@ -517,7 +517,8 @@ fn made_by(readme: &Path) -> Vec<String> {
         .collect()
 }
 
-/// `--stages readme` (with `extra`) on the arguments that made a README, writing to `out`.
+/// `--stages readme` (with `extra`) on the arguments that made a README, with its
+/// `--out` replaced by `out` where given.
 fn readme_stage(args: &[String], out: Option<&Path>, extra: &[&str]) -> std::process::Output {
     let mut command = Command::new(venv_python());
     command
