@@ -69,10 +69,37 @@ def log(message: str) -> None:
 
 
 def integer_list(text: str) -> list[int]:
+    """A comma-separated list of counts (UAVs, stations), each at least 1."""
     try:
-        return [int(x) for x in text.split(",") if x]
+        values = [int(x) for x in text.split(",") if x]
     except ValueError:
         raise argparse.ArgumentTypeError(f"'{text}' is not a comma-separated list of integers")
+    if not values or min(values) < 1:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a list of counts of 1 or more")
+    return values
+
+
+def at_least(low: int):
+    """An argparse type: an integer of `low` or more."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"'{text}' is below {low}")
+        return value
+    return parse
+
+
+def non_negative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
+    if not value >= 0:
+        raise argparse.ArgumentTypeError(f"'{text}' is not 0 or more")
+    return value
 
 
 def name_list(text: str) -> list[str]:
@@ -102,36 +129,36 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     p.add_argument("--scenario", type=Path, default=ROOT / "sumo-scenarios/aerial-highway")
     p.add_argument("--uavs", type=ints, default=[5, 10, 20, 30, 40])
     p.add_argument("--stations", type=ints, default=[5, 10, 15, 20])
-    p.add_argument("--train-stations", type=int, default=10)
+    p.add_argument("--train-stations", type=at_least(1), default=10)
     p.add_argument("--layout-seed", type=layout_seed, default=None,
                    help="seed of the one station deployment every training and evaluation "
                    "run flies over (default: the scenario's channel.tbs_layout_seed, else its "
                    "episode.seed); 'run' lets each run's --seed lay out its own, so learners "
                    "are tested on unseen stations")
-    p.add_argument("--seeds", type=int, default=3, help="training seeds per density")
+    p.add_argument("--seeds", type=at_least(1), default=3, help="training seeds per density")
     p.add_argument("--methods", type=names, default=["sumo", "rule", "rule-meta", *LEARNERS])
     p.add_argument("--shields", type=names, default=["none", "ttc"], help="eval modes")
     p.add_argument("--train-shielded", type=names, default=["ddqn"],
                    help="learners also trained with --shield ttc (evaluated with it)")
-    p.add_argument("--max-episodes", type=int, default=10_000, help="the paper's horizon")
-    p.add_argument("--min-episodes", type=int, default=1_000, help="no convergence before")
-    p.add_argument("--check-every", type=int, default=500,
+    p.add_argument("--max-episodes", type=at_least(1), default=10_000, help="the paper's horizon")
+    p.add_argument("--min-episodes", type=at_least(0), default=1_000, help="no convergence before")
+    p.add_argument("--check-every", type=at_least(1), default=500,
                    help="training chunk, convergence window and checkpoint interval")
-    p.add_argument("--tolerance", type=float, default=0.02,
+    p.add_argument("--tolerance", type=non_negative_float, default=0.02,
                    help="relative change between windows that counts as converged")
-    p.add_argument("--calibration-episodes", type=int, default=40,
+    p.add_argument("--calibration-episodes", type=at_least(1), default=40,
                    help="training episodes timed per learner and density (past the replay warm-up)")
-    p.add_argument("--eval-episodes", type=int, default=200, help="per cell, over the seeds")
-    p.add_argument("--jobs", type=int, default=2, help="training runs and eval cells at once")
+    p.add_argument("--eval-episodes", type=at_least(1), default=200, help="per cell, over the seeds")
+    p.add_argument("--jobs", type=at_least(1), default=2, help="training runs and eval cells at once")
     p.add_argument("--executor", choices=["local", "slurm"], default="local",
                    help="slurm: training through srun, eval as Slurm job arrays")
-    p.add_argument("--sb3-seeds", type=int, default=0,
+    p.add_argument("--sb3-seeds", type=at_least(0), default=0,
                    help="training seeds the SB3 cross-check repeats (default: all)")
     p.add_argument("--llm-base-url", help="OpenAI-compatible server for the LLM cells "
                    "(Ollama, vLLM, llama.cpp); without it the bundled CPU model runs a smoke test")
     p.add_argument("--llm-model", help="the model name that server serves")
-    p.add_argument("--llm-episodes", type=int, default=2, help="per LLM cell")
-    p.add_argument("--llm-train-episodes", type=int, default=2, help="llm-ddqn's training")
+    p.add_argument("--llm-episodes", type=at_least(1), default=2, help="per LLM cell")
+    p.add_argument("--llm-train-episodes", type=at_least(0), default=2, help="llm-ddqn's training")
     p.add_argument("--bundled-llm", action="store_true", help=argparse.SUPPRESS)
     p.add_argument(
         "--stages",
@@ -144,6 +171,26 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
                    help=f"with --stages {README_STAGE}: fail at the first line where "
                    "OUT/README.md differs from what OUT's files say, instead of writing it")
     return p.parse_args(argv)
+
+
+# The policies `skylane eval` runs without an LLM server (its "unknown policy" error lists
+# them all; tests/reproduce_paper.rs checks this against it). The LLM ones have a stage.
+EVAL_METHODS = ("sumo", "random", "rule", "keep-lane", "rule-meta", *LEARNERS)
+SHIELDS = ("none", "ttc")
+
+
+def check_choices(args) -> None:
+    """Refuses, before any stage, a method, shield or scenario that a later stage (hours
+    in) would fail on."""
+    for option, given, known in (("--methods", args.methods, EVAL_METHODS),
+                                 ("--shields", args.shields, SHIELDS),
+                                 ("--train-shielded", args.train_shielded, LEARNERS)):
+        unknown = [name for name in given if name not in known]
+        if unknown:
+            hint = " (the LLM methods run in the llm stage)" if set(unknown) & set(LLM_METHODS) else ""
+            raise Failure(f"{option}: unknown {', '.join(unknown)}; known: {', '.join(known)}{hint}")
+    if not (args.scenario / "scenario.toml").is_file():
+        raise Failure(f"--scenario '{args.scenario}' is not a scenario directory (no scenario.toml)")
 
 
 def layout_seed(text: str) -> int | str:
@@ -754,6 +801,9 @@ def merge_eval(args) -> list[dict]:
         for uavs in args.uavs:
             for seed_index in range(args.seeds):
                 path = eval_dir(args, trained, shield, uavs, seed_index) / "eval.csv"
+                if not path.is_file():
+                    raise Failure(f"no evaluation at {path}; the eval stage writes it "
+                                  "(--stages eval,report)")
                 for row in read_csv(path):
                     row["train_seed"] = str(seed_index)
                     row["trained_shield"] = trained
@@ -802,6 +852,9 @@ def copy_curves(args) -> None:
         for seed_index in range(args.seeds):
             for learner, trained in training_runs(args):
                 src = train_dir(args, uavs, seed_index, learner, trained)
+                if not (src / "status.json").is_file():
+                    raise Failure(f"no finished training run at {src}; the train stage "
+                                  "finishes it (--stages train,eval,report)")
                 dst = args.out / "curves" / f"u{uavs}" / f"{src.name}-seed{seed_index}"
                 dst.mkdir(parents=True, exist_ok=True)
                 rows = read_csv(src / "train.csv")
@@ -957,6 +1010,7 @@ def main(argv: list[str]) -> int:
     args.out = args.out.resolve()
     args.argv = shown_argv(argv, args)
     args.bin = (args.bin or Path(os.environ.get("SKYLANE_BIN", ""))).resolve()
+    check_choices(args)
     if args.layout_seed is None:
         args.layout_seed = scenario_value(
             args, "channel", "tbs_layout_seed", scenario_value(args, "episode", "seed", 42))

@@ -630,3 +630,70 @@ fn timings_leave_out_the_laps_of_a_run_with_a_density_the_report_does_not_cover(
         "the 40-UAV run's training counts in a 5-UAV report: {train}"
     );
 }
+
+#[test]
+fn a_bad_method_shield_scenario_or_count_is_refused_before_any_stage() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let (out, work) = (tmp.path().join("out"), tmp.path().join("work"));
+    let refusals: [(&[&str], &str); 6] = [
+        (&["--methods", "rule,foo"], "--methods: unknown foo"),
+        (
+            &["--methods", "llm-llm"],
+            "the LLM methods run in the llm stage",
+        ),
+        (&["--shields", "bar"], "--shields: unknown bar"),
+        (
+            &["--train-shielded", "rule"],
+            "--train-shielded: unknown rule",
+        ),
+        (
+            &["--scenario", "/nonexistent"],
+            "is not a scenario directory",
+        ),
+        (&["--seeds", "0"], "argument --seeds: '0' is below 1"),
+    ];
+    for (flags, why) in refusals {
+        let output = driver(&out, &work)
+            .args(flags)
+            .output()
+            .expect("the driver runs");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success(), "{flags:?} was accepted");
+        // argparse's own errors come after its usage lines; the driver's are one line.
+        let last = stderr.trim().lines().last().unwrap_or_default();
+        assert!(last.contains(why), "{flags:?}: {stderr}");
+        assert!(!stderr.contains("Traceback"), "{flags:?}: {stderr}");
+        assert!(!work.exists(), "{flags:?}: a stage ran before the refusal");
+    }
+    let stderr = refused(
+        driver(&out, &work).args(["--stages", "report"]),
+        "a report with nothing evaluated",
+    );
+    assert!(stderr.contains("the eval stage writes it"), "{stderr}");
+}
+
+#[test]
+fn the_drivers_methods_are_the_policies_skylane_eval_knows() {
+    let output = Command::new(env!("CARGO_BIN_EXE_skylane"))
+        .args(["eval", "--policies", "no-such-policy", "--uavs", "5"])
+        .output()
+        .expect("skylane runs");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let listed = stderr
+        .split("(available: ")
+        .nth(1)
+        .and_then(|rest| rest.split(')').next())
+        .unwrap_or_else(|| panic!("no list of policies in: {stderr}"));
+    let mut skylanes: Vec<&str> = listed.split(", ").collect();
+    skylanes.sort_unstable();
+    let script = "import sys; sys.path.insert(0, 'scripts'); import reproduce_paper as rp; \
+                  print(','.join(sorted([*rp.EVAL_METHODS, *rp.LLM_METHODS])))";
+    let drivers = Command::new(venv_python())
+        .args(["-c", script])
+        .current_dir(root())
+        .output()
+        .expect("python runs");
+    assert!(drivers.status.success(), "{drivers:?}");
+    let drivers = String::from_utf8(drivers.stdout).expect("utf-8");
+    assert_eq!(drivers.trim(), skylanes.join(","));
+}
