@@ -93,6 +93,7 @@ def at_least(low: int):
 
 
 def non_negative_float(text: str) -> float:
+    """An argparse type: a number of 0 or more (NaN is not)."""
     try:
         value = float(text)
     except ValueError:
