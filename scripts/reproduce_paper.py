@@ -905,9 +905,10 @@ def copy_llm(args) -> None:
         grid = llm_work(args) / "eval" / f"u{uavs}"
         if not (grid / "eval.csv").is_file():
             continue
-        rows += read_csv(grid / "eval.csv")
+        cells = read_csv(grid / "eval.csv")
+        rows += cells
         header = read_csv_header(grid / "eval.csv")
-        for policy in sorted({r["policy"] for r in rows if int(r["uavs_grid"]) == uavs}):
+        for policy in sorted({r["policy"] for r in cells}):
             fallbacks += fallback_counts(grid, policy, uavs)
     if rows:
         write_csv(args.out / "llm" / "eval.csv", rows, header)
