@@ -150,6 +150,93 @@ fn a_resumed_run_continues_the_same_curve() {
     }
 }
 
+/// Bytes of a checkpoint's files (its manifest and state file).
+fn dir_bytes(dir: &std::path::Path) -> u64 {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().metadata().unwrap().len())
+        .sum()
+}
+
+#[test]
+fn an_exported_policy_plays_as_its_checkpoint_does_and_cannot_be_resumed() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    for policy in ["ddqn", "envelope"] {
+        let train = path(&format!("{policy}-train"));
+        ok(&skylane(&[
+            "train",
+            "--policy",
+            policy,
+            "--episodes",
+            "6",
+            "--out",
+            &train,
+        ]));
+        let full = format!("{train}/checkpoint");
+        let exported = path(&format!("{policy}-exported"));
+        let said = ok(&skylane(&["export-policy", &full, &exported]));
+        assert!(said.contains("after 6 episodes"), "{said}");
+        let (full_bytes, exported_bytes) = (dir_bytes(full.as_ref()), dir_bytes(exported.as_ref()));
+        assert!(
+            exported_bytes < full_bytes,
+            "{policy}: the copy is {exported_bytes} bytes, the checkpoint {full_bytes}"
+        );
+        let manifest = std::fs::read_to_string(format!("{exported}/rl-manifest.json")).unwrap();
+        assert!(manifest.contains("\"replay_dropped\": true"), "{manifest}");
+        assert!(
+            manifest.contains("\"len\": 0"),
+            "{policy}: an empty replay ring: {manifest}"
+        );
+
+        // The same greedy decisions on the same seeds: identical step traces.
+        let play = |checkpoint: &str, name: &str| -> String {
+            let out = path(name);
+            ok(&skylane(&[
+                "run",
+                "--policy",
+                policy,
+                "--episodes",
+                "2",
+                "--seed",
+                "900",
+                "--checkpoint",
+                checkpoint,
+                "--out",
+                &out,
+            ]));
+            std::fs::read_to_string(format!("{out}/steps.csv")).unwrap()
+        };
+        let from_full = play(&full, &format!("{policy}-from-full"));
+        assert!(from_full.lines().count() > 2, "{from_full}");
+        assert_eq!(
+            play(&exported, &format!("{policy}-from-copy")),
+            from_full,
+            "{policy}"
+        );
+
+        let refused = skylane(&[
+            "train",
+            "--policy",
+            policy,
+            "--episodes",
+            "8",
+            "--resume",
+            "--checkpoint",
+            &exported,
+            "--out",
+            &path(&format!("{policy}-resumed")),
+        ]);
+        let message = user_error(&refused);
+        assert!(
+            message.contains("without its replay buffer") && message.contains(&exported),
+            "{message}"
+        );
+    }
+    let missing = user_error(&skylane(&["export-policy", &path("none"), &path("copy")]));
+    assert!(missing.contains("no checkpoint in"), "{missing}");
+}
+
 #[test]
 fn bad_checkpoints_and_grids_are_clear_errors() {
     let dir = tempfile::tempdir().unwrap();

@@ -10,9 +10,11 @@ use std::path::Path;
 
 use agents::rl::{
     ActionSpace, DdqnConfig, DdqnPolicy, EnvelopeConfig, EnvelopePolicy, RlError, TrainStats,
-    Trainable, checkpoint_info, has_checkpoint,
+    Trainable, checkpoint_info, export_for_evaluation, has_checkpoint,
 };
-use agents::{JointAction, Observation, StepFeedback, TelecomAction, UavKey, UavObservation};
+use agents::{
+    JointAction, Observation, Policy, StepFeedback, TelecomAction, UavKey, UavObservation,
+};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -201,6 +203,34 @@ fn envelope_round_trip_continues_identically() {
         a.q_values(&probe(), [0.5, 0.5]).unwrap()
     );
     assert_eq!(b.stats(), a.stats());
+}
+
+#[test]
+fn an_export_keeps_the_weights_and_counters_and_drops_only_the_replay() {
+    let dir = tempfile::tempdir().unwrap();
+    let (full, copy) = (dir.path().join("full"), dir.path().join("copy"));
+    let mut a = DdqnPolicy::new(small_ddqn()).unwrap();
+    train(&mut a, 0..30);
+    a.save_checkpoint(&full).unwrap();
+    let info = export_for_evaluation(&full, &copy).unwrap();
+    assert!(info.replay_dropped && !checkpoint_info(&full).unwrap().replay_dropped);
+    assert_eq!((info.episodes_done, info.updates), (30, a.stats().updates));
+    // A full checkpoint's manifest is as it was before exports existed.
+    let manifest = fs::read_to_string(full.join("rl-manifest.json")).unwrap();
+    assert!(!manifest.contains("replay_dropped"), "{manifest}");
+
+    let mut b = DdqnPolicy::new(small_ddqn()).unwrap();
+    b.load_checkpoint(&copy).unwrap();
+    b.set_training(false);
+    a.set_training(false);
+    assert_eq!(b.q_values(&probe()).unwrap(), a.q_values(&probe()).unwrap());
+    assert_eq!(b.decide(&probe()).unwrap(), a.decide(&probe()).unwrap());
+    assert_eq!(
+        (b.stats().replay_len, a.stats().replay_len > 0),
+        (0, true),
+        "only the replay is gone"
+    );
+    assert_eq!(b.stats().updates, a.stats().updates);
 }
 
 #[test]

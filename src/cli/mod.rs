@@ -15,6 +15,7 @@ pub mod train;
 
 use std::path::PathBuf;
 
+use anyhow::Context;
 use clap::{Parser, Subcommand};
 
 /// Co-simulator for joint motion and radio control of UAV swarms on a 3D aerial highway.
@@ -70,6 +71,19 @@ pub enum Command {
     ///
     /// Example: skylane train --policy ddqn --episodes 200 --out runs/ddqn
     Train(train::TrainArgs),
+    /// Copy a trained checkpoint without its replay buffer, for a results directory.
+    ///
+    /// The copy holds the networks, optimiser state and counters: `run` and `eval` load it
+    /// as they load the full checkpoint, and it takes a few hundred KB where the full one
+    /// takes tens of MB once the replay buffer fills. Training refuses to resume from it.
+    ///
+    /// Example: skylane export-policy runs/ddqn/checkpoint results/ddqn-policy
+    ExportPolicy {
+        /// A checkpoint directory written by `skylane train --policy ddqn|envelope`.
+        from: PathBuf,
+        /// Where the copy goes (created, or replaced when it holds a checkpoint).
+        to: PathBuf,
+    },
     /// Draw the seed paper's figures as PNGs from a directory of results.
     ///
     /// Learning curves (total, transport, telecom reward, steps) from DIR/train.csv and
@@ -93,12 +107,26 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Coverage(args) => probe::coverage(args),
         Command::Eval(args) => eval::eval(args),
         Command::Train(args) => train::train(args),
+        Command::ExportPolicy { from, to } => export_policy(&from, &to),
         Command::Plot { dir } => crate::figures::plot_dir(&dir).map(|files| {
             for file in files {
                 println!("wrote {}", file.display());
             }
         }),
     }
+}
+
+/// `skylane export-policy`: the copy, and one line saying what it holds.
+fn export_policy(from: &std::path::Path, to: &std::path::Path) -> anyhow::Result<()> {
+    let info = agents::rl::export_for_evaluation(from, to)
+        .with_context(|| format!("cannot export the checkpoint in '{}'", from.display()))?;
+    println!(
+        "wrote {}: {} after {} episodes, without its replay buffer",
+        to.display(),
+        info.policy,
+        info.episodes_done
+    );
+    Ok(())
 }
 
 /// The whole error chain on one line.

@@ -229,6 +229,7 @@ pub fn for_training(
             refuse_overwrite(checkpoint, exists, resume)?;
             let mut policy = fresh(ctx)?;
             if exists {
+                refuse_evaluation_copy(checkpoint)?;
                 load_into(&mut *policy, checkpoint)?;
             }
             policy.set_training(true);
@@ -250,6 +251,20 @@ fn load_into(policy: &mut dyn Trainable, dir: &Path) -> anyhow::Result<()> {
         );
     }
     policy.load_checkpoint(dir)?;
+    Ok(())
+}
+
+/// A copy made by `skylane export-policy` has no replay buffer: resuming it would go on
+/// from an empty one, a different learning curve from the run it came from.
+fn refuse_evaluation_copy(checkpoint: &Path) -> anyhow::Result<()> {
+    if agents::rl::checkpoint_info(checkpoint)?.replay_dropped {
+        bail!(
+            "checkpoint '{}' was exported without its replay buffer (skylane export-policy), \
+             so training cannot resume from it; `run` and `eval` load it, and --resume needs \
+             the run's full checkpoint",
+            checkpoint.display()
+        );
+    }
     Ok(())
 }
 

@@ -6,6 +6,9 @@
 //! * `rl-manifest.json`: policy name, format version, network shape, config, counters,
 //!   RNG position, and the name, size and FNV-1a checksum of the state file.
 //!
+//! [`copy_without_replay`] makes the small copy that a results directory keeps of a
+//! finished run: the same layout with the replay arrays empty, marked `replay_dropped`.
+//!
 //! The manifest is the commit point. A save writes a new state file under a fresh
 //! sequence number, then replaces the manifest by an atomic rename, and only then deletes
 //! the previous state file. A process killed at any moment therefore leaves either the
@@ -30,6 +33,8 @@ const FORMAT: &str = "skylane-rl-checkpoint";
 const VERSION: u32 = 1;
 const STATE_PREFIX: &str = "rl-state-";
 const STATE_SUFFIX: &str = ".safetensors";
+/// Name prefix of the replay buffer's arrays in the state file.
+const REPLAY_PREFIX: &str = "replay.";
 
 /// Training progress that a resumed run continues from.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -105,6 +110,11 @@ pub(crate) struct Manifest {
     pub adam_step: u64,
     pub rng: RngState,
     pub replay: ReplayMeta,
+    /// Set on a copy made by [`copy_without_replay`]: its replay ring is empty, so it
+    /// serves evaluation but would restart training's replay from nothing. Absent (false)
+    /// in every full checkpoint, which keeps their manifests as they were.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub replay_dropped: bool,
     #[serde(default)]
     pub state_file: String,
     #[serde(default)]
@@ -141,6 +151,7 @@ impl Manifest {
             adam_step,
             rng,
             replay,
+            replay_dropped: false,
             state_file: String::new(),
             state_bytes: 0,
             state_fnv1a64: String::new(),
@@ -195,11 +206,13 @@ fn sequence_of(name: &str) -> Option<u64> {
         .ok()
 }
 
+/// One array as stored: name, element type, shape and little-endian bytes.
+type Encoded = (String, Dtype, Vec<usize>, Vec<u8>);
+
 /// Saves `arrays` and `manifest` into `dir` (created if needed), replacing any
 /// checkpoint there atomically.
-pub(crate) fn write(dir: &Path, mut manifest: Manifest, arrays: Arrays<'_>) -> Result<(), RlError> {
-    fs::create_dir_all(dir).map_err(io(dir))?;
-    let encoded: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = arrays
+pub(crate) fn write(dir: &Path, manifest: Manifest, arrays: Arrays<'_>) -> Result<(), RlError> {
+    let encoded: Vec<Encoded> = arrays
         .into_iter()
         .map(|(name, shape, array)| {
             let (dtype, bytes) = match array {
@@ -210,8 +223,47 @@ pub(crate) fn write(dir: &Path, mut manifest: Manifest, arrays: Arrays<'_>) -> R
             (name, dtype, shape, bytes)
         })
         .collect();
+    write_encoded(dir, manifest, &encoded)
+}
+
+/// Copies the checkpoint in `from` to `to` (replacing one there) with every array of
+/// the replay buffer emptied: the networks, Adam moments, RNG position and counters stay,
+/// which is all that evaluation reads, at a small fraction of the size. The copy is
+/// marked `replay_dropped`, for training to refuse to resume from it.
+pub(crate) fn copy_without_replay(from: &Path, to: &Path) -> Result<(), RlError> {
+    let mut manifest = read_manifest(from)?;
+    let file = StateFile::open(from, &manifest)?;
+    let tensors = SafeTensors::deserialize(&file.bytes).map_err(|e| RlError::Corrupt {
+        path: from.to_path_buf(),
+        reason: format!("state file is not safetensors: {e}"),
+    })?;
+    let mut encoded: Vec<Encoded> = Vec::new();
+    for (name, view) in tensors.tensors() {
+        if name.starts_with(REPLAY_PREFIX) {
+            let mut shape = view.shape().to_vec();
+            shape[0] = 0; // every replay array is indexed by transition first
+            encoded.push((name, view.dtype(), shape, Vec::new()));
+        } else {
+            encoded.push((
+                name,
+                view.dtype(),
+                view.shape().to_vec(),
+                view.data().to_vec(),
+            ));
+        }
+    }
+    encoded.sort_by(|a, b| a.0.cmp(&b.0));
+    manifest.replay.len = 0;
+    manifest.replay.head = 0;
+    manifest.replay_dropped = true;
+    write_encoded(to, manifest, &encoded)
+}
+
+/// The commit protocol of the module docs: a fresh state file, then the manifest.
+fn write_encoded(dir: &Path, mut manifest: Manifest, encoded: &[Encoded]) -> Result<(), RlError> {
+    fs::create_dir_all(dir).map_err(io(dir))?;
     let mut views = Vec::with_capacity(encoded.len());
-    for (name, dtype, shape, bytes) in &encoded {
+    for (name, dtype, shape, bytes) in encoded {
         let view = TensorView::new(*dtype, shape.clone(), bytes).map_err(|e| RlError::Corrupt {
             path: dir.to_path_buf(),
             reason: format!("cannot encode array {name}: {e}"),

@@ -94,6 +94,9 @@ pub struct CheckpointInfo {
     pub state_len: usize,
     /// Number of discrete actions.
     pub action_count: usize,
+    /// Whether this is a copy without the replay buffer ([`export_for_evaluation`]),
+    /// which evaluation loads but training must not resume.
+    pub replay_dropped: bool,
 }
 
 /// Whether `dir` holds a checkpoint manifest, for deciding whether `--resume` can resume.
@@ -110,7 +113,16 @@ pub fn checkpoint_info(dir: &Path) -> Result<CheckpointInfo, RlError> {
         updates: m.counters.updates,
         state_len: m.state_len,
         action_count: m.action_count,
+        replay_dropped: m.replay_dropped,
     })
+}
+
+/// Copies the checkpoint in `from` to `to` without its replay buffer: what `run` and
+/// `eval` load (the weights, with the optimiser state and counters), in a few hundred KB
+/// instead of the tens of MB that a full buffer takes. Training cannot resume the copy.
+pub fn export_for_evaluation(from: &Path, to: &Path) -> Result<CheckpointInfo, RlError> {
+    checkpoint::copy_without_replay(from, to)?;
+    checkpoint_info(to)
 }
 
 /// The environment setting that makes candle's CPU kernels single-threaded, for the
