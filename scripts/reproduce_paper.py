@@ -19,6 +19,10 @@ Outside the default stages, `--stages readme` rebuilds OUT/README.md from the fi
 alone (no --work, no binary), and with --check compares instead of writing, so a
 committed README can be proved to be what its files say.
 
+Each finished training run is copied into OUT at once (curve, status and its policy, the
+checkpoint without the replay buffer). With --reuse-out, a --work lost between sessions is
+first refilled from OUT, and the stages compute only what OUT lacks.
+
 The convergence test: at a check point e (a multiple of --check-every, at least
 --min-episodes), with exploration at its floor (epsilon unchanged over the last
 --check-every episodes), the mean total reward of the last
@@ -168,6 +172,11 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         help="comma-separated subset of " + ",".join(STAGES) + f", or {README_STAGE} "
         "(rebuilds OUT/README.md from OUT's files alone)",
     )
+    p.add_argument("--reuse-out", action="store_true",
+                   help="take the finished training runs (curve, status and exported policy) "
+                   "and the evaluated cells (their rows of eval.csv) that OUT already holds "
+                   "and --work lacks, instead of computing them again: a --work lost between "
+                   "sessions is rebuilt from the committed results")
     p.add_argument("--check", action="store_true",
                    help=f"with --stages {README_STAGE}: fail at the first line where "
                    "OUT/README.md differs from what OUT's files say, instead of writing it")
@@ -522,6 +531,7 @@ def train_one(args, uavs: int, seed_index: int, learner: str, trained: str) -> d
     result = {"episodes": len(rows), "converged": converged(rows, args),
               "settings": run_settings(args)}
     status.write_text(json.dumps(result, indent=1, sort_keys=True))
+    publish_run(args, uavs, seed_index, learner, trained)
     log(f"trained {out.name} u{uavs} seed {seed_index}: {result['episodes']} episodes, "
         f"{'converged' if result['converged'] else 'horizon reached, not converged'}")
     return result
@@ -592,15 +602,31 @@ def eval_dir(args, trained: str, shield: str, uavs: int, seed_index: int) -> Pat
     return args.work / "eval" / name / f"u{uavs}-seed{seed_index}"
 
 
+def check_policies(args, trained: str, methods: list[str], uavs: int, seed_index: int) -> None:
+    """Refuses an eval cell whose learner has no checkpoint to load: not trained yet, or
+    restored from OUT (--reuse-out) without its policy and without this cell's rows."""
+    for learner, t in training_runs(args):
+        checkpoint = train_dir(args, uavs, seed_index, learner, t) / "checkpoint"
+        if t == trained and learner in methods and not (checkpoint / "rl-manifest.json").is_file():
+            raise Failure(f"no checkpoint at {checkpoint} to evaluate: the train stage writes "
+                          "it, and a run that --reuse-out took from OUT without its policy can "
+                          "be evaluated only from OUT's rows of eval.csv")
+
+
 def executor_flags(args) -> list:
     return ["--executor", args.executor] if args.executor != "local" else []
 
 
 def eval_all(args) -> None:
     for trained, shield, methods in eval_cells(args):
+        kept = 0
         for uavs in args.uavs:
             for seed_index in range(args.seeds):
                 out = eval_dir(args, trained, shield, uavs, seed_index)
+                if (out / RESTORED).is_file():
+                    kept += 1  # its rows came from OUT (--reuse-out)
+                    continue
+                check_policies(args, trained, methods, uavs, seed_index)
                 run([args.bin, "eval", "--policies", ",".join(methods), "--uavs", uavs,
                      "--stations", ",".join(map(str, args.stations)),
                      "--episodes", episodes_per_seed(args), "--seeds", 1,
@@ -608,7 +634,11 @@ def eval_all(args) -> None:
                      "--checkpoint-root", checkpoint_root(args, uavs, seed_index, trained),
                      "--scenario", args.scenario, "--jobs", args.jobs,
                      "--out", out, *layout_flags(args), *executor_flags(args)])
-        log(f"evaluated {','.join(methods)} (trained with shield {trained}) with --shield {shield}")
+        what = f"{','.join(methods)} (trained with shield {trained}) with --shield {shield}"
+        if kept == len(args.uavs) * args.seeds:
+            log(f"kept the cells of {what} from OUT (--reuse-out)")
+        else:
+            log(f"evaluated {what}" + (f"; kept {kept} cell(s) from OUT" if kept else ""))
 
 
 # --- LLM methods -------------------------------------------------------------------
@@ -848,7 +878,8 @@ def summarise(args, rows: list[dict]) -> list[dict]:
 
 
 def copy_curves(args) -> None:
-    """Training curves per density: results/paper/curves/u<M>/<learner>-seed<k>/train.csv."""
+    """Training curves per density: OUT/curves/u<M>/<learner>-seed<k>/train.csv (see
+    `publish_run`), drawn per density."""
     for uavs in args.uavs:
         for seed_index in range(args.seeds):
             for learner, trained in training_runs(args):
@@ -856,16 +887,140 @@ def copy_curves(args) -> None:
                 if not (src / "status.json").is_file():
                     raise Failure(f"no finished training run at {src}; the train stage "
                                   "finishes it (--stages train,eval,report)")
-                dst = args.out / "curves" / f"u{uavs}" / f"{src.name}-seed{seed_index}"
-                dst.mkdir(parents=True, exist_ok=True)
-                rows = read_csv(src / "train.csv")
-                if trained != "none":  # its own curve in the figure
-                    for row in rows:
-                        row["policy"] = src.name
-                header = [c for c in read_csv_header(src / "train.csv") if c not in TIMING_COLUMNS]
-                write_csv(dst / "train.csv", rows, header)
-                shutil.copy(src / "status.json", dst / "status.json")
+                publish_run(args, uavs, seed_index, learner, trained)
         run([args.bin, "plot", args.out / "curves" / f"u{uavs}"])
+
+
+def published_dir(args, uavs: int, seed_index: int, learner: str, trained: str) -> Path:
+    """Where OUT keeps a finished run: OUT/curves/u<M>/<run>-seed<k>/."""
+    return args.out / "curves" / f"u{uavs}" / f"{run_name(learner, trained)}-seed{seed_index}"
+
+
+def publish_run(args, uavs: int, seed_index: int, learner: str, trained: str) -> None:
+    """Copies a finished run into OUT as soon as it finishes, so that a --work lost later
+    loses none of it (--reuse-out): its curve without the wall times, its status.json, and
+    its policy, the checkpoint without the replay buffer (`skylane export-policy`; about
+    125 KB where the full checkpoint takes 16 MB at 40 UAVs)."""
+    src = train_dir(args, uavs, seed_index, learner, trained)
+    dst = published_dir(args, uavs, seed_index, learner, trained)
+    dst.mkdir(parents=True, exist_ok=True)
+    rows = read_csv(src / "train.csv")
+    if trained != "none":  # its own curve in the figure
+        for row in rows:
+            row["policy"] = src.name
+    header = [c for c in read_csv_header(src / "train.csv") if c not in TIMING_COLUMNS]
+    write_csv(dst / "train.csv", rows, header)
+    shutil.copy(src / "status.json", dst / "status.json")
+    if (src / "checkpoint" / "rl-manifest.json").is_file():
+        shutil.rmtree(dst / POLICY_DIR, ignore_errors=True)  # its state file stays -000000
+        run([args.bin, "export-policy", src / "checkpoint", dst / POLICY_DIR])
+
+
+# --- reusing OUT (--reuse-out) -----------------------------------------------------
+
+
+# A published run's policy, under its curve's directory.
+POLICY_DIR = "policy"
+# Marks an eval cell whose rows came from OUT/eval.csv: the eval stage leaves it alone.
+RESTORED = "restored-from-out.json"
+
+
+def restore_from_out(args) -> None:
+    """--reuse-out: fills --work, before any stage, with what OUT already holds and --work
+    lacks (finished runs, evaluated cells and, once, OUT's wall times), so the stages
+    compute only the rest and the report ends with OUT's files as they were plus the new."""
+    runs = [restore_run(args, u, s, l, t) for u in args.uavs for s in range(args.seeds)
+            for l, t in training_runs(args)]
+    cells = [restore_cell(args, t, shield, u, s) for t, shield, _ in eval_cells(args)
+             for u in args.uavs for s in range(args.seeds)]
+    with_policy = sum(1 for r in runs if r == "with policy")
+    restored_runs = sum(1 for r in runs if r)
+    if restored_runs or any(cells):
+        restore_timings(args)
+    calibration = args.work / "calibration.json"
+    if (args.out / "calibration.json").is_file() and not calibration.is_file():
+        args.work.mkdir(parents=True, exist_ok=True)  # the calibrate stage times the rest
+        shutil.copy(args.out / "calibration.json", calibration)
+    log(f"--reuse-out: restored {restored_runs} training run(s) ({with_policy} with their "
+        f"policy) and {sum(cells)} eval cell(s) from {args.out}")
+
+
+def restore_run(args, uavs: int, seed_index: int, learner: str, trained: str) -> str | None:
+    """One finished run of OUT into --work, unless --work has it: 'with policy' when OUT
+    kept its policy (the eval stage can use it), 'curve only' when not, None when there
+    was nothing to restore."""
+    src = published_dir(args, uavs, seed_index, learner, trained)
+    dst = train_dir(args, uavs, seed_index, learner, trained)
+    if (dst / "status.json").is_file() or not (src / "status.json").is_file():
+        return None
+    status = json.loads((src / "status.json").read_text())
+    if status.get("settings") != run_settings(args):
+        raise Failure(f"{src} was trained under other settings ({status.get('settings')}); "
+                      "rerun with those options, or without --reuse-out")
+    if not status["converged"] and status["episodes"] < args.max_episodes:
+        raise Failure(f"{src} stopped unconverged at its --max-episodes {status['episodes']}; "
+                      "going on needs its full checkpoint, which OUT does not keep: rerun "
+                      f"with --max-episodes {status['episodes']}, or without --reuse-out")
+    shutil.rmtree(dst, ignore_errors=True)  # a run killed before its first checkpoint
+    dst.mkdir(parents=True)
+    shutil.copy(src / "train.csv", dst / "train.csv")
+    shutil.copy(src / "status.json", dst / "status.json")
+    (dst / "settings.json").write_text(json.dumps(run_settings(args), sort_keys=True))
+    if not (src / POLICY_DIR / "rl-manifest.json").is_file():
+        return "curve only"
+    shutil.copytree(src / POLICY_DIR, dst / "checkpoint")
+    return "with policy"
+
+
+def restore_cell(args, trained: str, shield: str, uavs: int, seed_index: int) -> bool:
+    """One eval cell's rows of OUT/eval.csv into --work, unless --work has the cell or OUT
+    lacks it. OUT must hold the cell whole (every method x station count, each with its
+    episodes), or it is refused: `skylane eval` cannot add to rows it did not write."""
+    dst = eval_dir(args, trained, shield, uavs, seed_index)
+    if (dst / "eval.csv").is_file() or not (args.out / "eval.csv").is_file():
+        return False
+    rows = [r for r in out_eval_rows(args) if (r["trained_shield"], r["shield"],
+            r["uavs_grid"], r["train_seed"]) == (trained, shield, str(uavs), str(seed_index))]
+    if not rows:
+        return False
+    methods = next(m for t, sh, m in eval_cells(args) if (t, sh) == (trained, shield))
+    expected = {(m, str(n)): episodes_per_seed(args) for m in methods for n in args.stations}
+    found: dict[tuple, int] = {}
+    for row in rows:
+        found[(row["policy"], row["stations"])] = found.get((row["policy"], row["stations"]), 0) + 1
+    if found != expected:
+        raise Failure(f"{args.out / 'eval.csv'} holds the cell trained {trained}, shield "
+                      f"{shield}, u{uavs} seed {seed_index} with other methods, station "
+                      "counts or episodes than these options give; rerun with its options, "
+                      "or without --reuse-out")
+    columns = [c for c in read_csv_header(args.out / "eval.csv")
+               if c not in ("train_seed", "trained_shield", "total_reward_per_uav_step")]
+    write_csv(dst / "eval.csv", rows, columns)
+    (dst / RESTORED).write_text(json.dumps({"from": str(args.out / "eval.csv")}) + "\n")
+    return True
+
+
+def out_eval_rows(args) -> list[dict]:
+    """OUT/eval.csv as it was before this invocation (read once: the report rewrites it)."""
+    if getattr(args, "out_eval_rows", None) is None:
+        args.out_eval_rows = read_csv(args.out / "eval.csv")
+    return args.out_eval_rows
+
+
+def restore_timings(args) -> None:
+    """OUT's wall times join --work's once, as laps of OUT's densities, so the report's
+    timings.json still counts the time the restored results took."""
+    path = args.out / "timings.json"
+    laps = args.work / "timings.jsonl"
+    if not path.is_file() or (laps.is_file() and '"restored": true' in laps.read_text()):
+        return
+    densities = sorted({int(r["uavs_grid"]) for r in out_eval_rows(args)})
+    laps.parent.mkdir(parents=True, exist_ok=True)
+    with laps.open("a") as f:
+        for stage, seconds in json.loads(path.read_text()).items():
+            if stage != "total":
+                f.write(json.dumps({"stage": stage, "wall_s": seconds, "uavs": densities,
+                                    "restored": True}) + "\n")
 
 
 def draw_eval(args, rows: list[dict]) -> None:
@@ -990,11 +1145,12 @@ def check_shared(work: Path) -> None:
 
 def shown_argv(argv: list[str], args) -> list[str]:
     """The command as the README shows it: machine-specific paths left out, and --stages
-    (a run split into stages is one run, and its README says the same)."""
+    and --reuse-out (a run split into stages, or over work dirs, is one run, and its
+    README says the same)."""
     shown = argv
     for option in ("--bin", "--work", "--out", "--stages"):
         shown = strip_option(shown, option)
-    shown = [a for a in shown if a != "--check"]
+    shown = [a for a in shown if a not in ("--check", "--reuse-out")]
     # Other --out and --work dirs in the checkout are part of the command: without them a
     # rerun would write over results/paper, or resume another run's training.
     defaults = parse_args([])
@@ -1034,6 +1190,8 @@ def main(argv: list[str]) -> int:
     if args.bundled_llm:
         llm_stage(args)
         return 0
+    if args.reuse_out:
+        restore_from_out(args)
     started = time.monotonic()
     stages = {
         "calibrate": lambda: print_costs(args, calibrate(args)),

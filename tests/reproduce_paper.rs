@@ -345,6 +345,104 @@ fn a_rerun_under_other_settings_is_refused_not_mixed_in() {
     assert!(stderr.contains("stopped under other settings"), "{stderr}");
 }
 
+/// Runs the driver to success and returns what it logged (to stdout).
+fn logged(command: &mut Command) -> String {
+    let output = command.output().expect("the driver runs");
+    let stdout = String::from_utf8_lossy(&output.stdout).into_owned();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        output.status.success(),
+        "the driver failed:\n{stdout}{stderr}"
+    );
+    stdout
+}
+
+/// A copy of `from` at `to`, recursively.
+fn copy_tree(from: &Path, to: &Path) {
+    for (path, _) in files(from) {
+        std::fs::create_dir_all(to.join(&path).parent().unwrap()).unwrap();
+        std::fs::copy(from.join(&path), to.join(&path)).unwrap();
+    }
+}
+
+/// The stage's seconds in OUT/timings.json.
+fn timing(out: &Path, stage: &str) -> f64 {
+    let text = std::fs::read_to_string(out.join("timings.json")).expect("timings.json");
+    serde_json::from_str::<serde_json::Value>(&text).expect("json")[stage]
+        .as_f64()
+        .expect("a number")
+}
+
+#[test]
+fn reuse_out_rebuilds_a_lost_work_dir_from_out_and_computes_only_what_out_lacks() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let at = |name: &str| tmp.path().join(name);
+    finish(&mut driver(&at("out"), &at("work")));
+    for run in ["ddqn-seed0", "ddqn-trained-ttc-seed0"] {
+        let manifest = at("out/curves/u5")
+            .join(run)
+            .join("policy/rl-manifest.json");
+        assert!(manifest.is_file(), "OUT keeps no policy of {run}");
+    }
+
+    // The work dir is lost: the same command with a new one trains and evaluates nothing
+    // and ends with the same files.
+    copy_tree(&at("out"), &at("same"));
+    let log = logged(driver(&at("same"), &at("fresh")).arg("--reuse-out"));
+    assert!(
+        log.contains("restored 2 training run(s) (2 with their policy) and 3 eval cell(s)"),
+        "{log}"
+    );
+    assert!(
+        !log.contains("trained ddqn") && !log.contains("evaluated "),
+        "{log}"
+    );
+    let (before, after) = (files(&at("out")), files(&at("same")));
+    assert_eq!(
+        before.keys().collect::<Vec<_>>(),
+        after.keys().collect::<Vec<_>>()
+    );
+    for (path, bytes) in &before {
+        assert!(&after[path] == bytes, "{} differs", path.display());
+    }
+    // The restored results keep the time they took.
+    assert!(timing(&at("same"), "train") >= timing(&at("out"), "train"));
+
+    // A new density: only it is trained and evaluated, and OUT's rows of the old stay.
+    copy_tree(&at("out"), &at("grown"));
+    let log = logged(
+        driver(&at("grown"), &at("fresh-grown"))
+            .args(["--uavs", "5,10"])
+            .arg("--reuse-out"),
+    );
+    assert!(
+        log.contains("trained ddqn u10 seed 0") && !log.contains("u5 seed 0"),
+        "{log}"
+    );
+    let rows_at = |out: &str, uavs: &str| -> Vec<BTreeMap<String, String>> {
+        csv_rows(&at(out).join("eval.csv"))
+            .into_iter()
+            .filter(|r| r["uavs_grid"] == uavs)
+            .collect()
+    };
+    assert_eq!(rows_at("grown", "5"), rows_at("out", "5"));
+    assert!(!rows_at("grown", "10").is_empty());
+    let curve = "curves/u5/ddqn-seed0/train.csv";
+    assert_eq!(
+        before[Path::new(curve)],
+        files(&at("grown"))[Path::new(curve)]
+    );
+
+    // OUT's runs were stopped by another convergence test: refused, not mixed in.
+    let stderr = refused(
+        driver(&at("out"), &at("fresh-other"))
+            .args(["--tolerance", "0.5"])
+            .arg("--reuse-out"),
+        "runs of another test were reused",
+    );
+    assert!(stderr.contains("trained under other settings"), "{stderr}");
+}
+
 /// Runs the driver, asserts it failed (`why` otherwise) with one line on stderr, and
 /// returns that line.
 fn refused(command: &mut Command, why: &str) -> String {
