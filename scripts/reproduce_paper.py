@@ -928,7 +928,9 @@ RESTORED = "restored-from-out.json"
 def restore_from_out(args) -> None:
     """--reuse-out: fills --work, before any stage, with what OUT already holds and --work
     lacks (finished runs, evaluated cells and, once, OUT's wall times), so the stages
-    compute only the rest and the report ends with OUT's files as they were plus the new."""
+    compute only the rest and the report ends with OUT's files as they were plus the new.
+    Not the calibration: it prices the stages on the machine that runs them, and a --work
+    lost between sessions may well come back on another."""
     runs = [restore_run(args, u, s, l, t) for u in args.uavs for s in range(args.seeds)
             for l, t in training_runs(args)]
     cells = [restore_cell(args, t, shield, u, s) for t, shield, _ in eval_cells(args)
@@ -937,10 +939,6 @@ def restore_from_out(args) -> None:
     restored_runs = sum(1 for r in runs if r)
     if restored_runs or any(cells):
         restore_timings(args)
-    calibration = args.work / "calibration.json"
-    if (args.out / "calibration.json").is_file() and not calibration.is_file():
-        args.work.mkdir(parents=True, exist_ok=True)  # the calibrate stage times the rest
-        shutil.copy(args.out / "calibration.json", calibration)
     log(f"--reuse-out: restored {restored_runs} training run(s) ({with_policy} with their "
         f"policy) and {sum(cells)} eval cell(s) from {args.out}")
 
