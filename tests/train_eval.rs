@@ -235,6 +235,17 @@ fn an_exported_policy_plays_as_its_checkpoint_does_and_cannot_be_resumed() {
     }
     let missing = user_error(&skylane(&["export-policy", &path("none"), &path("copy")]));
     assert!(missing.contains("no checkpoint in"), "{missing}");
+    // Over the checkpoint itself, the copy would drop the replay that resuming needs.
+    let full = path("ddqn-train/checkpoint");
+    let over = user_error(&skylane(&["export-policy", &full, &full]));
+    assert!(over.contains("holds a full checkpoint"), "{over}");
+    let refreshed = ok(&skylane(&["export-policy", &full, &path("ddqn-exported")]));
+    assert!(
+        refreshed.contains("after 6 episodes"),
+        "an earlier copy is replaced: {refreshed}"
+    );
+    let manifest = std::fs::read_to_string(format!("{full}/rl-manifest.json")).unwrap();
+    assert!(!manifest.contains("replay_dropped"), "{manifest}");
 }
 
 #[test]

@@ -74,14 +74,15 @@ pub enum Command {
     /// Copy a trained checkpoint without its replay buffer, for a results directory.
     ///
     /// The copy holds the networks, optimiser state and counters: `run` and `eval` load it
-    /// as they load the full checkpoint, and it takes a few hundred KB where the full one
-    /// takes tens of MB once the replay buffer fills. Training refuses to resume from it.
+    /// as they load the full checkpoint, and it takes about 125 KB (the default networks)
+    /// where the full one takes tens of MB once the replay buffer fills. Training refuses
+    /// to resume from it, and it never replaces a full checkpoint.
     ///
     /// Example: skylane export-policy runs/ddqn/checkpoint results/ddqn-policy
     ExportPolicy {
         /// A checkpoint directory written by `skylane train --policy ddqn|envelope`.
         from: PathBuf,
-        /// Where the copy goes (created, or replaced when it holds a checkpoint).
+        /// Where the copy goes (created, or replaced when it holds an earlier copy).
         to: PathBuf,
     },
     /// Draw the seed paper's figures as PNGs from a directory of results.
@@ -116,8 +117,16 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
-/// `skylane export-policy`: the copy, and one line saying what it holds.
+/// `skylane export-policy`: the copy, and one line saying what it holds. It replaces only
+/// an earlier copy: over a full checkpoint (the source itself, say) it would destroy the
+/// replay buffer that resuming that run needs.
 fn export_policy(from: &std::path::Path, to: &std::path::Path) -> anyhow::Result<()> {
+    if agents::rl::checkpoint_info(to).is_ok_and(|info| !info.replay_dropped) {
+        anyhow::bail!(
+            "'{}' holds a full checkpoint, which the copy would replace; export into another directory",
+            to.display()
+        );
+    }
     let info = agents::rl::export_for_evaluation(from, to)
         .with_context(|| format!("cannot export the checkpoint in '{}'", from.display()))?;
     println!(
