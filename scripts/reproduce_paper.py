@@ -956,10 +956,11 @@ def restore_run(args, uavs: int, seed_index: int, learner: str, trained: str) ->
         raise Failure(f"{src} was trained under other settings ({status.get('settings')}); "
                       "rerun with those options, or without --reuse-out")
     if not status["converged"] and status["episodes"] < args.max_episodes:
-        raise Failure(f"{src} stopped unconverged at its --max-episodes {status['episodes']}; "
-                      "going on needs its full checkpoint, which OUT does not keep: rerun "
-                      f"with --max-episodes {status['episodes']}, or without --reuse-out")
-    shutil.rmtree(dst, ignore_errors=True)  # a run killed before its first checkpoint
+        raise Failure(f"{src} stopped at {status['episodes']} episodes without converging, "
+                      f"short of --max-episodes {args.max_episodes}; going on needs its full "
+                      "checkpoint, which OUT does not keep: rerun with --max-episodes "
+                      f"{status['episodes']}, or without --reuse-out")
+    shutil.rmtree(dst, ignore_errors=True)  # an unfinished start of it; OUT's is finished
     dst.mkdir(parents=True)
     shutil.copy(src / "train.csv", dst / "train.csv")
     shutil.copy(src / "status.json", dst / "status.json")
