@@ -441,6 +441,28 @@ fn reuse_out_rebuilds_a_lost_work_dir_from_out_and_computes_only_what_out_lacks(
         "runs of another test were reused",
     );
     assert!(stderr.contains("trained under other settings"), "{stderr}");
+    // Going on past OUT's horizon needs the replay buffer, which OUT does not keep.
+    let stderr = refused(
+        driver(&at("out"), &at("fresh-longer"))
+            .args(["--max-episodes", "40"])
+            .arg("--reuse-out"),
+        "an unconverged run went on without its replay",
+    );
+    assert!(
+        stderr.contains("without converging, short of --max-episodes 40"),
+        "{stderr}"
+    );
+    // skylane eval cannot add episodes to cells it did not write.
+    let stderr = refused(
+        driver(&at("out"), &at("fresh-more"))
+            .args(["--eval-episodes", "4"])
+            .arg("--reuse-out"),
+        "cells of another size were reused",
+    );
+    assert!(
+        stderr.contains("other methods, station counts or episodes"),
+        "{stderr}"
+    );
 }
 
 /// Runs the driver, asserts it failed (`why` otherwise) with one line on stderr, and
