@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import enum
 import importlib.util
 import json
 import math
@@ -47,6 +48,7 @@ import sys
 import threading
 import time
 import tomllib
+from collections import Counter
 from pathlib import Path
 
 from ci import mean_ci
@@ -923,6 +925,14 @@ def publish_run(args, uavs: int, seed_index: int, learner: str, trained: str) ->
 POLICY_DIR = "policy"
 # Marks an eval cell whose rows came from OUT/eval.csv: the eval stage leaves it alone.
 RESTORED = "restored-from-out.json"
+# The columns `merge_eval` adds to skylane eval's, which a restored cell leaves out again.
+MERGED_COLUMNS = ("train_seed", "trained_shield", "total_reward_per_uav_step")
+
+
+class Restored(enum.Enum):
+    """What `restore_run` took from OUT for one run."""
+    CURVE = "curve only"
+    POLICY = "with its policy"
 
 
 def restore_from_out(args) -> None:
@@ -933,20 +943,23 @@ def restore_from_out(args) -> None:
     lost between sessions may well come back on another."""
     runs = [restore_run(args, u, s, l, t) for u in args.uavs for s in range(args.seeds)
             for l, t in training_runs(args)]
-    cells = [restore_cell(args, t, shield, u, s) for t, shield, _ in eval_cells(args)
+    # Read once, before the report rewrites it.
+    out_rows = read_csv(args.out / "eval.csv") if (args.out / "eval.csv").is_file() else []
+    cells = [restore_cell(args, out_rows, t, shield, methods, u, s)
+             for t, shield, methods in eval_cells(args)
              for u in args.uavs for s in range(args.seeds)]
-    with_policy = sum(1 for r in runs if r == "with policy")
-    restored_runs = sum(1 for r in runs if r)
+    with_policy = runs.count(Restored.POLICY)
+    restored_runs = with_policy + runs.count(Restored.CURVE)
     if restored_runs or any(cells):
-        restore_timings(args)
+        restore_timings(args, out_rows)
     log(f"--reuse-out: restored {restored_runs} training run(s) ({with_policy} with their "
         f"policy) and {sum(cells)} eval cell(s) from {args.out}")
 
 
-def restore_run(args, uavs: int, seed_index: int, learner: str, trained: str) -> str | None:
-    """One finished run of OUT into --work, unless --work has it: 'with policy' when OUT
-    kept its policy (the eval stage can use it), 'curve only' when not, None when there
-    was nothing to restore."""
+def restore_run(args, uavs: int, seed_index: int, learner: str,
+                trained: str) -> Restored | None:
+    """One finished run of OUT into --work, unless --work has it; with its policy when OUT
+    kept one (the eval stage can use it). None when there was nothing to restore."""
     src = published_dir(args, uavs, seed_index, learner, trained)
     dst = train_dir(args, uavs, seed_index, learner, trained)
     if (dst / "status.json").is_file() or not (src / "status.json").is_file():
@@ -966,54 +979,45 @@ def restore_run(args, uavs: int, seed_index: int, learner: str, trained: str) ->
     shutil.copy(src / "status.json", dst / "status.json")
     (dst / "settings.json").write_text(json.dumps(run_settings(args), sort_keys=True))
     if not (src / POLICY_DIR / "rl-manifest.json").is_file():
-        return "curve only"
+        return Restored.CURVE
     shutil.copytree(src / POLICY_DIR, dst / "checkpoint")
-    return "with policy"
+    return Restored.POLICY
 
 
-def restore_cell(args, trained: str, shield: str, uavs: int, seed_index: int) -> bool:
-    """One eval cell's rows of OUT/eval.csv into --work, unless --work has the cell or OUT
-    lacks it. OUT must hold the cell whole (every method x station count, each with its
-    episodes), or it is refused: `skylane eval` cannot add to rows it did not write."""
+def restore_cell(args, out_rows: list[dict], trained: str, shield: str, methods: list[str],
+                 uavs: int, seed_index: int) -> bool:
+    """One eval cell's rows of OUT/eval.csv (`out_rows`) into --work, unless --work has the
+    cell or OUT lacks it. OUT must hold the cell whole (every method x station count, each
+    with its episodes), or it is refused: `skylane eval` cannot add to rows it did not
+    write."""
     dst = eval_dir(args, trained, shield, uavs, seed_index)
-    if (dst / "eval.csv").is_file() or not (args.out / "eval.csv").is_file():
+    rows = [r for r in out_rows if (r["trained_shield"], r["shield"], r["uavs_grid"],
+            r["train_seed"]) == (trained, shield, str(uavs), str(seed_index))]
+    if (dst / "eval.csv").is_file() or not rows:
         return False
-    rows = [r for r in out_eval_rows(args) if (r["trained_shield"], r["shield"],
-            r["uavs_grid"], r["train_seed"]) == (trained, shield, str(uavs), str(seed_index))]
-    if not rows:
-        return False
-    methods = next(m for t, sh, m in eval_cells(args) if (t, sh) == (trained, shield))
     expected = {(m, str(n)): episodes_per_seed(args) for m in methods for n in args.stations}
-    found: dict[tuple, int] = {}
-    for row in rows:
-        found[(row["policy"], row["stations"])] = found.get((row["policy"], row["stations"]), 0) + 1
-    if found != expected:
+    if Counter((r["policy"], r["stations"]) for r in rows) != expected:
         raise Failure(f"{args.out / 'eval.csv'} holds the cell trained {trained}, shield "
                       f"{shield}, u{uavs} seed {seed_index} with other methods, station "
                       "counts or episodes than these options give; rerun with its options, "
                       "or without --reuse-out")
-    columns = [c for c in read_csv_header(args.out / "eval.csv")
-               if c not in ("train_seed", "trained_shield", "total_reward_per_uav_step")]
+    columns = [c for c in read_csv_header(args.out / "eval.csv") if c not in MERGED_COLUMNS]
     write_csv(dst / "eval.csv", rows, columns)
     (dst / RESTORED).write_text(json.dumps({"from": str(args.out / "eval.csv")}) + "\n")
     return True
 
 
-def out_eval_rows(args) -> list[dict]:
-    """OUT/eval.csv as it was before this invocation (read once: the report rewrites it)."""
-    if getattr(args, "out_eval_rows", None) is None:
-        args.out_eval_rows = read_csv(args.out / "eval.csv")
-    return args.out_eval_rows
-
-
-def restore_timings(args) -> None:
-    """OUT's wall times join --work's once, as laps of OUT's densities, so the report's
-    timings.json still counts the time the restored results took."""
+def restore_timings(args, out_rows: list[dict]) -> None:
+    """OUT's wall times join --work's once, as laps of OUT's densities (those of its
+    eval.csv rows, `out_rows`), so the report's timings.json still counts the time the
+    restored results took."""
     path = args.out / "timings.json"
     laps = args.work / "timings.jsonl"
-    if not path.is_file() or (laps.is_file() and '"restored": true' in laps.read_text()):
+    done = laps.is_file() and any(json.loads(line).get("restored")
+                                  for line in laps.read_text().splitlines())
+    if not path.is_file() or done:
         return
-    densities = sorted({int(r["uavs_grid"]) for r in out_eval_rows(args)})
+    densities = sorted({int(r["uavs_grid"]) for r in out_rows})
     laps.parent.mkdir(parents=True, exist_ok=True)
     with laps.open("a") as f:
         for stage, seconds in json.loads(path.read_text()).items():
@@ -1072,11 +1076,9 @@ def copy_llm(args) -> None:
 
 def fallback_counts(grid: Path, policy: str, uavs: int) -> list[dict]:
     """One LLM cell's fell-back decisions per reason, from its decisions.csv files."""
-    counts: dict[str, int] = {}
-    for path in sorted((grid / "cells").glob(f"{policy}-u{uavs}-*/decisions.csv")):
-        for row in read_csv(path):
-            if row["fell_back"] == "true":
-                counts[row["reason"]] = counts.get(row["reason"], 0) + 1
+    counts = Counter(row["reason"]
+                     for path in sorted((grid / "cells").glob(f"{policy}-u{uavs}-*/decisions.csv"))
+                     for row in read_csv(path) if row["fell_back"] == "true")
     return [{"policy": policy, "uavs": uavs, "reason": reason, "decisions": n}
             for reason, n in sorted(counts.items())]
 

@@ -433,36 +433,38 @@ fn reuse_out_rebuilds_a_lost_work_dir_from_out_and_computes_only_what_out_lacks(
         files(&at("grown"))[Path::new(curve)]
     );
 
-    // OUT's runs were stopped by another convergence test: refused, not mixed in.
-    let stderr = refused(
-        driver(&at("out"), &at("fresh-other"))
-            .args(["--tolerance", "0.5"])
-            .arg("--reuse-out"),
-        "runs of another test were reused",
-    );
-    assert!(stderr.contains("trained under other settings"), "{stderr}");
-    // Going on past OUT's horizon needs the replay buffer, which OUT does not keep.
-    let stderr = refused(
-        driver(&at("out"), &at("fresh-longer"))
-            .args(["--max-episodes", "40"])
-            .arg("--reuse-out"),
-        "an unconverged run went on without its replay",
-    );
-    assert!(
-        stderr.contains("without converging, short of --max-episodes 40"),
-        "{stderr}"
-    );
-    // skylane eval cannot add episodes to cells it did not write.
-    let stderr = refused(
-        driver(&at("out"), &at("fresh-more"))
-            .args(["--eval-episodes", "4"])
-            .arg("--reuse-out"),
-        "cells of another size were reused",
-    );
-    assert!(
-        stderr.contains("other methods, station counts or episodes"),
-        "{stderr}"
-    );
+    // Each refused in one line, not mixed in:
+    // - OUT's runs were stopped by another convergence test;
+    // - going on past OUT's horizon needs the replay buffer, which OUT does not keep;
+    // - skylane eval cannot add episodes to cells it did not write.
+    for (work, option, value, says) in [
+        (
+            "fresh-other",
+            "--tolerance",
+            "0.5",
+            "trained under other settings",
+        ),
+        (
+            "fresh-longer",
+            "--max-episodes",
+            "40",
+            "without converging, short of --max-episodes 40",
+        ),
+        (
+            "fresh-more",
+            "--eval-episodes",
+            "4",
+            "other methods, station counts or episodes",
+        ),
+    ] {
+        let stderr = refused(
+            driver(&at("out"), &at(work))
+                .args([option, value])
+                .arg("--reuse-out"),
+            &format!("{option} {value} reused OUT's results"),
+        );
+        assert!(stderr.contains(says), "{option} {value}: {stderr}");
+    }
 }
 
 /// Runs the driver, asserts it failed (`why` otherwise) with one line on stderr, and
