@@ -15,20 +15,24 @@
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
+# The driver is the skylane_research package (research/). This checkout's, even where .venv
+# is shared with another checkout (SKYLANE_SKIP_SETUP=1) and so links that one's.
+export PYTHONPATH="$root/research${PYTHONPATH:+:$PYTHONPATH}"
+driver=(-m skylane_research.reproduce)
 # --help, --stages readme and --check (the README from the results dir alone, or a
 # one-line refusal) need neither setup nor a build once the venv exists.
 previous=""
 for arg in "$@"; do
     if [[ "$arg" == -h || "$arg" == --help ]] && [[ -x .venv/bin/python ]]; then
-        exec .venv/bin/python scripts/reproduce_paper.py --help
+        exec .venv/bin/python "${driver[@]}" --help
     fi
     if [[ "$previous" == --stages && "$arg" == *readme* || "$arg" == --stages=*readme* \
         || "$arg" == --check ]] && [[ -x .venv/bin/python ]]; then
-        exec .venv/bin/python scripts/reproduce_paper.py "$@"
+        exec .venv/bin/python "${driver[@]}" "$@"
     fi
     previous="$arg"
 done
 [[ "${SKYLANE_SKIP_SETUP:-0}" == 1 ]] || scripts/setup.sh >&2
 cargo build --release --quiet
 export SKYLANE_BIN="${SKYLANE_BIN:-${CARGO_TARGET_DIR:-$root/target}/release/skylane}"
-exec "$root/.venv/bin/python" "$root/scripts/reproduce_paper.py" "$@"
+exec "$root/.venv/bin/python" "${driver[@]}" "$@"

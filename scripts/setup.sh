@@ -90,6 +90,25 @@ else
     echo "$package_want" > "$package_stamp"
 fi
 
+# The research code (research/: the paper-reproduction driver, the SB3 cross-checks, the
+# benchmark helpers and dev tools) as the skylane_research package of .venv. It finds the
+# checkout from its own files, so it must stay in place: linked into site-packages, not
+# copied. Not `pip install -e`: .venv's setuptools needs the `wheel` package for an
+# editable build, and requirements.txt has none. The link's target is the stamp.
+research_link="$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_path("purelib"))')/skylane_research"
+research_want="$root/research/skylane_research"
+if [[ "$(readlink "$research_link" 2>/dev/null)" == "$research_want" ]]; then
+    echo "setup: the skylane_research package is linked into .venv"
+else
+    # A real directory there is some other install of it; never delete one unasked.
+    if [[ -e "$research_link" && ! -L "$research_link" ]]; then
+        echo "setup: $research_link is not a link; remove that install of skylane_research" >&2
+        exit 1
+    fi
+    echo "setup: linking research/skylane_research into .venv"
+    ln -sfn "$research_want" "$research_link"
+fi
+
 # Sanity: libsumo and skylane import and the real sumo binary exists.
 "$venv/bin/python" - <<'PY'
 import libsumo, skylane, sumolib

@@ -1,4 +1,5 @@
-//! `scripts/reproduce_paper.py` (behind `scripts/reproduce-paper.sh`) at a tiny scale:
+//! The paper-reproduction driver (`python -m skylane_research.reproduce`, behind
+//! `scripts/reproduce-paper.sh`) at a tiny scale:
 //! killed in the middle of its training stage and rerun, it ends with the same files,
 //! byte for byte, as a run that was never interrupted.
 
@@ -16,11 +17,27 @@ fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// The venv's python with this checkout's `research/` first on its path, so that it
+/// imports this checkout's `skylane_research` even where a shared .venv links another's.
+fn research_python() -> Command {
+    let mut command = Command::new(venv_python());
+    command.env("PYTHONPATH", root().join("research"));
+    command
+}
+
+/// The driver, `python -m skylane_research.reproduce`, run from the checkout.
+fn driver_command() -> Command {
+    let mut command = research_python();
+    command
+        .args(["-m", "skylane_research.reproduce"])
+        .current_dir(root());
+    command
+}
+
 /// The driver at a scale that runs in seconds: one density, one seed, rule and ddqn.
 fn driver(out: &Path, work: &Path) -> Command {
-    let mut command = Command::new(venv_python());
+    let mut command = driver_command();
     command
-        .arg(root().join("scripts/reproduce_paper.py"))
         .args(["--uavs", "5", "--stations", "5", "--seeds", "1"])
         .args(["--methods", "rule,ddqn", "--shields", "none,ttc"])
         .args([
@@ -37,8 +54,7 @@ fn driver(out: &Path, work: &Path) -> Command {
         .arg(out)
         .arg("--work")
         .arg(work)
-        .env("SKYLANE_BIN", env!("CARGO_BIN_EXE_skylane"))
-        .current_dir(root());
+        .env("SKYLANE_BIN", env!("CARGO_BIN_EXE_skylane"));
     command
 }
 
@@ -642,14 +658,12 @@ fn made_by(readme: &Path) -> Vec<String> {
 /// `--stages readme` (with `extra`) on the arguments that made a README, with its
 /// `--out` replaced by `out` where given.
 fn readme_stage(args: &[String], out: Option<&Path>, extra: &[&str]) -> std::process::Output {
-    let mut command = Command::new(venv_python());
+    let mut command = driver_command();
     command
-        .arg(root().join("scripts/reproduce_paper.py"))
         .args(args)
         .args(["--stages", "readme"])
         .args(extra)
-        .env_remove("SKYLANE_BIN")
-        .current_dir(root());
+        .env_remove("SKYLANE_BIN");
     if let Some(out) = out {
         command.arg("--out").arg(out);
     }
@@ -808,9 +822,9 @@ fn the_drivers_methods_are_the_policies_skylane_eval_knows() {
         .unwrap_or_else(|| panic!("no list of policies in: {stderr}"));
     let mut skylanes: Vec<&str> = listed.split(", ").collect();
     skylanes.sort_unstable();
-    let script = "import sys; sys.path.insert(0, 'scripts'); import reproduce_paper as rp; \
-                  print(','.join(sorted([*rp.EVAL_METHODS, *rp.LLM_METHODS])))";
-    let drivers = Command::new(venv_python())
+    let script = "from skylane_research.reproduce.methods import EVAL_METHODS, LLM_METHODS; \
+                  print(','.join(sorted([*EVAL_METHODS, *LLM_METHODS])))";
+    let drivers = research_python()
         .args(["-c", script])
         .current_dir(root())
         .output()

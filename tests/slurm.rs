@@ -415,12 +415,15 @@ fn a_per_task_llm_server_serves_its_cell_and_is_stopped_after_it() {
     );
 }
 
-/// `scripts/reproduce_paper.py`'s train and eval stages at a tiny scale with `executor`,
-/// in `dir`; returns the eval table of the one density and seed, wall times aside.
+/// The paper-reproduction driver's (`python -m skylane_research.reproduce`) train and eval
+/// stages at a tiny scale with `executor`, in `dir`; returns the eval table of the one
+/// density and seed, wall times aside.
 fn reproduce_paper(executor: &str, dir: &Path) -> Table {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let output = Command::new(venv_python())
-        .arg(root.join("scripts/reproduce_paper.py"))
+        .args(["-m", "skylane_research.reproduce"])
+        // This checkout's driver, even where a shared .venv links another checkout's.
+        .env("PYTHONPATH", root.join("research"))
         .args([
             "--uavs",
             "5",

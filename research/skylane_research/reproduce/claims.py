@@ -1,9 +1,9 @@
 """results/paper/README.md: one row per claim of the seed paper, ours beside it.
 
-Rendered by scripts/reproduce_paper.py's readme step (the report stage's last, or
-`--stages readme` alone) from the files beside the README and nothing else: summary.csv,
-eval.csv, curves/*/status.json and train.csv, sb3/, llm/eval.csv and llm/fallbacks.csv.
-So `--stages readme --check` can prove a committed README is what its files say.
+Rendered by the driver's readme step (the report stage's last, or `--stages readme`
+alone) from the files beside the README and nothing else: summary.csv, eval.csv,
+curves/*/status.json and train.csv, sb3/, llm/eval.csv and llm/fallbacks.csv. So
+`--stages readme --check` can prove a committed README is what its files say.
 """
 
 from __future__ import annotations
@@ -11,10 +11,11 @@ from __future__ import annotations
 import json
 import shlex
 import statistics
-from pathlib import Path
 
-import reproduce_paper as rp
-from ci import mean_ci
+from ..ci import mean_ci
+from .csvfiles import read_csv
+from .layout import episodes_per_seed, run_name, sb3_dir, training_runs
+from .methods import LEARNERS
 
 PAPER_DDQN_PLATEAU = 23.0
 PAPER_ENVELOPE_PLATEAU = 20.0
@@ -22,12 +23,14 @@ PAPER_COLLISION_LINE = 0.08
 
 
 def fmt(mean: float, half: float | None = None, digits: int = 2) -> str:
+    """A mean, and its CI half-width when given, as the tables print them."""
     if half is None:
         return f"{mean:.{digits}f}"
     return f"{mean:.{digits}f} ± {half:.{digits}f}"
 
 
 def cell(summary: list[dict], policy: str, shield: str, uavs: int, trained: str) -> dict | None:
+    """summary.csv's row of one method, shield, density and training shield, if any."""
     for row in summary:
         if (row["policy"], row["shield"], int(row["uavs"]), row["trained_shield"]) == (
                 policy, shield, uavs, trained):
@@ -43,11 +46,17 @@ def metric(summary, policy, shield, uavs, name, trained="none") -> tuple[float, 
     return float(row[name]), float(row[f"{name}_ci95"])
 
 
+def trained_learners(args) -> list[str]:
+    """The methods of --methods that train."""
+    return [m for m in args.methods if m in LEARNERS]
+
+
 def curves(args, learner: str, uavs: int) -> list[tuple[dict, list[dict]]]:
+    """(status.json, train.csv rows) of each seed's published run of `learner`."""
     out = []
     for seed_index in range(args.seeds):
         d = args.out / "curves" / f"u{uavs}" / f"{learner}-seed{seed_index}"
-        out.append((json.loads((d / "status.json").read_text()), rp.read_csv(d / "train.csv")))
+        out.append((json.loads((d / "status.json").read_text()), read_csv(d / "train.csv")))
     return out
 
 
@@ -67,8 +76,8 @@ def training_table(args) -> list[str]:
     exploration holds a curve under the policy it trains."""
     lines = ["| run | UAVs | seed | episodes | total reward | steps |",
              "|---|---|---|---|---|---|"]
-    for learner, trained in rp.training_runs(args):
-        name = rp.run_name(learner, trained)
+    for learner, trained in training_runs(args):
+        name = run_name(learner, trained)
         for u in sorted(args.uavs):
             for k, (status, rows) in enumerate(curves(args, name, u)):
                 stop = f"{status['episodes']}" + ("" if status["converged"] else " (not converged)")
@@ -79,6 +88,7 @@ def training_table(args) -> list[str]:
 
 
 def series(summary, policy, shield, name, uavs_grid) -> str:
+    """One measure of one method at each density, as `density: mean ± CI` pairs."""
     return ", ".join(
         f"{u}: {fmt(*metric(summary, policy, shield, u, name), digits=3 if 'rate' in name else 2)}"
         for u in uavs_grid
@@ -87,7 +97,7 @@ def series(summary, policy, shield, name, uavs_grid) -> str:
 
 def u_shaped(summary, policy, name, uavs_grid) -> bool:
     """Lowest at an interior density, with both ends above it by more than the CIs
-    (`claim_rows` leaves the claim unchecked on a grid that stops at 20 UAVs, the paper's
+    (`u_shape_rows` leaves the claim unchecked on a grid that stops at 20 UAVs, the paper's
     minimum, as such a grid cannot show the rise)."""
     values = [metric(summary, policy, "none", u, name) for u in uavs_grid]
     low = min(range(len(values)), key=lambda i: values[i][0])
@@ -103,9 +113,21 @@ def unchecked(needs: str) -> str:
 
 
 def claim_rows(args, summary: list[dict]) -> list[tuple[str, str, str, str]]:
+    """(claim, paper, ours, holds) for every claim of the paper these results can speak to."""
     grid = sorted(args.uavs)
-    first = grid[0]
-    learners = [m for m in args.methods if m in rp.LEARNERS]
+    learners = trained_learners(args)
+    return [*convergence_rows(args, learners, grid[0]),
+            *ddqn_plateau_rows(args, learners, grid[0]),
+            *envelope_rows(args, learners, grid[0]),
+            *u_shape_rows(args, summary, grid),
+            *collision_rows(summary, learners, grid),
+            *telecom_rows(summary, learners, grid),
+            *steps_rows(args, summary, grid),
+            *episode_length_rows(args, learners, grid[0])]
+
+
+def convergence_rows(args, learners: list[str], first: int) -> list[tuple]:
+    """Each learner converging near 10⁴ episodes, an order of magnitude after the dual LLM."""
     rows = []
     for learner in learners:
         statuses = [s for s, _ in curves(args, learner, first)]
@@ -119,17 +141,33 @@ def claim_rows(args, summary: list[dict]) -> list[tuple[str, str, str, str]]:
             f"{eps} episodes at {first} UAVs (convergence test, {args.seeds} seeds)",
             "yes" if slower else "no: ours converge (or stop) sooner",
         ))
-    if "ddqn" in learners:
-        m, h = plateau(args, "ddqn", first)
-        rows.append(("DDQN saturates near 23", f"{PAPER_DDQN_PLATEAU:.0f}",
-                     f"{fmt(m, h)} (last {args.check_every} training episodes, {first} UAVs)",
-                     "scale differs (see *Reward scale*)"))
-    if set(learners) == {"ddqn", "envelope"}:
-        d, dh = plateau(args, "ddqn", first)
-        e, eh = plateau(args, "envelope", first)
-        rows.append(("Envelope plateaus below 20, under DDQN", "< 20, below DDQN's 23",
-                     f"envelope {fmt(e, eh)} vs ddqn {fmt(d, dh)}",
-                     "yes" if e + eh < d - dh else ("no" if e - eh > d + dh else "within the CIs")))
+    return rows
+
+
+def ddqn_plateau_rows(args, learners: list[str], first: int) -> list[tuple]:
+    """DDQN's training plateau beside the paper's 23."""
+    if "ddqn" not in learners:
+        return []
+    m, h = plateau(args, "ddqn", first)
+    return [("DDQN saturates near 23", f"{PAPER_DDQN_PLATEAU:.0f}",
+             f"{fmt(m, h)} (last {args.check_every} training episodes, {first} UAVs)",
+             "scale differs (see *Reward scale*)")]
+
+
+def envelope_rows(args, learners: list[str], first: int) -> list[tuple]:
+    """Envelope's plateau under DDQN's, when both learners ran."""
+    if set(learners) != {"ddqn", "envelope"}:
+        return []
+    d, dh = plateau(args, "ddqn", first)
+    e, eh = plateau(args, "envelope", first)
+    return [("Envelope plateaus below 20, under DDQN", "< 20, below DDQN's 23",
+             f"envelope {fmt(e, eh)} vs ddqn {fmt(d, dh)}",
+             "yes" if e + eh < d - dh else ("no" if e - eh > d + dh else "within the CIs"))]
+
+
+def u_shape_rows(args, summary: list[dict], grid: list[int]) -> list[tuple]:
+    """Each method's total reward falling to 20 UAVs and rising after (Fig. 3a)."""
+    rows = []
     for policy in args.methods:
         shaped = u_shaped(summary, policy, "total_reward", grid)
         rows.append((f"U-shape of total reward against density ({policy})",
@@ -137,8 +175,14 @@ def claim_rows(args, summary: list[dict]) -> list[tuple[str, str, str, str]]:
                      series(summary, policy, "none", "total_reward", grid),
                      unchecked("3 densities or more, one above 20") if len(grid) < 3
                      or grid[-1] <= 20 else "yes" if shaped else "no"))
+    return rows
+
+
+def collision_rows(summary: list[dict], learners: list[str], grid: list[int]) -> list[tuple]:
+    """Each learner's collision rate low up to 20 UAVs and sharply higher above 30."""
     low = [u for u in grid if u <= 20]
     high = [u for u in grid if u > 30]
+    rows = []
     for policy in learners:
         lows = [metric(summary, policy, "none", u, "collision_rate")[0] for u in low]
         highs = [metric(summary, policy, "none", u, "collision_rate")[0] for u in high]
@@ -150,13 +194,24 @@ def claim_rows(args, summary: list[dict]) -> list[tuple[str, str, str, str]]:
                      series(summary, policy, "none", "collision_rate", grid),
                      unchecked("densities both at most 20 and above 30") if not (lows and highs)
                      else "yes" if holds else "no"))
-    if "ddqn" in learners and 20 in grid and any(u > 25 for u in grid):
-        base, bh = metric(summary, "ddqn", "none", 20, "telecom_reward")
-        beyond = [metric(summary, "ddqn", "none", u, "telecom_reward") for u in grid if u > 25]
-        holds = all(m + h < base - bh for m, h in beyond)
-        rows.append(("DDQN's telecom reward drops beyond 25 UAVs", "drops (Fig. 3b)",
-                     series(summary, "ddqn", "none", "telecom_reward", grid),
-                     "yes" if holds else "no"))
+    return rows
+
+
+def telecom_rows(summary: list[dict], learners: list[str], grid: list[int]) -> list[tuple]:
+    """DDQN's telecom reward dropping beyond 25 UAVs, on a grid with 20 and more than 25."""
+    if not ("ddqn" in learners and 20 in grid and any(u > 25 for u in grid)):
+        return []
+    base, bh = metric(summary, "ddqn", "none", 20, "telecom_reward")
+    beyond = [metric(summary, "ddqn", "none", u, "telecom_reward") for u in grid if u > 25]
+    holds = all(m + h < base - bh for m, h in beyond)
+    return [("DDQN's telecom reward drops beyond 25 UAVs", "drops (Fig. 3b)",
+             series(summary, "ddqn", "none", "telecom_reward", grid),
+             "yes" if holds else "no")]
+
+
+def steps_rows(args, summary: list[dict], grid: list[int]) -> list[tuple]:
+    """Each method's average episode length rising with density (Fig. 3d)."""
+    rows = []
     for policy in args.methods:
         steps = [metric(summary, policy, "none", u, "steps")[0] for u in grid]
         rising = all(b > a for a, b in zip(steps, steps[1:]))
@@ -165,8 +220,14 @@ def claim_rows(args, summary: list[dict]) -> list[tuple[str, str, str, str]]:
                      series(summary, policy, "none", "steps", grid),
                      unchecked("2 densities or more") if len(grid) < 2 else "yes" if rising
                      else "no: episodes are capped at 30 steps and end at the first collision"))
+    return rows
+
+
+def episode_length_rows(args, learners: list[str], first: int) -> list[tuple]:
+    """Each learner's episodes lengthening from its first training window to its last."""
+    rows = []
+    w = args.check_every
     for learner in learners:
-        w = args.check_every
         early, late = [], []
         for _, r in curves(args, learner, first):
             early.append(statistics.fmean(float(x["steps"]) for x in r[:w]))
@@ -184,7 +245,7 @@ def shield_table(args, summary) -> list[str]:
     with it at evaluation, and (for --train-shielded) trained and evaluated with it."""
     variants = [("no shield", "none", "none"), ("shield at eval", "none", "ttc")]
     lines = []
-    for learner in [m for m in args.methods if m in rp.LEARNERS]:
+    for learner in trained_learners(args):
         runs = variants + ([("trained and evaluated with shield", "ttc", "ttc")]
                            if learner in args.train_shielded else [])
         lines += ["", f"**{learner}**", "",
@@ -205,7 +266,7 @@ def seed_table(args, rows: list[dict]) -> list[str]:
     one poor final checkpoint shows here, where the pooled mean hides it."""
     lines = ["| learner | UAVs | " + " | ".join(f"seed {k}" for k in range(args.seeds)) + " |",
              "|---|---|" + "---|" * args.seeds]
-    for learner in [m for m in args.methods if m in rp.LEARNERS]:
+    for learner in trained_learners(args):
         for u in sorted(args.uavs):
             cells = []
             for k in range(args.seeds):
@@ -244,7 +305,7 @@ def station_table(args, rows: list[dict]) -> list[str]:
               for s in args.stations]
     lines = ["| learner | UAVs | seed | " + " | ".join(header) + " |",
              "|---|---|---|" + "---|" * len(args.stations)]
-    for learner in [m for m in args.methods if m in rp.LEARNERS]:
+    for learner in trained_learners(args):
         for u in sorted(args.uavs):
             for k in range(args.seeds):
                 means = [greedy_means(rows, learner, u, k, s) for s in args.stations]
@@ -259,7 +320,7 @@ def worst_collision_rates(args, rows: list[dict]) -> tuple[dict[int, float], flo
     per density, and at the other counts over every density (None on a grid without any)."""
     trained: dict[int, float] = {}
     other = None
-    for learner in [m for m in args.methods if m in rp.LEARNERS]:
+    for learner in trained_learners(args):
         for u in args.uavs:
             for k in range(args.seeds):
                 for s in args.stations:
@@ -274,6 +335,7 @@ def worst_collision_rates(args, rows: list[dict]) -> tuple[dict[int, float], flo
 
 
 def worst_rates_line(at_trained: dict[int, float], elsewhere: float | None) -> str:
+    """The sentence naming `worst_collision_rates`' rates."""
     per_density = ", ".join(f"{fmt(rate, digits=3)} at {u} UAVs" for u, rate in at_trained.items())
     line = f"The highest collision rate of any seed at the trained count is {per_density or '-'}"
     if elsewhere is None:
@@ -286,13 +348,14 @@ def fallback_reasons(args, policy: str, uavs: int) -> str:
     path = args.out / "llm" / "fallbacks.csv"
     if not path.is_file():
         return "not recorded (no llm/fallbacks.csv)"
-    rows = rp.read_csv(path)
+    rows = read_csv(path)
     counts = [(r["reason"], r["decisions"]) for r in rows
               if r["policy"] == policy and int(r["uavs"]) == uavs]
     return ", ".join(f"{n} {reason}" for reason, n in counts) or "-"
 
 
 def llm_lines(args, llm: list[dict]) -> list[str]:
+    """The LLM methods' section: one table row per method and density, or why there is none."""
     if not llm:
         return ["The LLM stage did not run (`--stages` left it out)."]
     by: dict[tuple, list[dict]] = {}
@@ -305,19 +368,23 @@ def llm_lines(args, llm: list[dict]) -> list[str]:
                      "model, which answers nearly every state alike; these rows only show the path runs.")
     lines += ["", "| method | UAVs | episodes | total reward | collision rate | LLM decisions "
               "| fallbacks | their reasons (decisions.csv) |", "|---|---|---|---|---|---|---|---|"]
-    for (policy, u), rows in sorted(by.items()):
-        m, h = mean_ci([float(r["total_reward"]) for r in rows])
-        c, ch = mean_ci([float(r["collision_rate"]) for r in rows])
-        dec = sum(int(r.get("llm_decisions") or 0) for r in rows)
-        fb = sum(int(r.get("llm_fallbacks") or 0) for r in rows)
-        lines.append(f"| {policy} | {u} | {len(rows)} | {fmt(m, h)} | {fmt(c, ch, 3)} | {dec} | {fb} "
-                     f"| {fallback_reasons(args, policy, u)} |")
+    lines += [llm_row(args, policy, u, rows) for (policy, u), rows in sorted(by.items())]
     return lines
+
+
+def llm_row(args, policy: str, uavs: int, rows: list[dict]) -> str:
+    """The LLM table's row of one method at one density, from its llm/eval.csv rows."""
+    m, h = mean_ci([float(r["total_reward"]) for r in rows])
+    c, ch = mean_ci([float(r["collision_rate"]) for r in rows])
+    dec = sum(int(r.get("llm_decisions") or 0) for r in rows)
+    fb = sum(int(r.get("llm_fallbacks") or 0) for r in rows)
+    return (f"| {policy} | {uavs} | {len(rows)} | {fmt(m, h)} | {fmt(c, ch, 3)} | {dec} | {fb} "
+            f"| {fallback_reasons(args, policy, uavs)} |")
 
 
 def sb3_lines(args) -> list[str]:
     """Our DDQN against SB3's DQN, seed by seed, on the same budgets."""
-    seeds = [k for k in range(args.seeds) if (rp.sb3_dir(args, k) / "summary.json").is_file()]
+    seeds = [k for k in range(args.seeds) if (sb3_dir(args, k) / "summary.json").is_file()]
     if not seeds:
         return ["The SB3 stage did not run (`--stages` left it out)."]
     w = args.check_every
@@ -334,29 +401,41 @@ def sb3_lines(args) -> list[str]:
     ]
     ours_all, theirs_all = [], []
     for k in seeds:
-        d = rp.sb3_dir(args, k)
-        summary = json.loads((d / "summary.json").read_text())
-        finals = {name: mean_ci([float(r["total_reward"]) for r in rp.read_csv(path)[-w:]])
-                  for name, path in (("sb3", d / "train.csv"), ("ours", d / "ddqn" / "train.csv"))}
-        ours, theirs = summary["heldout_mean_ours"], summary["heldout_mean_sb3"]
+        line, ours, theirs = sb3_row(args, k)
+        lines.append(line)
         ours_all.append(ours)
         theirs_all.append(theirs)
-        lines.append(f"| {k} | {summary['transitions']} | {fmt(*finals['ours'])} | {fmt(*finals['sb3'])} "
-                     f"| {ours:.2f} | {theirs:.2f} | {ours / theirs:.3f} |")
     o, oh = mean_ci(ours_all)
     t, th = mean_ci(theirs_all)
-    if o >= t:
-        verdict = "yes"
-    elif len(seeds) == 1:
-        verdict = "no, on the one seed run"
-    else:
-        verdict = "no" if o + oh < t - th else "not resolved at this many seeds"
     lines += ["", f"Held out, over the seeds: ours {fmt(o, oh)}, SB3 {fmt(t, th)}. "
-              f"Our DDQN reaches at least SB3's reward: **{verdict}**."]
+              f"Our DDQN reaches at least SB3's reward: **{sb3_verdict(o, oh, t, th, len(seeds))}**."]
     return lines
 
 
+def sb3_row(args, k: int) -> tuple[str, float, float]:
+    """Seed k's row of the SB3 table, with its held-out means, ours and SB3's."""
+    d = sb3_dir(args, k)
+    w = args.check_every
+    summary = json.loads((d / "summary.json").read_text())
+    finals = {name: mean_ci([float(r["total_reward"]) for r in read_csv(path)[-w:]])
+              for name, path in (("sb3", d / "train.csv"), ("ours", d / "ddqn" / "train.csv"))}
+    ours, theirs = summary["heldout_mean_ours"], summary["heldout_mean_sb3"]
+    line = (f"| {k} | {summary['transitions']} | {fmt(*finals['ours'])} | {fmt(*finals['sb3'])} "
+            f"| {ours:.2f} | {theirs:.2f} | {ours / theirs:.3f} |")
+    return line, ours, theirs
+
+
+def sb3_verdict(o: float, oh: float, t: float, th: float, seeds: int) -> str:
+    """Whether our held-out mean `o` (CI `oh`) reaches SB3's `t` (CI `th`) over `seeds`."""
+    if o >= t:
+        return "yes"
+    if seeds == 1:
+        return "no, on the one seed run"
+    return "no" if o + oh < t - th else "not resolved at this many seeds"
+
+
 def layout_line(args) -> str:
+    """How the stations were laid out, for the README's grid list."""
     if args.layout_seed == "run":
         return ("each run's `--seed` lays its own out (`--layout-seed run`), so every learner "
                 "is evaluated over deployments it never trained on.")
@@ -367,8 +446,17 @@ def layout_line(args) -> str:
 
 def render(args, summary: list[dict], rows: list[dict], llm: list[dict]) -> str:
     """OUT/README.md's text from summary.csv's, eval.csv's and llm/eval.csv's rows."""
+    lines = [*header_lines(args), *claims_section(args, summary), *training_section(args),
+             *shield_section(args, summary), *seed_section(args, rows),
+             *station_section(args, rows), *reward_scale_section(),
+             *llm_section(args, llm), *sb3_section(args), *wall_time_section()]
+    return "\n".join(lines) + "\n"
+
+
+def header_lines(args) -> list[str]:
+    """The README's title, the command that made it, and the grid and training it ran."""
     first = sorted(args.uavs)[0]
-    lines = [
+    return [
         "# Reproduction of the seed paper's Figs. 2-3 (issue 14)",
         "",
         "Made by `" + shlex.join(["scripts/reproduce-paper.sh", *args.argv]) + "`; every number below "
@@ -379,48 +467,80 @@ def render(args, summary: list[dict], rows: list[dict], llm: list[dict]) -> str:
         "shield and density." % (first, args.seeds),
         "",
         f"- **Grid:** UAVs {args.uavs}, stations {args.stations}, methods {args.methods}, "
-        f"shields {args.shields}; {rp.episodes_per_seed(args)} episodes per cell and seed, "
-        f"{args.seeds} training seeds ({rp.episodes_per_seed(args) * args.seeds} per method, density and station count).",
+        f"shields {args.shields}; {episodes_per_seed(args)} episodes per cell and seed, "
+        f"{args.seeds} training seeds ({episodes_per_seed(args) * args.seeds} per method, density and station count).",
         f"- **Training:** each learner at each density on {args.train_stations} stations, up to "
         f"{args.max_episodes} episodes, stopped by the convergence test (`scripts/reproduce-paper.sh --help`: "
         f"window {args.check_every}, tolerance {args.tolerance}, at least {args.min_episodes} episodes).",
         "- **Stations:** " + layout_line(args),
         "",
-        "## The paper's claims",
-        "",
-        "| claim | paper | ours | holds |",
-        "|---|---|---|---|",
     ]
-    lines += [f"| {c} | {p} | {o} | {h} |" for c, p, o, h in claim_rows(args, summary)]
-    lines += ["", "## The training runs", "",
-              f"Where each run stopped, and its mean total reward and steps over its last "
-              f"{args.check_every} training episodes (ε at its floor), from `curves/`.", ""]
-    lines += training_table(args)
-    lines += ["", "## The trained learners with and without the shield", "",
-              "Collision rate (collided UAVs / UAVs) and total reward, mean ± 95% CI, beside "
-              "the paper's 0.08 line for its dual LLM agent."]
-    lines += shield_table(args, summary)
-    lines += ["", "## The trained learners per training seed", "",
-              "Total reward without the shield, mean ± 95% CI over each seed's evaluation "
-              "episodes (all station counts), from `eval.csv`.", ""]
-    lines += seed_table(args, rows)
+
+
+def claims_section(args, summary: list[dict]) -> list[str]:
+    """The table of the paper's claims."""
+    return ["## The paper's claims", "", "| claim | paper | ours | holds |", "|---|---|---|---|",
+            *(f"| {c} | {p} | {o} | {h} |" for c, p, o, h in claim_rows(args, summary))]
+
+
+def training_section(args) -> list[str]:
+    """Where each training run stopped."""
+    return ["", "## The training runs", "",
+            f"Where each run stopped, and its mean total reward and steps over its last "
+            f"{args.check_every} training episodes (ε at its floor), from `curves/`.", "",
+            *training_table(args)]
+
+
+def shield_section(args, summary: list[dict]) -> list[str]:
+    """The learners with and without the shield."""
+    return ["", "## The trained learners with and without the shield", "",
+            "Collision rate (collided UAVs / UAVs) and total reward, mean ± 95% CI, beside "
+            "the paper's 0.08 line for its dual LLM agent.",
+            *shield_table(args, summary)]
+
+
+def seed_section(args, rows: list[dict]) -> list[str]:
+    """The learners' greedy reward per training seed."""
+    return ["", "## The trained learners per training seed", "",
+            "Total reward without the shield, mean ± 95% CI over each seed's evaluation "
+            "episodes (all station counts), from `eval.csv`.", "",
+            *seed_table(args, rows)]
+
+
+def station_section(args, rows: list[dict]) -> list[str]:
+    """The learners per seed and station count, with the worst collision rates."""
     at_trained, elsewhere = worst_collision_rates(args, rows)
-    lines += ["", "## The trained learners per seed and station count", "",
-              "Total reward (collision rate), without the shield, mean over each seed's "
-              f"evaluation episodes, from `eval.csv`. Every learner trained on "
-              f"{args.train_stations} stations; the other counts are new to it. "
-              + worst_rates_line(at_trained, elsewhere), ""]
-    lines += station_table(args, rows)
-    lines += ["", "## Reward scale", "",
-              "Our total reward sums, over an episode's steps, the mean reward over its UAVs "
-              "(`src/sim/stats.rs`); `total_reward_per_uav_step` in `eval.csv` and `summary.csv` "
-              "divides it by the episode's steps. The paper does not say how its totals (dual "
-              "LLM about 30, DDQN about 23, Envelope under 20) are scaled, so their absolute "
-              "values cannot be compared with ours; the fair comparisons are the rankings, "
-              "ratios and trends, which the table above checks.", ""]
-    lines += ["## LLM methods", ""] + llm_lines(args, llm) + [""]
-    lines += ["## Cross-check against Stable-Baselines3", ""] + sb3_lines(args) + [""]
-    lines += ["## Wall time", "", "`timings.json`: seconds per stage on this machine, summed over "
-              "every (resumed) invocation, and the training done before a kill up to its last "
-              "finished chunk.", ""]
-    return "\n".join(lines) + "\n"
+    return ["", "## The trained learners per seed and station count", "",
+            "Total reward (collision rate), without the shield, mean over each seed's "
+            f"evaluation episodes, from `eval.csv`. Every learner trained on "
+            f"{args.train_stations} stations; the other counts are new to it. "
+            + worst_rates_line(at_trained, elsewhere), "",
+            *station_table(args, rows)]
+
+
+def reward_scale_section() -> list[str]:
+    """Why our reward's scale cannot be compared with the paper's."""
+    return ["", "## Reward scale", "",
+            "Our total reward sums, over an episode's steps, the mean reward over its UAVs "
+            "(`src/sim/stats.rs`); `total_reward_per_uav_step` in `eval.csv` and `summary.csv` "
+            "divides it by the episode's steps. The paper does not say how its totals (dual "
+            "LLM about 30, DDQN about 23, Envelope under 20) are scaled, so their absolute "
+            "values cannot be compared with ours; the fair comparisons are the rankings, "
+            "ratios and trends, which the table above checks.", ""]
+
+
+def llm_section(args, llm: list[dict]) -> list[str]:
+    """The LLM methods' section."""
+    return ["## LLM methods", "", *llm_lines(args, llm), ""]
+
+
+def sb3_section(args) -> list[str]:
+    """The SB3 cross-check's section."""
+    return ["## Cross-check against Stable-Baselines3", "", *sb3_lines(args), ""]
+
+
+def wall_time_section() -> list[str]:
+    """What timings.json holds."""
+    return ["## Wall time", "", "`timings.json`: seconds per stage on this machine, summed over "
+            "every (resumed) invocation, and the training done before a kill up to its last "
+            "finished chunk.", ""]

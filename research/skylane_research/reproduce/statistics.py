@@ -1,0 +1,87 @@
+"""The numbers the driver computes from skylane's CSV files: the convergence test on a
+learning curve, OUT/eval.csv merged from the grids, and OUT/summary.csv's means and 95%
+CIs."""
+
+import statistics
+from collections.abc import Iterator
+from pathlib import Path
+
+from ..ci import mean_ci
+from .console import Failure
+from .csvfiles import TIMING_COLUMNS, read_csv, read_csv_header, write_csv
+from .layout import eval_cells, eval_dir
+
+# The columns `merge_eval` adds to skylane eval's, which a restored cell leaves out again.
+MERGED_COLUMNS = ("train_seed", "trained_shield", "total_reward_per_uav_step")
+# summary.csv's measures, each with its mean and CI half-width.
+SUMMARY_METRICS = ("total_reward", "transport_reward", "telecom_reward", "collision_rate",
+                   "steps", "total_reward_per_uav_step")
+
+
+def converged(rows: list[dict], args) -> bool:
+    """The stated convergence test (--help) on a learning curve."""
+    w = args.check_every
+    if len(rows) < max(args.min_episodes, 2 * w):
+        return False
+    if rows[-1]["epsilon"] != rows[-w]["epsilon"]:
+        return False  # exploration still decaying
+    before = statistics.fmean(float(r["total_reward"]) for r in rows[-2 * w : -w])
+    last = statistics.fmean(float(r["total_reward"]) for r in rows[-w:])
+    return abs(last - before) <= args.tolerance * abs(before)
+
+
+def merge_eval(args) -> list[dict]:
+    """OUT/eval.csv: every grid's rows, with the training seed and the shield the
+    learner trained under (`none` for the methods that do not learn)."""
+    rows, columns = [], None
+    for path, trained, seed_index in evaluated_cells(args):
+        for row in read_csv(path):
+            row["train_seed"] = str(seed_index)
+            row["trained_shield"] = trained
+            rows.append(row)
+        columns = columns or [*read_csv_header(path), "train_seed", "trained_shield"]
+    deterministic = [c for c in columns if c not in TIMING_COLUMNS]
+    for row in rows:
+        steps = max(int(row["steps"]), 1)
+        row["total_reward_per_uav_step"] = f"{float(row['total_reward']) / steps:.6f}"
+    write_csv(args.out / "eval.csv", rows, [*deterministic, "total_reward_per_uav_step"])
+    return rows
+
+
+def evaluated_cells(args) -> Iterator[tuple[Path, str, int]]:
+    """(eval.csv, shield trained under, training seed) of every cell, in OUT/eval.csv's
+    order; a failure at the first cell not evaluated."""
+    for trained, shield, _ in eval_cells(args):
+        for uavs in args.uavs:
+            for seed_index in range(args.seeds):
+                path = eval_dir(args, trained, shield, uavs, seed_index) / "eval.csv"
+                if not path.is_file():
+                    raise Failure(f"no evaluation at {path}; the eval stage writes it "
+                                  "(--stages eval,report)")
+                yield path, trained, seed_index
+
+
+def summarise(args, rows: list[dict]) -> list[dict]:
+    """Mean and 95% CI per method, shield and density, over stations, seeds and episodes."""
+    groups: dict[tuple, list[dict]] = {}
+    for row in rows:
+        key = (row["policy"], row["trained_shield"], row["shield"], int(row["uavs_grid"]))
+        groups.setdefault(key, []).append(row)
+    out = [summary_line(key, group) for key, group in sorted(groups.items())]
+    columns = ["policy", "trained_shield", "shield", "uavs", "episodes"]
+    for m in SUMMARY_METRICS:
+        columns += [m, f"{m}_ci95"]
+    write_csv(args.out / "summary.csv", out, columns)
+    return out
+
+
+def summary_line(key: tuple, group: list[dict]) -> dict:
+    """summary.csv's row of one (policy, trained shield, shield, density) group."""
+    policy, trained, shield, uavs = key
+    line = {"policy": policy, "trained_shield": trained, "shield": shield, "uavs": uavs,
+            "episodes": len(group)}
+    for m in SUMMARY_METRICS:
+        mean, half = mean_ci([float(r[m]) for r in group])
+        line[m] = f"{mean:.4f}"
+        line[f"{m}_ci95"] = f"{half:.4f}"
+    return line
