@@ -1,6 +1,6 @@
-"""What the greedy policies of `scripts/sb3_seeds.py` choose, and by what Q margins (issue 14).
+"""What the greedy policies of `sb3_seeds` choose, and by what Q margins.
 
-For each seed in OUT (a finished `sb3_seeds.py` output), it plays our DDQN's online net, its
+For each seed in OUT (a finished `sb3_seeds` output), it plays our DDQN's online net, its
 target net (both from the checkpoint) and SB3's DQN (OUT/k<k>/sb3/sb3-dqn.zip) greedily on
 the held-out seeds through `skylane.parallel_env`, and writes OUT/qvalues.csv: per net, the
 mean total reward; the mean greedy Q and the mean spread of Q over the 15 actions; the
@@ -8,7 +8,7 @@ greedy Q at an episode's first step beside the discounted return that followed i
 episode's end; the share of choices that request a lane change; the share whose telecom
 action differs from the same UAV's previous one; and the share of each telecom action.
 
-    .venv/bin/python scripts/sb3_qvalues.py --out results/sb3-seeds --seeds 6
+    .venv/bin/python -m skylane_research.experiments.sb3_qvalues --out results/sb3-seeds --seeds 6
 """
 
 from __future__ import annotations
@@ -27,15 +27,17 @@ from stable_baselines3 import DQN
 
 import skylane
 
-ROOT = Path(__file__).resolve().parent.parent
+from ..checkout import ROOT
+
 LAYERS = 3
-# DdqnConfig's γ, which both learners use (scripts/sb3_crosscheck.py maps it).
+# DdqnConfig's γ, which both learners use (sb3_crosscheck maps it).
 GAMMA = 0.95
 
 
 def parse_args(argv):
+    """The study's options."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--out", type=Path, required=True, help="a finished sb3_seeds.py OUT")
+    p.add_argument("--out", type=Path, required=True, help="a finished sb3_seeds OUT")
     p.add_argument("--seeds", type=int, required=True)
     p.add_argument("--episodes", type=int, default=20, help="held-out seeds 42, 43, …")
     p.add_argument("--uavs", type=int, default=5)
@@ -51,7 +53,9 @@ def layer_arrays(state: dict, prefix: str) -> list[np.ndarray]:
 
 
 def relu_mlp(params: list[np.ndarray]):
+    """Our net's Q function from its layers' weights and biases (ReLU between layers)."""
     def q(x: np.ndarray) -> np.ndarray:
+        """Q of every action for each row of `x`."""
         for layer in range(LAYERS):
             x = x @ params[2 * layer].T + params[2 * layer + 1]
             if layer < LAYERS - 1:
@@ -61,13 +65,16 @@ def relu_mlp(params: list[np.ndarray]):
 
 
 def sb3_q(model: DQN):
+    """SB3's Q function, on numpy arrays."""
     def q(x: np.ndarray) -> np.ndarray:
+        """Q of every action for each row of `x`."""
         with torch.no_grad():
             return model.q_net(torch.as_tensor(x)).numpy()
     return q
 
 
 def nets(seed_dir: Path) -> dict:
+    """The three Q functions of one seed: our online and target nets, and SB3's."""
     checkpoint = seed_dir / "ours" / "checkpoint"
     manifest = json.loads((checkpoint / "rl-manifest.json").read_text())
     state = load_file(checkpoint / manifest["state_file"])
@@ -77,12 +84,13 @@ def nets(seed_dir: Path) -> dict:
 
 
 def sb3_model(seed_dir: Path) -> Path:
-    """SB3's model of this seed, or of the run `sb3_seeds.py --sb3-from` took it from."""
+    """SB3's model of this seed, or of the run `sb3_seeds --sb3-from` took it from."""
     summary = json.loads((seed_dir / "sb3" / "summary.json").read_text())
     return Path(summary.get("sb3_from", seed_dir / "sb3")) / "sb3-dqn.zip"
 
 
 def play(env, q, episodes: int) -> dict:
+    """Plays `q` greedily on the held-out seeds; the measures of qvalues.csv's row."""
     lane = {i for i, (motion, _) in enumerate(skylane.ACTIONS) if motion.startswith("LANE")}
     telecoms = sorted({t for _, t in skylane.ACTIONS})
     picked = dict.fromkeys(telecoms, 0)
@@ -120,6 +128,7 @@ def play(env, q, episodes: int) -> dict:
 
 
 def main(argv) -> int:
+    """Every net of every seed played, OUT/qvalues.csv written and each net's means printed."""
     args = parse_args(argv)
     demand = args.scenario / f"uavs-{args.uavs}.rou.xml"
     env = skylane.parallel_env(scenario=args.scenario, demand=demand, stations=args.stations)

@@ -1,4 +1,4 @@
-"""Our DDQN's gradient step against SB3's DQN.train() on the same mini-batches (issue 14).
+"""Our DDQN's gradient step against SB3's DQN.train() on the same mini-batches.
 
 Both learners start from one checkpoint of `skylane train` (its online and target nets and
 its Adam moments) and take the same updates on the same rows of that checkpoint's replay:
@@ -13,17 +13,18 @@ shows up at the first update. Writes OUT/update_check.csv: per mark, the largest
 relative difference of the online weights and each net's mean greedy Q over the replay's
 first 5,000 states.
 
-With `--sb3-replay P` (an `sb3-replay.pkl` that `scripts/sb3_crosscheck.py` saves) it also
+With `--sb3-replay P` (an `sb3-replay.pkl` that `sb3_crosscheck` saves) it also
 asks whether the data, rather than the learner, drives Q up: SB3's `DQN.train()` learns from
 one fresh init on each fixed replay, ours (the checkpoint's) and SB3's, with the same
 batches drawn, and OUT/fixed_replays.csv gives its mean greedy Q over each replay's states
 every 5,000 updates, beside r̄/(1 − γ), the value of the replay's mean reward kept forever.
 
     cargo build --release -p agents --example ddqn_replay_updates
-    .venv/bin/python scripts/sb3_update_check.py --bin TARGET/release/examples/ddqn_replay_updates \\
+    .venv/bin/python -m skylane_research.experiments.sb3_update_check \\
+        --bin TARGET/release/examples/ddqn_replay_updates \\
         --checkpoint results/sb3-seeds-sb3like/k5/ours/checkpoint --out results/sb3-update-check
 
-(the checkpoint is remade by `scripts/sb3_seeds.py`'s SB3-like run, README; add
+(the checkpoint is remade by `sb3_seeds`'s SB3-like run, README; add
 `--sb3-replay results/sb3-seeds/k5/sb3/sb3-replay.pkl` for the fixed-replay study)
 """
 
@@ -47,15 +48,17 @@ from stable_baselines3.common.type_aliases import ReplayBufferSamples
 from stable_baselines3.common.utils import polyak_update
 
 import skylane
-from reproduce_paper import write_csv
-from sb3_crosscheck import SharedPolicyVecEnv
-from sb3_qvalues import layer_arrays
 
-ROOT = Path(__file__).resolve().parent.parent
+from ..checkout import ROOT
+from ..reproduce.csvfiles import write_csv
+from .sb3_crosscheck import SharedPolicyVecEnv
+from .sb3_qvalues import layer_arrays
+
 PROBE_STATES = 5_000
 
 
 def parse_args(argv):
+    """The check's options."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--bin", type=Path, required=True,
                    help="the ddqn_replay_updates example (cargo build --release -p agents "
@@ -75,6 +78,7 @@ def parse_args(argv):
 
 
 def read_checkpoint(directory: Path) -> tuple[dict, dict]:
+    """A checkpoint's manifest and its state file's arrays."""
     manifest = json.loads((directory / "rl-manifest.json").read_text())
     return manifest, load_file(directory / manifest["state_file"])
 
@@ -113,6 +117,7 @@ def sb3_learner_from(args, manifest: dict, state: dict) -> DQN:
 
 
 def load_net(q_network, state: dict, prefix: str) -> None:
+    """Copies net `prefix` of our state into an SB3 Q-network."""
     with th.no_grad():
         for param, value in zip(q_network.parameters(), layer_arrays(state, prefix)):
             param.copy_(th.from_numpy(value))
@@ -136,6 +141,7 @@ def sb3_replay(path: Path) -> dict:
     rows = buffer.buffer_size if buffer.full else buffer.pos
 
     def slots_flat(a: np.ndarray, dtype=np.float32) -> th.Tensor:
+        """`a`'s stored rows with the env slots as more rows."""
         return th.from_numpy(a[:rows].reshape(-1, *a.shape[2:]).astype(dtype))
 
     dones = buffer.dones * (1 - buffer.timeouts)
@@ -153,11 +159,13 @@ def batches_from(replay: dict, rows: np.ndarray):
 
 
 def mean_greedy_q(q, probe: th.Tensor) -> float:
+    """The mean over `probe`'s states of their greedy action's Q."""
     with th.no_grad():
         return float(q(probe).max(dim=1).values.mean())
 
 
 def flat(parameters) -> np.ndarray:
+    """Every weight of `parameters` in one float64 vector."""
     return np.concatenate([np.asarray(p, dtype=np.float64).ravel() for p in parameters])
 
 
@@ -232,11 +240,13 @@ def fixed_replays(args, manifest: dict, state: dict) -> list[dict]:
 
 
 def print_row(row: dict) -> None:
+    """A table row as one line of `name value` pairs."""
     print(" ".join(f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}" for k, v in row.items()),
           flush=True)
 
 
 def main(argv) -> int:
+    """The same-batches check, and the fixed-replay study with --sb3-replay."""
     args = parse_args(argv)
     marks = [int(m) for m in args.marks.split(",")]
     manifest, state = read_checkpoint(args.checkpoint)

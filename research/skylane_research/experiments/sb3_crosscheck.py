@@ -1,4 +1,4 @@
-"""Cross-checks skylane's candle DDQN against Stable-Baselines3's DQN (issue 14).
+"""Our candle DDQN against Stable-Baselines3's DQN: the paper reproduction's SB3 cross-check.
 
 SB3's DQN trains through `skylane.parallel_env` with the UAVs sharing one network, as
 our DDQN does: the env's agents become the slots of an SB3 VecEnv, so every UAV's
@@ -16,8 +16,8 @@ OUT/ddqn/train.csv (ours, copied), the figure OUT/learning_total.png with both, 
 OUT/heldout.csv: both greedy policies on the same held-out seeds, and SB3's model,
 OUT/sb3-dqn.zip, with its replay buffer, OUT/sb3-replay.pkl.
 
-    .venv/bin/python scripts/sb3_crosscheck.py --ours runs/paper/train/u5/seed0/ddqn \
-        --bin SKYLANE --out results/paper/sb3
+    .venv/bin/python -m skylane_research.experiments.sb3_crosscheck \\
+        --ours runs/paper/train/u5/seed0/ddqn --bin SKYLANE --out results/paper/sb3
 """
 
 from __future__ import annotations
@@ -69,12 +69,15 @@ class SharedPolicyVecEnv(VecEnv):
         return np.stack([obs[a] for a in self.slots])
 
     def reset(self):
+        """Every slot's first observation of the next episode."""
         return self._reset_env()
 
     def step_async(self, actions):
+        """Keeps the slots' actions for `step_wait`."""
         self.actions = actions
 
     def step_wait(self):
+        """Steps every UAV at once; at an episode's end, resets into the next one."""
         obs, rew, term, trunc, _ = self.env.step(
             {a: int(act) for a, act in zip(self.slots, self.actions)})
         if set(obs) != set(self.slots):
@@ -93,25 +96,32 @@ class SharedPolicyVecEnv(VecEnv):
         return stacked, rewards, dones, infos
 
     def close(self):
+        """Closes the env (and its SUMO)."""
         self.env.close()
 
     def get_attr(self, name, indices=None):
+        """This VecEnv's attribute, for every slot."""
         return [getattr(self, name)] * self.num_envs
 
     def set_attr(self, name, value, indices=None):
+        """Sets this VecEnv's attribute (the slots share it)."""
         setattr(self, name, value)
 
     def env_method(self, name, *args, indices=None, **kwargs):
+        """No per-slot methods: None for each slot."""
         return [None] * self.num_envs
 
     def env_is_wrapped(self, wrapper_class, indices=None):
+        """No slot is wrapped."""
         return [False] * self.num_envs
 
     def seed(self, seed=None):
+        """Seeding is by episode (`base_seed`), not by call: None for each slot."""
         return [None] * self.num_envs
 
 
 def parse_args(argv):
+    """The cross-check's options."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--ours", type=Path, required=True, help="our DDQN's train directory")
     p.add_argument("--bin", type=Path, required=True, help="the skylane binary")
@@ -126,10 +136,12 @@ def parse_args(argv):
 
 
 def train_sb3(args, transitions: int) -> DQN:
+    """SB3's DQN trained on `transitions`, its learning curve written to OUT/train.csv."""
     rows = []
     started = time.monotonic()
 
     def on_episode(episode, row):
+        """Records a finished episode's row of the learning curve."""
         rows.append({"policy": "sb3-dqn", "episode": episode, "seed": row["seed"],
                      "total_reward": row["total_reward"],
                      "transport_reward": row["transport_reward"],
@@ -166,6 +178,7 @@ def train_sb3(args, transitions: int) -> DQN:
 
 
 def write_rows(path: Path, rows: list[dict]) -> None:
+    """A CSV file of `rows`, columns in the first row's order."""
     path.parent.mkdir(parents=True, exist_ok=True)
     with path.open("w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]), lineterminator="\n")
@@ -178,6 +191,7 @@ HELDOUT_COLUMNS = ("total_reward", "transport_reward", "telecom_reward", "collis
 
 
 def heldout_sb3(args, model: DQN) -> list[dict]:
+    """SB3's greedy policy on the held-out seeds: each episode's totals."""
     demand = args.scenario / f"uavs-{args.uavs}.rou.xml"
     env = skylane.parallel_env(scenario=args.scenario, demand=demand, stations=args.stations,
                                seed=args.heldout_seed, layout_seed=args.layout_seed)
@@ -194,6 +208,7 @@ def heldout_sb3(args, model: DQN) -> list[dict]:
 
 
 def layout_flags(args) -> list[str]:
+    """`--layout-seed` of our run, when it fixed one."""
     return [] if args.layout_seed is None else ["--layout-seed", str(args.layout_seed)]
 
 
@@ -205,6 +220,7 @@ def layout_seed_of(train_dir: Path) -> int | None:
 
 
 def heldout_ours(args) -> list[dict]:
+    """Our DDQN's greedy policy (`skylane run`) on the held-out seeds: each episode's totals."""
     out = args.out / "heldout-ours"
     shutil.rmtree(out, ignore_errors=True)
     subprocess.run([str(args.bin), "run", "--policy", "ddqn", "--checkpoint",
@@ -221,6 +237,7 @@ def heldout_ours(args) -> list[dict]:
 
 
 def main(argv) -> int:
+    """Trains SB3 on our run's budget, evaluates both, and writes OUT."""
     args = parse_args(argv)
     args.layout_seed = layout_seed_of(args.ours)
     with (args.ours / "train.csv").open() as f:
@@ -235,7 +252,7 @@ def main(argv) -> int:
     subprocess.run([str(args.bin), "plot", str(args.out)], check=True, capture_output=True)
     sb3, mine = heldout_sb3(args, model), heldout_ours(args)
     model.save(args.out / "sb3-dqn.zip")
-    # For scripts/sb3_update_check.py --sb3-replay: SB3's last 50,000 transitions.
+    # For sb3_update_check --sb3-replay: SB3's last 50,000 transitions.
     model.save_replay_buffer(args.out / "sb3-replay.pkl")
     write_rows(args.out / "heldout.csv",
                [{"policy": p, "episode": e, "seed": args.heldout_seed + e, **t}

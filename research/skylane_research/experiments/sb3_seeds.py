@@ -1,6 +1,6 @@
-"""Our DDQN against Stable-Baselines3's DQN over many training seeds (issue 14).
+"""Our DDQN against Stable-Baselines3's DQN over many seeds (the SB3 cross-check, repeated).
 
-`scripts/sb3_crosscheck.py` compares one seed; a greedy policy's held-out reward varies
+`sb3_crosscheck` compares one seed; a greedy policy's held-out reward varies
 by more than a reward point from one training seed to the next, so three seeds cannot
 separate the two learners. This script trains both on N seeds at 5 UAVs (ours with
 `skylane train`, SB3 through `skylane.parallel_env` on the transitions ours used), runs
@@ -9,7 +9,8 @@ training plateau and the held-out reward, and the difference of the means with a
 95% confidence interval; OUT/curves/learning_total.png draws both learning curves (mean of
 the seeds, 95% CI over seeds). Each seed's outputs stay in OUT/k<k>/, so a rerun skips them.
 
-    .venv/bin/python scripts/sb3_seeds.py --bin SKYLANE --out results/sb3-seeds --seeds 10
+    .venv/bin/python -m skylane_research.experiments.sb3_seeds --bin SKYLANE \\
+        --out results/sb3-seeds --seeds 10
 
 A variant of our DDQN (`--ours-config truncation=bootstrap`, any [agents.ddqn] key) trains
 on a copy of the scenario with those keys set; `--sb3-from results/sb3-seeds` compares it
@@ -27,12 +28,13 @@ import sys
 from pathlib import Path
 from types import SimpleNamespace
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from ci import mean_ci, welch_ci  # noqa: E402
-from reproduce_paper import (  # noqa: E402
-    Failure, draw_sb3_curves, ensure_sb3, read_csv, write_csv)
+from ..checkout import ROOT
+from ..ci import mean_ci, welch_ci
+from ..reproduce.console import Failure
+from ..reproduce.csvfiles import read_csv, write_csv
+from ..reproduce.layout import train_seed
+from ..reproduce.stages.sb3 import CROSSCHECK, draw_sb3_curves, ensure_sb3
 
-ROOT = Path(__file__).resolve().parent.parent
 EPISODES = 1000
 PLATEAU = 250
 # sb3_crosscheck.py's default held-out seeds, 42 to 141.
@@ -40,6 +42,7 @@ HELDOUT_SEED, HELDOUT_EPISODES = 42, 100
 
 
 def parse_args(argv):
+    """The study's options."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--bin", type=Path, required=True, help="the skylane binary")
     p.add_argument("--out", type=Path, required=True)
@@ -57,6 +60,7 @@ def parse_args(argv):
 
 
 def toml_value(text: str) -> str:
+    """A --ours-config value as TOML: a number as it is, anything else quoted."""
     try:
         float(text)
         return text
@@ -81,12 +85,8 @@ def variant_scenario(args) -> Path:
     return copy
 
 
-def train_seed(k: int) -> int:
-    """scripts/reproduce_paper.py's training seed of seed index k."""
-    return 100_000 * (k + 1)
-
-
 def train_ours(args, k: int, out: Path) -> None:
+    """Our DDQN on seed k for --episodes, unless OUT holds that run finished."""
     finished = (out / "checkpoint" / "rl-manifest.json").is_file()
     if finished and len(read_csv(out / "train.csv")) == args.episodes:
         return
@@ -99,12 +99,13 @@ def train_ours(args, k: int, out: Path) -> None:
 
 
 def train_sb3(args, k: int, ours: Path, out: Path) -> None:
+    """SB3 on seed k against our run `ours` (or taken from --sb3-from), unless done."""
     if (out / "summary.json").is_file():
         return
     if args.sb3_from:
         heldout_ours_only(args, ours, out)
         return
-    subprocess.run([sys.executable, str(ROOT / "scripts/sb3_crosscheck.py"), "--ours", str(ours),
+    subprocess.run([sys.executable, "-m", CROSSCHECK, "--ours", str(ours),
                     "--bin", str(args.bin), "--out", str(out), "--uavs", str(args.uavs),
                     "--stations", str(args.stations), "--train-seed", str(train_seed(k)),
                     "--scenario", str(args.scenario)], check=True, stdout=subprocess.DEVNULL)
@@ -112,7 +113,7 @@ def train_sb3(args, k: int, ours: Path, out: Path) -> None:
 
 def heldout_ours_only(args, ours: Path, out: Path) -> None:
     """OUT/k<k>/sb3 as sb3_crosscheck.py writes it, with SB3's rows from `--sb3-from`."""
-    from sb3_crosscheck import heldout_ours, write_rows  # imports PyTorch: only when needed
+    from .sb3_crosscheck import heldout_ours, write_rows  # imports PyTorch: only when needed
     source = args.sb3_from / ours.parent.name / "sb3"
     out.mkdir(parents=True, exist_ok=True)
     shutil.copy(source / "train.csv", out / "train.csv")
@@ -153,14 +154,17 @@ MEASURES = (
 
 
 def plateau(path: Path, column: str = "total_reward") -> float:
+    """A learning curve's mean over its last PLATEAU episodes."""
     return statistics.fmean(float(r[column]) for r in read_csv(path)[-PLATEAU:])
 
 
 def heldout(path: Path, policy: str, column: str = "total_reward") -> float:
+    """One policy's mean over the held-out episodes of heldout.csv."""
     return statistics.fmean(float(r[column]) for r in read_csv(path) if r["policy"] == policy)
 
 
 def seed_row(args, k: int) -> dict:
+    """Seed k trained both ways (when not yet), and its row of every MEASURES column."""
     base = args.out / f"k{k}"
     train_ours(args, k, base / "ours")
     train_sb3(args, k, base / "ours", base / "sb3")
@@ -177,6 +181,7 @@ def seed_row(args, k: int) -> dict:
 
 
 def verdict(diff: float, half: float) -> str:
+    """Whether ours minus SB3 (`diff`, CI `half`) is above, below or not separable from 0."""
     if diff - half > 0:
         return "ours above SB3"
     if diff + half < 0:
@@ -185,6 +190,7 @@ def verdict(diff: float, half: float) -> str:
 
 
 def variant_lines(args) -> list[str]:
+    """The README's lines naming --ours-config and --sb3-from, when given."""
     lines = []
     if args.ours_config:
         lines.append(f"Our DDQN ran with `[agents.ddqn]` {', '.join(args.ours_config)}.")
@@ -207,6 +213,7 @@ def shown_argv(argv: list[str]) -> list[str]:
 
 
 def write_report(args, table: list[dict]) -> None:
+    """OUT/summary.csv and OUT/README.md (also printed) from every seed's row."""
     write_csv(args.out / "summary.csv", table, list(table[0]))
     lines = [
         "# Our DDQN against Stable-Baselines3's DQN, over training seeds",
@@ -243,6 +250,7 @@ def write_report(args, table: list[dict]) -> None:
 
 
 def main(argv) -> int:
+    """The study on `argv`; a failed step is one line and exit status 1."""
     try:
         return compare(parse_args(argv))
     except (Failure, subprocess.CalledProcessError) as e:
@@ -251,6 +259,7 @@ def main(argv) -> int:
 
 
 def compare(args) -> int:
+    """Both learners on every seed, then the report and the curves."""
     args.out.mkdir(parents=True, exist_ok=True)
     ensure_sb3()
     if args.ours_config:
