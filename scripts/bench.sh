@@ -26,6 +26,9 @@ cd "$root"
 what="${1:-all}"
 scripts/setup.sh >/dev/null
 py="$root/.venv/bin/python"
+# The Python halves of the benchmarks: modules of the skylane_research package (research/),
+# which scripts/setup.sh above links into .venv.
+bench="skylane_research.bench"
 target="${CARGO_TARGET_DIR:-target}"
 cargo build --release --quiet --examples
 ratio() { "$py" -c "import sys; print(f'{float(sys.argv[1]) / float(sys.argv[2]):.2f}')" "$1" "$2"; }
@@ -37,7 +40,7 @@ if [[ "$what" == loop || "$what" == all ]]; then
     for uavs in 5 40; do
         episodes=$(( uavs == 5 ? 60 : 20 ))
         rust="$("$target/release/examples/bench_loop" "$uavs" "$episodes")"
-        python="$("$py" scripts/bench_loop_python.py "$uavs" "$episodes")"
+        python="$("$py" -m "$bench.bench_loop_python" "$uavs" "$episodes")"
         bare=$(field "$rust" bare_decision_steps_per_s)
         rloop=$(field "$rust" loop_decision_steps_per_s)
         ploop=$(field "$python" python_decision_steps_per_s)
@@ -109,7 +112,7 @@ if [[ "$what" == python || "$what" == all ]]; then
         for round in $(seq "$rounds"); do
             "$target/release/skylane" run --policy rule --episodes "$episodes" \
                 --demand sumo-scenarios/aerial-highway/uavs-$uavs.rou.xml --out "$work/cli-$uavs" > /dev/null
-            json="$(OMP_NUM_THREADS=1 "$py" scripts/bench_env.py "$uavs" "$work/cli-$uavs" "$work/dump.json")"
+            json="$(OMP_NUM_THREADS=1 "$py" -m "$bench.bench_env" "$uavs" "$work/cli-$uavs" "$work/dump.json")"
             cli=$(field "$json" cli_steps_per_s) env=$(field "$json" env_steps_per_s)
             plain=$(field "$json" plain_python_steps_per_s)
             cli_ratios+=("$(ratio "$env" "$cli")") plain_ratios+=("$(ratio "$env" "$plain")")
@@ -129,7 +132,7 @@ if [[ "$what" == channel || "$what" == all ]]; then
     cargo build --release --quiet -p channel --example bench_links
     "$target/release/examples/bench_links" --dump "$work/dump.json" > "$work/rust.jsonl"
     # The reference re-evaluates the same inputs and exits non-zero if any value differs by >1e-6 dB.
-    OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 "$py" scripts/channel_numpy_ref.py --dump "$work/dump.json" > "$work/numpy.jsonl"
+    OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 "$py" -m "$bench.channel_numpy_ref" --dump "$work/dump.json" > "$work/numpy.jsonl"
     "$py" - "$work" <<'PY'
 import json, sys
 d = sys.argv[1]

@@ -34,6 +34,6 @@ SKYLANE_LLM_PORT="$port" scripts/llm-server.sh with bash -c '
     "$bin" train "$@" --episodes "$episodes" --out "$out/with-memory"
     "$bin" train "$@" --episodes "$episodes" --good-reward "$good" --out "$out/strict-memory"
 ' memory-growth "$bin" "$out" "$((rounds * seeds))" "$seeds" "${GOOD_REWARD:-0.25}" "${common[@]}"
-.venv/bin/python scripts/memory_rounds.py "$out" "$seeds" | tee "$out/rounds.txt"
+.venv/bin/python -m skylane_research.bench.memory_rounds "$out" "$seeds" | tee "$out/rounds.txt"
 # Keep the committed copy small: curves, decisions and the summary, not per-step traces.
 rm -f "$out"/*/steps.csv "$out"/*/haps.csv

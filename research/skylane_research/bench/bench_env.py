@@ -7,7 +7,7 @@ through the plain-Python env of bench_env_python.py. All three are timed over wh
 episodes, resets included: the CLI by its episodes' `wall_s`, the envs around their
 `reset()` and `step()` calls. The CLI's time also holds the rule policy's decisions.
 
-Usage: bench_env.py UAVS CLI_DIR DUMP; prints one JSON line.
+Usage: python -m skylane_research.bench.bench_env UAVS CLI_DIR DUMP; prints one JSON line.
 """
 
 import csv
@@ -19,9 +19,9 @@ import time
 
 import skylane
 
-from bench_env_python import PlainPythonEnv
+from ..checkout import ROOT
+from .bench_env_python import PlainPythonEnv
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "sumo-scenarios" / "aerial-highway"
 
 
@@ -43,6 +43,7 @@ def cli_actions(cli_dir):
 
 
 def cli_steps_per_s(cli_dir):
+    """(decision steps, steps per second) of the CLI's run, by its episodes' wall times."""
     with open(cli_dir / "episodes.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     steps = sum(int(r["steps"]) for r in rows)
@@ -51,6 +52,7 @@ def cli_steps_per_s(cli_dir):
 
 
 def time_skylane_env(uavs, episodes, trace_dir):
+    """(decision steps, steps per second) of `skylane.parallel_env` replaying `episodes`."""
     env = skylane.parallel_env(demand=SCENARIO / f"uavs-{uavs}.rou.xml", trace_dir=trace_dir)
     try:
         seconds, steps = 0.0, 0
@@ -67,12 +69,14 @@ def time_skylane_env(uavs, episodes, trace_dir):
 
 
 def sumo_args(uavs, seed):
+    """SUMO's arguments for the bundled scenario at `uavs` UAVs, as skylane starts it."""
     return ["-c", str(SCENARIO / "aerial-highway.sumocfg"), "--route-files", str(SCENARIO / f"uavs-{uavs}.rou.xml"),
             "--step-length", "0.1", "--collision.action", "remove", "--collision.mingap-factor", "0",
             "--no-step-log", "true", "--no-warnings", "true", "--seed", str(seed)]
 
 
 def time_plain_env(uavs, episodes, dump):
+    """(decision steps, steps per second) of the plain-Python env replaying `episodes`."""
     with open(dump) as f:
         data = json.load(f)
     case = min(data["cases"], key=lambda c: abs(c["stations"] - 10))  # the scenario has 10 TBS
@@ -94,6 +98,7 @@ def time_plain_env(uavs, episodes, dump):
 
 
 def main():
+    """Times all three on the CLI's episodes and prints the JSON line."""
     uavs, cli_dir, dump = int(sys.argv[1]), pathlib.Path(sys.argv[2]), sys.argv[3]
     episodes = cli_actions(cli_dir)
     cli_steps, cli_rate = cli_steps_per_s(cli_dir)

@@ -1,29 +1,32 @@
-#!/usr/bin/env python3
 """What a researcher would otherwise write: a plain Python libsumo loop doing the same
 per-step reads and commands as skylane's loop with the rule policy (position, speed,
 heading, lane index, lane id and leader of every UAV; one speed or lane command per UAV;
 one CSV row per UAV per step, written to a file and flushed every step as skylane does).
 It computes no radio, rewards or association, so it does less work than skylane's loop.
 
-Usage: bench_loop_python.py <uavs> <episodes>; prints one JSON line.
+Usage: python -m skylane_research.bench.bench_loop_python <uavs> <episodes>; prints one
+JSON line.
 """
 import csv
 import json
-import pathlib
 import sys
 import tempfile
 import time
 
 import libsumo as traci
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent / "sumo-scenarios" / "aerial-highway"
+from ..checkout import ROOT
+
+SCENARIO = ROOT / "sumo-scenarios" / "aerial-highway"
 LEVELS = [5.0, 10.0, 15.0, 20.0]
 STEPS, SUBSTEPS, LOOKAHEAD = 30, 10, 200.0
 
 
 def main() -> None:
+    """Runs the loop over the episodes and prints its JSON line."""
     uavs, episodes = int(sys.argv[1]), int(sys.argv[2])
-    args = ["-c", str(ROOT / "aerial-highway.sumocfg"), "--route-files", str(ROOT / f"uavs-{uavs}.rou.xml"),
+    args = ["-c", str(SCENARIO / "aerial-highway.sumocfg"),
+            "--route-files", str(SCENARIO / f"uavs-{uavs}.rou.xml"),
             "--step-length", "0.1", "--collision.action", "remove", "--collision.mingap-factor", "0",
             "--no-step-log", "true"]
     sink = tempfile.TemporaryFile("w+", newline="")

@@ -2,7 +2,7 @@
 Python over libsumo. Per step it applies each UAV's joint action (a speed level or a lane
 change), runs the SUMO steps of one decision interval, reads every UAV (position, speed,
 lane index, lane id, leader), computes the TBS link budget for all UAV x station pairs
-with the vectorised numpy reference of skylane's channel (scripts/channel_numpy_ref.py,
+with the vectorised numpy reference of skylane's channel (channel_numpy_ref,
 checked against the Rust engine by `scripts/bench.sh channel`), associates each UAV to its
 best-rate station with an equal share, scores the transport and telecom rewards (seed
 paper eqs. 14-15), builds one observation vector per UAV and writes one CSV row per UAV.
@@ -16,7 +16,7 @@ import csv
 import libsumo as traci
 import numpy as np
 
-from channel_numpy_ref import link_budget, station_arrays
+from .channel_numpy_ref import link_budget, station_arrays
 
 LEVELS = [5.0, 10.0, 15.0, 20.0]
 ALTITUDES = [50.0, 75.0, 100.0, 125.0, 150.0]
@@ -36,6 +36,7 @@ class PlainPythonEnv:
         self.started = False
 
     def reset(self, sumo_args):
+        """Starts (or reloads) SUMO with `sumo_args`; the first observations and states."""
         if self.started:
             traci.load(sumo_args)
         else:
@@ -53,6 +54,8 @@ class PlainPythonEnv:
         return self.read()
 
     def step(self, actions):
+        """Applies each UAV's joint action and plays one decision interval; (observations,
+        rewards, collided UAVs)."""
         for uav, action in actions.items():
             transport = TRANSPORT[action // 3]
             if transport in ("FASTER", "SLOWER"):
@@ -76,6 +79,7 @@ class PlainPythonEnv:
         return observations, rewards, collided
 
     def read(self):
+        """Every UAV's state read from SUMO, and its observation vector."""
         states = {}
         for uav in self.uavs:
             x, y = traci.vehicle.getPosition(uav)
@@ -96,6 +100,7 @@ class PlainPythonEnv:
         return observations, states
 
     def score(self, actions, states, collided):
+        """Each UAV's transport and telecom reward, one trace row per UAV."""
         uavs = [u for u in actions if u in states]
         rewards = {}
         if uavs:
@@ -118,6 +123,7 @@ class PlainPythonEnv:
         return rewards
 
     def close(self):
+        """Ends SUMO, if it runs."""
         if self.started:
             traci.close()
             self.started = False

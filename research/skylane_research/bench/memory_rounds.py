@@ -1,7 +1,7 @@
 """Summarises scripts/memory-growth.sh: one row per arm and round of replayed seeds.
 
 Reads OUT/{no-memory,with-memory,strict-memory}/{train.csv,decisions.csv}; writes OUT/rounds.csv and
-prints it as a table. Usage: memory_rounds.py OUT SEEDS
+prints it as a table. Usage: python -m skylane_research.bench.memory_rounds OUT SEEDS
 """
 
 import csv
@@ -12,6 +12,7 @@ from pathlib import Path
 
 
 def rounds(arm_dir: Path, seeds: int):
+    """rounds.csv's rows of one arm: one per round of its replayed seeds."""
     episodes = list(csv.DictReader(open(arm_dir / "train.csv")))
     decisions = defaultdict(list)
     for row in csv.DictReader(open(arm_dir / "decisions.csv")):
@@ -56,6 +57,7 @@ def memory_verdicts(arm_dir: Path):
 
 
 def main() -> None:
+    """Every arm's rounds into OUT/rounds.csv and a table, then each arm's memory verdict."""
     out, seeds = Path(sys.argv[1]), int(sys.argv[2])
     table = []
     for arm in ("no-memory", "with-memory", "strict-memory"):

@@ -1,4 +1,3 @@
-#!/usr/bin/env python3
 """Numpy reference for the channel crate's all-pairs TBS link budget (seed paper eqs. 1-9,
 TR 36.777 UMa-AV).
 
@@ -78,6 +77,7 @@ def link_budget(cfg, stations, uavs):
 
 
 def station_arrays(tbs):
+    """The dump's stations as one array per attribute, as `link_budget` takes them."""
     return {
         "x": np.array([s["x"] for s in tbs]),
         "y": np.array([s["y"] for s in tbs]),
@@ -90,6 +90,7 @@ def station_arrays(tbs):
 
 
 def main():
+    """Checks the numpy link budgets against the dump's, times them, prints the JSON lines."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--dump", required=True, help="JSON written by bench_links --dump")
     ap.add_argument("--tol", type=float, default=1e-6, help="max |numpy - rust| in dB (default 1e-6)")
