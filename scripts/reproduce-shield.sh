@@ -2,7 +2,7 @@
 # Regenerates results/shield/ (issue 12): the evaluation grid with and without the
 # safety shield (--shield none|ttc) for random, rule, ddqn and envelope at 5-40 UAVs,
 # with ddqn and envelope trained as scripts/reproduce-small.sh trains them, plus llm-llm
-# at 5 UAVs on the local model; then the figures and the table (scripts/shield_table.py).
+# at 5 UAVs on the local model; then the figures and the table (skylane_research's shield_table).
 # Usage: scripts/reproduce-shield.sh [OUT]
 #   SHIELD_EPISODES   episodes per cell at 5-30 UAVs (default 30)
 #   SHIELD_EPISODES_40 episodes per cell at 40 UAVs (default 100, the issue's minimum)
@@ -31,6 +31,9 @@ profile="${SKYLANE_PROFILE:-release}"
 if [[ "$profile" == release ]]; then cargo build --release --quiet; else cargo build --quiet; fi
 bin="${CARGO_TARGET_DIR:-target}/$profile/skylane"
 py="$root/.venv/bin/python"
+# The table is the skylane_research package's (research/): this checkout's, even where .venv
+# is shared with another checkout (SKYLANE_SKIP_SETUP=1) and so links that one's.
+export PYTHONPATH="$root/research${PYTHONPATH:+:$PYTHONPATH}"
 rm -rf "$out"
 # The checkpoints of results/small: 300 episodes at 5 UAVs from seed 1, no shield.
 for policy in ddqn envelope; do
@@ -77,7 +80,7 @@ if [[ "${SKIP_LLM:-0}" != 1 ]]; then
     rm -rf "$llm_scenario"
 fi
 # One eval.csv with both modes (its `shield` column tells them apart) for the figures.
-"$py" scripts/shield_table.py "$out" --merge "$out/eval.csv" > "$out/table.md"
+"$py" -m skylane_research.tools.shield_table "$out" --merge "$out/eval.csv" > "$out/table.md"
 "$bin" plot "$out"
 # One station count: the figures against station count would hold one point each.
 rm -f "$out"/stations_*.png

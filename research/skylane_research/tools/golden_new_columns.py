@@ -1,7 +1,8 @@
 """Checks that re-blessed golden traces differ from the committed ones only by new
 columns: drops the named columns from each changed file under tests/golden/ and compares
 what is left, byte for byte, with the file at a git revision.
-Usage: golden_new_columns.py REV COLUMN...   (exit status 1 on any other difference)
+Usage: python -m skylane_research.tools.golden_new_columns REV COLUMN...   (exit status 1
+on any other difference)
 """
 
 import csv
@@ -11,6 +12,7 @@ import sys
 
 
 def without(text, dropped):
+    """CSV `text` without the `dropped` columns, rewritten by Python's CSV writer."""
     rows = list(csv.reader(io.StringIO(text)))
     keep = [i for i, name in enumerate(rows[0]) if name not in dropped]
     out = io.StringIO()
@@ -21,6 +23,7 @@ def without(text, dropped):
 
 
 def main():
+    """Compares each changed golden file with REV's, the named columns dropped."""
     rev, dropped = sys.argv[1], set(sys.argv[2:])
     changed = subprocess.run(["git", "diff", "--name-only", rev, "--", "tests/golden"],
                              check=True, capture_output=True, text=True).stdout.split()
