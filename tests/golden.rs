@@ -17,6 +17,9 @@ use common::*;
 /// Columns that measure the machine, not the simulation.
 const WALL_TIME_COLUMNS: [&str; 2] = ["reset_s", "wall_s"];
 
+/// What LLM runs also measure of the machine: latencies (episodes.csv, decisions.csv).
+const LLM_TIME_COLUMNS: [&str; 4] = ["llm_p50_ms", "llm_p95_ms", "latency_ms", "queued_ms"];
+
 /// The traces compared for every case.
 const TRACES: [&str; 3] = ["steps.csv", "episodes.csv", "haps.csv"];
 
@@ -29,9 +32,9 @@ fn golden_dir(case: &str) -> PathBuf {
         .join(case)
 }
 
-/// A CSV file as text with the wall-time columns removed; every other field is kept
-/// exactly as written, so the comparison stays byte-for-byte.
-fn without_wall_time(path: &Path) -> String {
+/// A CSV file as text with the wall-time columns and `ignored` removed; every other field
+/// is kept exactly as written, so the comparison stays byte-for-byte.
+fn without_wall_time(path: &Path, ignored: &[&str]) -> String {
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(false)
         .from_path(path)
@@ -39,7 +42,7 @@ fn without_wall_time(path: &Path) -> String {
     let mut records = reader.records().map(|r| r.expect("complete CSV row"));
     let header = records.next().expect("a header row");
     let keep: Vec<usize> = (0..header.len())
-        .filter(|&i| !WALL_TIME_COLUMNS.contains(&&header[i]))
+        .filter(|&i| !WALL_TIME_COLUMNS.contains(&&header[i]) && !ignored.contains(&&header[i]))
         .collect();
     let mut writer = csv::Writer::from_writer(Vec::new());
     for record in std::iter::once(header).chain(records) {
@@ -52,10 +55,15 @@ fn without_wall_time(path: &Path) -> String {
 
 /// Compares (or, when blessing, records) the named traces of `out` against `case`.
 fn check_against_golden(case: &str, out: &Path, traces: &[&str]) {
+    check_against_golden_without(case, out, traces, &[]);
+}
+
+/// [`check_against_golden`], leaving the `ignored` columns out as well.
+fn check_against_golden_without(case: &str, out: &Path, traces: &[&str], ignored: &[&str]) {
     let dir = golden_dir(case);
     let bless = std::env::var_os("SKYLANE_BLESS_GOLDEN").is_some();
     for name in traces {
-        let actual = without_wall_time(&out.join(name));
+        let actual = without_wall_time(&out.join(name), ignored);
         let golden = dir.join(name);
         if bless {
             std::fs::create_dir_all(&dir).unwrap();
@@ -100,8 +108,13 @@ fn demand(uavs: usize) -> String {
 
 /// Runs `policy` at both sizes and checks its traces.
 fn run_case(policy: &str, extra: &[&str]) {
+    run_case_named(policy, policy, &SIZES, extra);
+}
+
+/// Runs `policy` at `sizes` and checks its traces against the golden case `name`-u<N>.
+fn run_case_named(name: &str, policy: &str, sizes: &[(usize, &str, &str)], extra: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
-    for (uavs, seed, episodes) in SIZES {
+    for &(uavs, seed, episodes) in sizes {
         let out = dir.path().join(format!("u{uavs}"));
         let demand = demand(uavs);
         let mut args = vec![
@@ -119,7 +132,7 @@ fn run_case(policy: &str, extra: &[&str]) {
         ];
         args.extend_from_slice(extra);
         ok(&skylane(&args));
-        check_against_golden(&format!("{policy}-u{uavs}"), &out, &TRACES);
+        check_against_golden(&format!("{name}-u{uavs}"), &out, &TRACES);
     }
 }
 
@@ -168,4 +181,88 @@ fn trained_ddqn_traces_match_golden() {
     );
     let checkpoint = train.join("checkpoint");
     run_case("ddqn", &["--checkpoint", checkpoint.to_str().unwrap()]);
+}
+
+#[test]
+fn keep_lane_traces_match_golden() {
+    run_case("keep-lane", &[]);
+}
+
+/// The shield at 40 UAVs, where it has neighbours to predict: random (many overrides)
+/// and rule (few).
+#[test]
+fn shielded_traces_match_golden() {
+    let dense = [SIZES[1]];
+    run_case_named("shield-random", "random", &dense, &["--shield", "ttc"]);
+    run_case_named("shield-rule", "rule", &dense, &["--shield", "ttc"]);
+}
+
+/// A short Envelope training run (its learning curve is golden too), then the trained
+/// policy.
+#[test]
+fn trained_envelope_traces_match_golden() {
+    let dir = tempfile::tempdir().unwrap();
+    let train = dir.path().join("train");
+    ok(&skylane(&[
+        "train",
+        "--policy",
+        "envelope",
+        "--episodes",
+        "20",
+        "--seed",
+        "1",
+        "--checkpoint-every",
+        "10",
+        "--out",
+        train.to_str().unwrap(),
+    ]));
+    check_against_golden(
+        "envelope-train",
+        &train,
+        &["train.csv", "steps.csv", "episodes.csv", "haps.csv"],
+    );
+    let checkpoint = train.join("checkpoint");
+    run_case("envelope", &["--checkpoint", checkpoint.to_str().unwrap()]);
+}
+
+/// The example Python policy, run by the CLI in the embedded interpreter.
+#[test]
+fn python_policy_traces_match_golden() {
+    run_case_named(
+        "python-gap-keeper",
+        "python:examples.python.gap_keeper:GapKeeper",
+        &SIZES,
+        &[],
+    );
+}
+
+/// llm-llm against a scripted peer whose replies depend on the request alone, so the
+/// prompts, the parsing, the memory and the HAPS meta-controller are all pinned.
+#[test]
+fn llm_llm_traces_against_a_deterministic_peer_match_golden() {
+    let peer = scripted_llm::ScriptedLlm::start();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("u5");
+    let demand = demand(5);
+    ok(&skylane(&[
+        "run",
+        "--policy",
+        "llm-llm",
+        "--llm-base-url",
+        &peer.url,
+        "--demand",
+        &demand,
+        "--seed",
+        "11",
+        "--episodes",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    let (header, decisions) = read_csv(&out.join("decisions.csv"));
+    let fell_back = column(&header, "fell_back");
+    assert!(decisions.iter().all(|row| &row[fell_back] == "false"), "no decision fell back");
+    assert_eq!(peer.requests(), decisions.len(), "every decision asked the peer once");
+    let traces = ["steps.csv", "episodes.csv", "haps.csv", "decisions.csv"];
+    check_against_golden_without("llm-llm-u5", &out, &traces, &LLM_TIME_COLUMNS);
 }
