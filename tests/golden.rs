@@ -261,8 +261,15 @@ fn llm_llm_traces_against_a_deterministic_peer_match_golden() {
     ]));
     let (header, decisions) = read_csv(&out.join("decisions.csv"));
     let fell_back = column(&header, "fell_back");
-    assert!(decisions.iter().all(|row| &row[fell_back] == "false"), "no decision fell back");
-    assert_eq!(peer.requests(), decisions.len(), "every decision asked the peer once");
+    assert!(
+        decisions.iter().all(|row| &row[fell_back] == "false"),
+        "no decision fell back"
+    );
+    assert_eq!(
+        peer.requests(),
+        decisions.len(),
+        "every decision asked the peer once"
+    );
     let traces = ["steps.csv", "episodes.csv", "haps.csv", "decisions.csv"];
     check_against_golden_without("llm-llm-u5", &out, &traces, &LLM_TIME_COLUMNS);
 }
