@@ -37,7 +37,7 @@ from ..reproduce.stages.sb3 import CROSSCHECK, draw_sb3_curves, ensure_sb3
 
 EPISODES = 1000
 PLATEAU = 250
-# sb3_crosscheck.py's default held-out seeds, 42 to 141.
+# sb3_crosscheck's default held-out seeds, 42 to 141.
 HELDOUT_SEED, HELDOUT_EPISODES = 42, 100
 
 
@@ -112,7 +112,7 @@ def train_sb3(args, k: int, ours: Path, out: Path) -> None:
 
 
 def heldout_ours_only(args, ours: Path, out: Path) -> None:
-    """OUT/k<k>/sb3 as sb3_crosscheck.py writes it, with SB3's rows from `--sb3-from`."""
+    """OUT/k<k>/sb3 as sb3_crosscheck writes it, with SB3's rows from `--sb3-from`."""
     from .sb3_crosscheck import heldout_ours, write_rows  # imports PyTorch: only when needed
     source = args.sb3_from / ours.parent.name / "sb3"
     out.mkdir(parents=True, exist_ok=True)
