@@ -56,6 +56,7 @@ def test_the_claims_of_a_one_density_two_seed_run(make_args):
 
 def test_the_u_shape_holds_only_with_an_interior_minimum_clear_of_the_cis():
     def rule(at40):
+        """rule's total reward at 5, 20 and 40 UAVs, `at40` at the last."""
         return [summary_row("rule", 5, total_reward=(10, 1)),
                 summary_row("rule", 20, total_reward=(5, 1)),
                 summary_row("rule", 40, total_reward=(at40, 1))]
@@ -66,6 +67,7 @@ def test_the_u_shape_holds_only_with_an_interior_minimum_clear_of_the_cis():
 
 def test_collision_rates_rise_sharply_only_past_twice_the_worst_low_density_rate(make_args):
     def ddqn(at40):
+        """ddqn's collision rate at 5, 20 and 40 UAVs, `at40` at the last."""
         return [summary_row("ddqn", u, collision_rate=(r, 0.01))
                 for u, r in ((5, 0.05), (20, 0.1), (40, at40))]
     [row] = claims.collision_rows(ddqn(0.3), ["ddqn"], [5, 20, 40])
