@@ -10,16 +10,20 @@
 use std::time::Instant;
 
 use bridge::{LibsumoSim, StepEvents, TrafficSim};
-use skylane::scenario::{EndOnCollision, Scenario};
+use skylane::scenario::EndOnCollision;
+use skylane::session::load_scenario;
 use skylane::sim::EpisodeRunner;
-use skylane::trace::Traces;
+use skylane::trace::CsvTraces;
 
 fn main() -> anyhow::Result<()> {
     let mut args = std::env::args().skip(1);
     let uavs: usize = args.next().unwrap_or_else(|| "5".into()).parse()?;
     let episodes: u64 = args.next().unwrap_or_else(|| "20".into()).parse()?;
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut scenario = Scenario::load(&root.join("sumo-scenarios/aerial-highway"))?;
+    let mut scenario = load_scenario(
+        &root.join("sumo-scenarios/aerial-highway"),
+        &Default::default(),
+    )?;
     scenario.set_demand(root.join(format!("sumo-scenarios/aerial-highway/uavs-{uavs}.rou.xml")));
     // Every episode runs its full length, so both sides step the same simulated time.
     scenario.episode.end_on_collision = EndOnCollision::Never;
@@ -49,7 +53,7 @@ fn main() -> anyhow::Result<()> {
     let stations = channel::layout_stations(&scenario.channel, &corridor, 1)?;
     let mut radio = channel::RadioEngine::new(scenario.channel.clone(), stations, 1)?;
     let out = tempfile::tempdir()?;
-    let mut traces = Traces::create(out.path())?;
+    let mut traces = CsvTraces::create(out.path())?;
     let mut policy = agents::RulePolicy::new(scenario.agents.rule.clone());
     let loop_started = Instant::now();
     let mut steps_run = 0u64;

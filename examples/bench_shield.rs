@@ -10,8 +10,9 @@ use std::time::Instant;
 
 use bridge::{LibsumoSim, TrafficSim};
 use skylane::scenario::{EndOnCollision, Scenario, ShieldMode};
+use skylane::session::load_scenario;
 use skylane::sim::EpisodeRunner;
-use skylane::trace::Traces;
+use skylane::trace::CsvTraces;
 
 /// Decision steps per second of `episodes` episodes under `mode`.
 fn steps_per_s(
@@ -23,7 +24,7 @@ fn steps_per_s(
 ) -> anyhow::Result<f64> {
     scenario.shield.mode = mode;
     let out = tempfile::tempdir()?;
-    let mut traces = Traces::create(out.path())?;
+    let mut traces = CsvTraces::create(out.path())?;
     let mut policy = agents::RulePolicy::new(scenario.agents.rule.clone());
     let started = Instant::now();
     let mut steps = 0u64;
@@ -50,7 +51,10 @@ fn main() -> anyhow::Result<()> {
     let episodes: u64 = args.next().unwrap_or_else(|| "5".into()).parse()?;
     let rounds: usize = args.next().unwrap_or_else(|| "5".into()).parse()?;
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut scenario = Scenario::load(&root.join("sumo-scenarios/aerial-highway"))?;
+    let mut scenario = load_scenario(
+        &root.join("sumo-scenarios/aerial-highway"),
+        &Default::default(),
+    )?;
     scenario.set_demand(root.join(format!("sumo-scenarios/aerial-highway/uavs-{uavs}.rou.xml")));
     // Every episode runs its full length under both modes, so both step the same time.
     scenario.episode.end_on_collision = EndOnCollision::Never;

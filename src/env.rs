@@ -18,12 +18,12 @@ use anyhow::{Context, bail};
 use bridge::{LibsumoSim, VehicleState};
 use channel::{RadioEngine, UavRadio};
 
-use crate::cli::args::{LlmArgs, ScenarioArgs};
-use crate::cli::config::Resolved;
+use crate::inputs::uav_ids_in_demand;
 use crate::policies::{self, BuildContext};
-use crate::scenario::uav_ids_in_demand;
-use crate::sim::{Episode, EpisodeRunner, ScoredUav, StepReport};
-use crate::trace::{EpisodeRow, Traces, prepare_out_dir};
+use crate::scenario::Fallbacks;
+use crate::session::{LlmOverrides, OverrideError, Resolved, ScenarioOverrides, write_run_json};
+use crate::sim::{Episode, EpisodeRow, EpisodeRunner, NullSink, ScoredUav, StepReport, TraceSink};
+use crate::trace::{CsvTraces, prepare_out_dir};
 
 /// The HAPS meta-controller that runs inside an env.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -97,10 +97,13 @@ pub struct EnvConfig {
     /// The safety shield, replacing the scenario's `shield.mode`: with `ttc` the env
     /// substitutes masked actions itself, as `skylane run --shield ttc` does.
     pub shield: Option<crate::scenario::ShieldMode>,
-    /// Write `steps.csv` and the other traces here; `None` writes none.
+    /// Write `steps.csv`, the other traces and `run.json` here; `None` writes none.
     pub trace_dir: Option<PathBuf>,
     /// Parallel or ego.
     pub mode: EnvMode,
+    /// Stand-ins for the LLM keys the scenario file leaves out (the Python package fills
+    /// them from the environment, as the CLI does).
+    pub fallbacks: Fallbacks,
 }
 
 /// What the caller learns about one UAV after a reset or a step.
@@ -176,7 +179,9 @@ pub struct Env {
     /// SUMO, claimed at the first reset.
     sim: SimSlot,
     radio: RadioEngine,
-    traces: Traces,
+    traces: Box<dyn TraceSink>,
+    /// Where `run.json` goes once SUMO is started (it records SUMO's version).
+    run_json: Option<PathBuf>,
     driver: Driver,
     encoder: Box<dyn StateEncoder>,
     possible_agents: Vec<String>,
@@ -190,21 +195,7 @@ impl Env {
     /// Resolves the scenario exactly as `skylane run` does and builds the policy that runs
     /// inside the env; the first reset claims this process's libsumo.
     pub fn new(config: &EnvConfig) -> anyhow::Result<Env> {
-        let mut resolved = ScenarioArgs {
-            scenario: config.scenario.clone(),
-            demand: config.demand.clone(),
-            seed: config.seed,
-            layout_seed: config.layout_seed,
-            stations: config.stations,
-            shield: config.shield,
-        }
-        .resolve(&LlmArgs::default())?;
-        if let Some(steps) = config.max_steps {
-            if steps == 0 {
-                bail!("max_steps must be at least 1");
-            }
-            resolved.scenario.episode.steps = steps;
-        }
+        let resolved = resolve(config)?;
         let encoder = agents::build_encoder(
             &config.encoder,
             &policies::encoder_params(&resolved.scenario, &config.encoder),
@@ -215,18 +206,19 @@ impl Env {
             uav_ids_in_demand(&scenario.demand_files(&files), &scenario.sumo.uav_type)?;
         let driver = Driver::new(&config.mode, &resolved, &possible_agents)?;
         let radio = resolved.radio_engine(scenario.episode.seed)?;
-        let traces = match &config.trace_dir {
+        let traces: Box<dyn TraceSink> = match &config.trace_dir {
             Some(dir) => {
                 prepare_out_dir(dir)?;
-                Traces::create(dir)?
+                Box::new(CsvTraces::create(dir)?)
             }
-            None => Traces::discard(),
+            None => Box::new(NullSink),
         };
         Ok(Env {
             resolved,
             sim: SimSlot::Unopened,
             radio,
             traces,
+            run_json: config.trace_dir.clone(),
             driver,
             encoder,
             possible_agents,
@@ -264,7 +256,11 @@ impl Env {
         self.next_index += 1;
         let seed = seed.unwrap_or(self.resolved.scenario.episode.seed + index);
         let sim = self.sim.open()?;
-        let mut stepper = runner(&self.resolved, sim, &mut self.radio, &mut self.traces);
+        if let Some(dir) = self.run_json.take() {
+            let policy = self.driver.describe();
+            write_run_json(&dir, &self.resolved.scenario, &policy, sim)?;
+        }
+        let mut stepper = runner(&self.resolved, sim, &mut self.radio, &mut *self.traces);
         let mut episode = stepper.begin(&mut self.driver, index, seed)?;
         let observation = stepper.next_observation(&mut episode)?;
         let Some(observation) = observation else {
@@ -302,7 +298,7 @@ impl Env {
             return Err(err);
         }
         let sim = self.sim.get()?;
-        let mut stepper = runner(&self.resolved, sim, &mut self.radio, &mut self.traces);
+        let mut stepper = runner(&self.resolved, sim, &mut self.radio, &mut *self.traces);
         let decision = stepper.decide(&mut self.driver, &observation, &mut episode)?;
         let report = stepper.play(&self.driver, &observation, decision, &mut episode)?;
         self.driver.feedback(&observation, &report.feedback())?;
@@ -321,7 +317,7 @@ impl Env {
         }
         let row = if done {
             let sim = self.sim.get()?;
-            Some(runner(&self.resolved, sim, &mut self.radio, &mut self.traces).finish(episode)?)
+            Some(runner(&self.resolved, sim, &mut self.radio, &mut *self.traces).finish(episode)?)
         } else {
             self.episode = Some(episode);
             self.observation = next;
@@ -360,7 +356,7 @@ impl Env {
     fn abandon_episode(&mut self) -> anyhow::Result<()> {
         self.observation = None;
         if let (Some(episode), Ok(sim)) = (self.episode.take(), self.sim.get()) {
-            runner(&self.resolved, sim, &mut self.radio, &mut self.traces).finish(episode)?;
+            runner(&self.resolved, sim, &mut self.radio, &mut *self.traces).finish(episode)?;
         }
         Ok(())
     }
@@ -481,9 +477,48 @@ fn runner<'a>(
     resolved: &'a Resolved,
     sim: &'a mut LibsumoSim,
     radio: &'a mut RadioEngine,
-    traces: &'a mut Traces,
+    traces: &'a mut dyn TraceSink,
 ) -> EpisodeRunner<'a> {
     EpisodeRunner::new(&resolved.scenario, sim, radio, traces)
+}
+
+/// The env's scenario, resolved as `skylane run` resolves it.
+fn resolve(config: &EnvConfig) -> anyhow::Result<Resolved> {
+    let overrides = ScenarioOverrides {
+        demand: config.demand.clone(),
+        seed: config.seed,
+        layout_seed: config.layout_seed,
+        stations: config.stations,
+        shield: config.shield,
+    };
+    let mut resolved = Resolved::from_file(
+        &config.scenario,
+        &config.fallbacks,
+        &overrides,
+        &LlmOverrides::default(),
+    )
+    .map_err(name_the_argument)?;
+    if let Some(steps) = config.max_steps {
+        if steps == 0 {
+            bail!("max_steps must be at least 1");
+        }
+        resolved.scenario.episode.steps = steps;
+    }
+    Ok(resolved)
+}
+
+/// An override's error as the keyword argument that made it.
+fn name_the_argument(err: anyhow::Error) -> anyhow::Error {
+    match err.downcast::<OverrideError>() {
+        Ok(OverrideError::MissingDemand(demand)) => {
+            anyhow::anyhow!("demand='{}' does not exist", demand.display())
+        }
+        Ok(OverrideError::Stations { count, source }) => {
+            anyhow::anyhow!("stations={count}: {source}")
+        }
+        Ok(other) => other.into(),
+        Err(err) => err,
+    }
 }
 
 /// The one-simulation-per-process rule, with the fix a Python user needs.
@@ -572,6 +607,14 @@ impl Driver {
             ego,
             external: HashMap::new(),
         })
+    }
+
+    /// What run.json records as the policy: the caller's actions, and who else decides.
+    fn describe(&self) -> String {
+        match &self.ego {
+            Some(ego) => format!("env (ego {ego}, others {})", self.inner.name()),
+            None => format!("env (parallel, meta {})", self.inner.name()),
+        }
     }
 
     /// Checks and keeps the caller's actions: one per UAV it drives, each in range.

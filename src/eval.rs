@@ -252,7 +252,7 @@ fn spawn(exe: &Path, grid: &Grid, cell: &Cell, dir: &Path) -> anyhow::Result<Chi
         .with_context(|| format!("cannot create '{}'", dir.join("run.log").display()))?;
     let mut command = Command::new(exe);
     if let Some(key) = &grid.api_key.0 {
-        command.env(crate::cli::config::API_KEY_VAR, key);
+        command.env(crate::session::API_KEY_VAR, key);
     }
     command
         .args(grid.common_args())

@@ -6,7 +6,8 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
-use skylane::cli::{Cli, dispatch, one_line};
+use skylane::cli::{Cli, dispatch};
+use skylane::one_line;
 
 fn main() -> ExitCode {
     // Rust ignores SIGPIPE, which turns `skylane ... | head` into a panic on the next

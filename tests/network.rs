@@ -156,7 +156,7 @@ fn bent_road_with_a_lane_drop_keeps_every_uav_inside_its_edge() {
         ),
     );
     std::fs::write(&scenario, text).unwrap();
-    let net = skylane::network::Network::read(&dir.path().join("bent.net.xml")).unwrap();
+    let net = skylane::inputs::Network::read(&dir.path().join("bent.net.xml")).unwrap();
     let lane_count = |edge: &str| {
         net.edges
             .iter()

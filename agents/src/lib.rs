@@ -10,27 +10,25 @@
 //! out concurrently inside `decide` and return when all have answered or timed out.
 
 mod action;
-mod builtin;
 pub mod encoder;
 pub mod features;
 pub mod llm;
-mod llm_agents;
-mod llm_ddqn;
 mod meta;
 mod observation;
 pub mod rl;
+mod rules;
 mod stats;
 
 pub use action::{ActionMask, JointAction, TransportAction};
-pub use builtin::{RandomPolicy, RuleConfig, RulePolicy, SumoPolicy};
 pub use channel::{HapsCommand, TelecomAction, UavKey};
 pub use encoder::{EncoderError, StateEncoder, build_encoder};
-pub use llm_agents::{
+pub use llm::agents::{
     DecisionLevel, DecisionRecord, LlmAgentsConfig, LlmMeta, LlmUavPolicy, RawExchange,
 };
-pub use llm_ddqn::LlmDdqnPolicy;
+pub use llm::with_ddqn::LlmDdqnPolicy;
 pub use meta::{Hierarchical, MetaController, RuleMeta, RuleMetaConfig};
 pub use observation::{HapsObservation, Observation, RadioObservation, UavObservation};
+pub use rules::{RandomPolicy, RuleConfig, RulePolicy, SumoPolicy};
 pub use stats::percentile;
 
 /// What one UAV got out of the step just taken.

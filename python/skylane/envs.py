@@ -42,6 +42,20 @@ def default_scenario() -> pathlib.Path:
     )
 
 
+def _environment_fallbacks() -> dict:
+    """The environment's stand-ins for LLM keys a scenario file leaves out, read here at
+    the package's boundary as the CLI reads them at its own (empty counts as unset)."""
+    def nonempty(name: str) -> str | None:
+        value = os.environ.get(name, "")
+        return value if value.strip() else None
+
+    return {
+        "llm_base_url": nonempty("OPENAI_BASE_URL"),
+        "llm_api_key": nonempty("OPENAI_API_KEY"),
+        "prompts_dir": os.environ.get("SKYLANE_PROMPTS_DIR") or None,
+    }
+
+
 def _observation(raw: bytes) -> np.ndarray:
     return np.frombuffer(raw, dtype=np.float32).copy()
 
@@ -85,7 +99,8 @@ class _EngineEnv:
         for path in ("demand", "trace_dir"):
             if options[path] is not None:
                 options[path] = str(options[path])
-        self._engine = Engine(str(arguments["scenario"] or default_scenario()), **options)
+        scenario = str(arguments["scenario"] or default_scenario())
+        self._engine = Engine(scenario, **options, **_environment_fallbacks())
         self._box = spaces.Box(-np.inf, np.inf, shape=(self._engine.observation_size,), dtype=np.float32)
 
     def __reduce__(self):

@@ -21,7 +21,7 @@ create_exception!(
 
 /// An anyhow error as a one-line `SkylaneError`.
 fn to_py(err: anyhow::Error) -> PyErr {
-    SkylaneError::new_err(skylane::cli::one_line(&err))
+    SkylaneError::new_err(skylane::one_line(&err))
 }
 
 /// The engine of one env. Only one may be open per process (libsumo's rule).
@@ -35,7 +35,7 @@ impl Engine {
     /// Opens the scenario and claims this process's libsumo; `ego` or `others` given
     /// makes an ego engine, else a parallel one with `meta` inside.
     #[new]
-    #[pyo3(signature = (scenario, demand=None, stations=None, seed=None, layout_seed=None, encoder="rl", max_steps=None, trace_dir=None, meta="none", ego=None, others=None, shield=None))]
+    #[pyo3(signature = (scenario, demand=None, stations=None, seed=None, layout_seed=None, encoder="rl", max_steps=None, trace_dir=None, meta="none", ego=None, others=None, shield=None, llm_base_url=None, llm_api_key=None, prompts_dir=None))]
     #[allow(clippy::too_many_arguments)] // mirrors the Python keyword arguments one to one
     fn new(
         scenario: PathBuf,
@@ -50,6 +50,9 @@ impl Engine {
         ego: Option<String>,
         others: Option<String>,
         shield: Option<&str>,
+        llm_base_url: Option<String>,
+        llm_api_key: Option<String>,
+        prompts_dir: Option<PathBuf>,
     ) -> PyResult<Self> {
         let shield = shield.map(parse_shield).transpose()?;
         let mode = match others {
@@ -74,6 +77,11 @@ impl Engine {
             trace_dir,
             mode,
             shield,
+            fallbacks: skylane::scenario::Fallbacks {
+                llm_base_url,
+                llm_api_key,
+                prompts_dir,
+            },
         };
         Ok(Engine {
             env: Env::new(&config).map_err(to_py)?,

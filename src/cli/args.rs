@@ -7,6 +7,7 @@ use anyhow::bail;
 
 use crate::policies::{REGISTRY, help_table, trainable_names};
 use crate::scenario::{Scenario, ShieldMode};
+use crate::session::LlmOverrides;
 
 /// The scenario and its per-run overrides, shared by `run` and `train`.
 #[derive(clap::Args, Debug, Clone)]
@@ -33,7 +34,7 @@ pub struct ScenarioArgs {
     /// Safety shield between the policy and SUMO; overrides the scenario's shield.mode
     /// (default none, the seed paper's setting).
     #[arg(long, value_enum)]
-    pub shield: Option<ShieldMode>,
+    pub shield: Option<ShieldFlag>,
 }
 
 /// LLM server and memory settings shared by run, train and eval; they override the
@@ -68,40 +69,52 @@ pub struct LlmArgs {
 }
 
 impl LlmArgs {
-    /// Writes the given flags into the scenario's `[agents.llm]` (`--llm-log` is a run
-    /// option, not configuration, and is left out).
+    /// The overrides these flags make, each checked under its flag's name (`--llm-log` is
+    /// a run option, not configuration, and is left out).
+    pub fn overrides(&self) -> anyhow::Result<LlmOverrides> {
+        if let Some(timeout) = self.llm_timeout
+            && !(timeout.is_finite() && timeout > 0.0)
+        {
+            bail!("--llm-timeout must be a positive number of seconds, got {timeout}");
+        }
+        if let Some(threshold) = self.good_reward
+            && !threshold.is_finite()
+        {
+            bail!("--good-reward must be a finite number, got {threshold}");
+        }
+        Ok(LlmOverrides {
+            base_url: self.llm_base_url.clone(),
+            model: self.llm_model.clone(),
+            timeout_s: self.llm_timeout,
+            memory: self.memory.clone(),
+            recall: self.recall,
+            good_reward: self.good_reward,
+        })
+    }
+
+    /// Writes the given flags into the scenario's `[agents.llm]`.
     pub fn apply(&self, scenario: &mut Scenario) -> anyhow::Result<()> {
-        let llm = &mut scenario.agents.llm;
-        if let Some(url) = &self.llm_base_url {
-            llm.client.base_url = url.clone();
-        }
-        if let Some(model) = &self.llm_model {
-            llm.client.model = model.clone();
-        }
-        if let Some(timeout) = self.llm_timeout {
-            if !(timeout.is_finite() && timeout > 0.0) {
-                bail!("--llm-timeout must be a positive number of seconds, got {timeout}");
-            }
-            llm.client.timeout_s = timeout;
-        }
-        if let Some(memory) = &self.memory {
-            let stem = memory
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            llm.uav_memory = Some(memory.clone());
-            llm.meta_memory = Some(memory.with_file_name(format!("{stem}-meta.jsonl")));
-        }
-        if let Some(k) = self.recall {
-            llm.memory.k = k;
-        }
-        if let Some(threshold) = self.good_reward {
-            if !threshold.is_finite() {
-                bail!("--good-reward must be a finite number, got {threshold}");
-            }
-            llm.memory.good_min_reward = threshold;
-        }
+        self.overrides()?.apply(scenario);
         Ok(())
+    }
+}
+
+/// `--shield`: the safety shield between the policy and SUMO.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ShieldFlag {
+    /// No shield: every action goes to SUMO as chosen (the seed paper's setting).
+    None,
+    /// Mask the transport actions that a time-to-collision and gap prediction finds
+    /// unsafe over the next decision interval (`src/sim/shield.rs`).
+    Ttc,
+}
+
+impl From<ShieldFlag> for ShieldMode {
+    fn from(flag: ShieldFlag) -> ShieldMode {
+        match flag {
+            ShieldFlag::None => ShieldMode::None,
+            ShieldFlag::Ttc => ShieldMode::Ttc,
+        }
     }
 }
 

@@ -1,21 +1,15 @@
-//! Configuration resolved in one place: the scenario file, then the environment for the
-//! keys the file leaves out, then the command line's overrides, then one validation.
-//! Environment variables are read here and nowhere else.
+//! The CLI's side of configuration: the environment's stand-ins for scenario keys (read
+//! here and nowhere else) and the flags turned into the library's overrides, with
+//! errors that name the flags. The resolution itself is [`crate::session::resolve`].
 
 use std::path::{Path, PathBuf};
 
-use anyhow::bail;
-
 use super::args::{LlmArgs, ScenarioArgs};
-use crate::network::vehicle_class;
-use crate::scenario::{Fallbacks, Scenario, ShieldMode, count_uav_demand};
-
-/// `agents.llm.client.base_url` when the scenario file names none.
-pub const BASE_URL_VAR: &str = "OPENAI_BASE_URL";
-/// `agents.llm.client.api_key` when the scenario file names none.
-pub const API_KEY_VAR: &str = "OPENAI_API_KEY";
-/// `agents.llm.prompts.dir` when the scenario file names none.
-pub const PROMPTS_DIR_VAR: &str = "SKYLANE_PROMPTS_DIR";
+use crate::scenario::{Fallbacks, Scenario};
+use crate::session::{
+    API_KEY_VAR, BASE_URL_VAR, OverrideError, PROMPTS_DIR_VAR, Resolved, ScenarioOverrides,
+    load_scenario,
+};
 
 /// The environment's stand-ins for scenario keys a file leaves out; empty variables
 /// count as unset.
@@ -37,127 +31,45 @@ pub fn fallbacks_from(var: impl Fn(&str) -> Option<String>) -> Fallbacks {
 
 /// Loads and validates a scenario with the environment's fallbacks and no overrides.
 pub fn load(path: &Path) -> anyhow::Result<Scenario> {
-    let scenario = Scenario::read_with(path, &env_fallbacks())?;
-    scenario.validate()?;
-    Ok(scenario)
-}
-
-/// A scenario ready to run: every override applied, validated once, its demand checked
-/// for UAVs and its network's roads read.
-pub struct Resolved {
-    /// The resolved scenario (what run.json records).
-    pub scenario: Scenario,
-    /// The roads the stations are laid out along.
-    pub roads: channel::Roads,
-}
-
-impl Resolved {
-    /// Reads the SUMO config and the network once: rejects a demand without UAVs and a
-    /// lane-altitude table narrower than the UAVs' widest road, and reads the roads.
-    pub fn new(scenario: Scenario) -> anyhow::Result<Resolved> {
-        let files = scenario.sumo_files()?;
-        let demand = scenario.demand_files(&files);
-        if count_uav_demand(&demand, &scenario.sumo.uav_type)? == 0 {
-            let names: Vec<String> = demand.iter().map(|p| p.display().to_string()).collect();
-            bail!(
-                "demand '{}' has no vehicles of type '{}' for skylane to control",
-                names.join(","),
-                scenario.sumo.uav_type
-            );
-        }
-        let network = files.network()?;
-        let vclass = vehicle_class(&demand, &scenario.sumo.uav_type)?;
-        scenario.check_lane_altitudes(&network, &vclass)?;
-        let roads = network.roads_for(&vclass)?;
-        Ok(Resolved { scenario, roads })
-    }
-
-    /// The scenario's stations, laid out from `seed`, and a radio engine over them.
-    pub fn radio_engine(&self, seed: u64) -> anyhow::Result<channel::RadioEngine> {
-        radio_engine(&self.scenario, &self.roads, seed)
-    }
-}
-
-/// The roads of a scenario's network that its UAVs may use (for tools that need no
-/// resolved demand, such as the probe).
-pub fn scenario_roads(scenario: &Scenario) -> anyhow::Result<channel::Roads> {
-    let files = scenario.sumo_files()?;
-    let vclass = vehicle_class(&scenario.demand_files(&files), &scenario.sumo.uav_type)?;
-    files.network()?.roads_for(&vclass)
-}
-
-/// The scenario's stations laid out over `roads` and a radio engine over them.
-pub fn radio_engine(
-    scenario: &Scenario,
-    roads: &channel::Roads,
-    seed: u64,
-) -> anyhow::Result<channel::RadioEngine> {
-    let in_file =
-        |err: channel::ChannelError| anyhow::anyhow!("{}: {err}", scenario.path.display());
-    let stations = channel::layout_stations(&scenario.channel, roads, seed).map_err(in_file)?;
-    channel::RadioEngine::new(scenario.channel.clone(), stations, seed).map_err(in_file)
-}
-
-/// Applies the --shield and --layout-seed overrides that `run`, `train` and `eval` share.
-pub(super) fn apply_shield_and_layout(
-    scenario: &mut Scenario,
-    shield: Option<ShieldMode>,
-    layout_seed: Option<u64>,
-) {
-    if let Some(shield) = shield {
-        scenario.shield.mode = shield;
-    }
-    if let Some(seed) = layout_seed {
-        scenario.channel.tbs_layout_seed = Some(seed);
-    }
+    load_scenario(path, &env_fallbacks())
 }
 
 impl ScenarioArgs {
+    /// The overrides these flags make.
+    pub fn overrides(&self) -> ScenarioOverrides {
+        ScenarioOverrides {
+            demand: self.demand.clone(),
+            seed: self.seed,
+            layout_seed: self.layout_seed,
+            stations: self.stations,
+            shield: self.shield.map(Into::into),
+        }
+    }
+
     /// The scenario as `run` and `train` use it: file, environment, these overrides and
     /// the LLM flags, in that order of increasing precedence.
     pub fn resolve(&self, llm: &LlmArgs) -> anyhow::Result<Resolved> {
-        let mut scenario = Scenario::read_with(&self.scenario, &env_fallbacks())?;
-        scenario.validate_all_but_channel()?;
-        self.apply(&mut scenario)?;
-        llm.apply(&mut scenario)?;
-        Resolved::new(scenario)
+        Resolved::from_file(
+            &self.scenario,
+            &env_fallbacks(),
+            &self.overrides(),
+            &llm.overrides()?,
+        )
+        .map_err(name_the_flag)
     }
+}
 
-    /// Applies --demand, --seed, --layout-seed and --stations, then validates the channel they change.
-    fn apply(&self, scenario: &mut Scenario) -> anyhow::Result<()> {
-        if let Some(demand) = &self.demand {
-            if !demand.is_file() {
-                bail!("--demand '{}' does not exist", demand.display());
-            }
-            scenario.set_demand(demand.clone());
+/// An override's error as the flag that made it.
+fn name_the_flag(err: anyhow::Error) -> anyhow::Error {
+    match err.downcast::<OverrideError>() {
+        Ok(OverrideError::MissingDemand(demand)) => {
+            anyhow::anyhow!("--demand '{}' does not exist", demand.display())
         }
-        if let Some(seed) = self.seed {
-            scenario.episode.seed = seed;
+        Ok(OverrideError::Stations { count, source }) => {
+            anyhow::anyhow!("--stations {count}: {source}")
         }
-        apply_shield_and_layout(scenario, self.shield, self.layout_seed);
-        if let Some(stations) = self.stations {
-            let channel = &mut scenario.channel;
-            channel.n_tbs = stations;
-            if matches!(
-                channel.layout(),
-                channel::TbsLayout::List | channel::TbsLayout::Pois
-            ) {
-                // A count replaces hand-placed stations with the default generated layout.
-                channel.tbs_layout = None;
-                channel.tbs_poi_file = None;
-            }
-            channel.tbs_positions = None;
-            channel.tbs_azimuths_deg = None;
-            channel.tbs_heights_m = None;
-            channel.tbs_tx_powers_dbm = None;
-        }
-        scenario
-            .channel
-            .validate()
-            .map_err(|err| match self.stations {
-                Some(stations) => anyhow::anyhow!("--stations {stations}: {err}"),
-                None => anyhow::anyhow!("{}: {err}", scenario.path.display()),
-            })
+        Ok(other) => other.into(),
+        Err(err) => err,
     }
 }
 
@@ -206,7 +118,7 @@ mod tests {
             (PROMPTS_DIR_VAR, "/env/prompts"),
         ]));
         std::fs::write(&file, &text).unwrap();
-        let from_env = Scenario::read_with(&file, &fallbacks).unwrap();
+        let from_env = crate::session::read_scenario(&file, &fallbacks).unwrap();
         let client = &from_env.agents.llm.client;
         assert_eq!(client.base_url, "http://env:1/v1");
         assert_eq!(client.api_key.as_deref(), Some("sk-env"));
@@ -215,7 +127,7 @@ mod tests {
             PathBuf::from("/env/prompts")
         );
 
-        let pure = Scenario::read_with(&file, &Fallbacks::default()).unwrap();
+        let pure = crate::session::read_scenario(&file, &Fallbacks::default()).unwrap();
         assert_eq!(
             pure.agents.llm.client.base_url,
             agents::llm::config::DEFAULT_BASE_URL
@@ -229,7 +141,7 @@ mod tests {
             "{text}\n[agents.llm.client]\nbase_url = \"http://file:2/v1\"\napi_key = \"sk-file\"\n\n[agents.llm.prompts]\ndir = \"/file/prompts\"\n"
         );
         std::fs::write(&file, in_file).unwrap();
-        let mut from_file = Scenario::read_with(&file, &fallbacks).unwrap();
+        let mut from_file = crate::session::read_scenario(&file, &fallbacks).unwrap();
         let client = &from_file.agents.llm.client;
         assert_eq!(client.base_url, "http://file:2/v1");
         assert_eq!(client.api_key.as_deref(), Some("sk-file"));

@@ -7,12 +7,13 @@ use std::time::Instant;
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::args::{CountList, LlmArgs, checkpoint_root_help, count_list};
+use super::args::{CountList, LlmArgs, ShieldFlag, checkpoint_root_help, count_list};
 use super::config::env_fallbacks;
 use super::slurm::{Executor, SlurmArgs};
 use crate::eval::{CellApiKey, Grid, check_cell_settings, record_cell_settings};
 use crate::policies::lookup;
-use crate::scenario::{Scenario, ShieldMode};
+use crate::scenario::Scenario;
+use crate::session::{apply_shield_and_layout, read_scenario};
 use crate::trace::prepare_out_dir;
 
 /// File name of the resolved scenario in eval's output directory.
@@ -63,7 +64,7 @@ pub struct EvalArgs {
     pub checkpoint: Option<PathBuf>,
     /// Safety shield for every cell; overrides the scenario's shield.mode (default none).
     #[arg(long, value_enum)]
-    pub shield: Option<ShieldMode>,
+    pub shield: Option<ShieldFlag>,
     /// Where the cells run: local processes, or one Slurm job array.
     #[arg(long, value_enum, default_value_t = Executor::Local)]
     pub executor: Executor,
@@ -75,9 +76,10 @@ pub struct EvalArgs {
 impl EvalArgs {
     /// The scenario with the environment's fallbacks and the LLM flags, validated.
     fn resolve(&self) -> anyhow::Result<Scenario> {
-        let mut scenario = Scenario::read_with(&self.scenario, &env_fallbacks())?;
+        let mut scenario = read_scenario(&self.scenario, &env_fallbacks())?;
         self.llm.apply(&mut scenario)?;
-        super::config::apply_shield_and_layout(&mut scenario, self.shield, self.layout_seed);
+        let shield = self.shield.map(Into::into);
+        apply_shield_and_layout(&mut scenario, shield, self.layout_seed);
         scenario.validate()?;
         Ok(scenario)
     }
@@ -240,12 +242,13 @@ fn run_local(grid: &Grid, args: &EvalArgs, total: usize) -> anyhow::Result<usize
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::session::load_scenario;
 
     #[test]
     fn the_resolved_scenario_loads_back_unchanged() {
         let dir = tempfile::tempdir().unwrap();
         let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("sumo-scenarios/aerial-highway");
-        let mut scenario = Scenario::load(&source).unwrap();
+        let mut scenario = load_scenario(&source, &Default::default()).unwrap();
         let flags = LlmArgs {
             llm_base_url: Some("http://flag:1/v1".into()),
             llm_timeout: Some(2.5),
@@ -258,7 +261,7 @@ mod tests {
         scenario.set_demand(source.join("uavs-5.rou.xml"));
         let file = dir.path().join(RESOLVED_SCENARIO);
         write_resolved(&scenario, &file).unwrap();
-        let loaded = Scenario::load(&file).unwrap();
+        let loaded = load_scenario(&file, &Default::default()).unwrap();
         let json = |s: &Scenario| serde_json::to_value(s).unwrap();
         assert_eq!(json(&loaded), json(&scenario));
         assert_eq!(loaded.agents.llm.client.base_url, "http://flag:1/v1");

@@ -1,5 +1,7 @@
-//! The `skylane` command line: argument types, configuration resolution and one module
-//! per command. `main` only parses and calls [`dispatch`].
+//! The `skylane` command line, the top floor: argument types, the environment's
+//! stand-ins for scenario keys, and one module per command over the library
+//! ([`crate::session`], [`crate::eval`], ...). `main` only parses and calls [`dispatch`].
+//! Nothing outside this module and `main.rs` names it.
 
 #![warn(missing_docs)]
 
@@ -8,7 +10,6 @@ pub mod config;
 pub mod eval;
 pub mod probe;
 pub mod run;
-pub mod session;
 pub mod slurm;
 pub mod summary;
 pub mod train;
@@ -136,11 +137,6 @@ fn export_policy(from: &std::path::Path, to: &std::path::Path) -> anyhow::Result
         info.episodes_done
     );
     Ok(())
-}
-
-/// The whole error chain on one line.
-pub fn one_line(err: &anyhow::Error) -> String {
-    format!("{err:#}").replace('\n', " ")
 }
 
 #[cfg(test)]

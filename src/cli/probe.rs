@@ -6,8 +6,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use nalgebra::Point3;
 
-use super::config::{load, radio_engine, scenario_roads};
+use super::config::load;
 use crate::scenario::Scenario;
+use crate::session::{radio_engine, scenario_roads};
 
 /// Output format of the probe.
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]

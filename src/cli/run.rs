@@ -7,8 +7,8 @@ use anyhow::bail;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::args::{LlmArgs, ScenarioArgs, checkpoint_help, run_policy_help};
-use super::session::{Session, SessionOptions};
 use crate::policies::{self, BuildContext};
+use crate::session::{Session, SessionOptions};
 
 /// Arguments of `skylane run`.
 #[derive(clap::Args, Debug)]

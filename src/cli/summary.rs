@@ -1,7 +1,7 @@
 //! The table `skylane run` prints: per-episode means of the episodes it ran.
 
 use crate::scenario::ShieldMode;
-use crate::trace::EpisodeRow;
+use crate::sim::EpisodeRow;
 
 /// Prints the summary table of `rows`, run by `policy` in `wall_s` seconds.
 pub fn print(policy: &str, rows: &[EpisodeRow], wall_s: f64) {

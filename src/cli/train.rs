@@ -2,17 +2,14 @@
 //! checkpoints, resumable.
 
 use std::collections::VecDeque;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use agents::rl::Trainable;
-use anyhow::{Context, bail};
+use anyhow::bail;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::args::{LlmArgs, ScenarioArgs, train_policy_help};
-use super::config::Resolved;
-use super::session::{Session, SessionOptions};
 use crate::policies::{self, BuildContext};
-use crate::trace::{EpisodeRow, TrainRow};
+use crate::session::train::{EpisodeDone, TrainPlan, train_from};
 
 /// Arguments of `skylane train`.
 #[derive(clap::Args, Debug)]
@@ -55,11 +52,15 @@ impl TrainArgs {
             .unwrap_or_else(|| self.out.join("checkpoint"))
     }
 
-    /// The seed of `episode`, cycling through --seed-cycle seeds when set.
-    fn seed(&self, base: u64, episode: u64) -> u64 {
-        base + match self.seed_cycle {
-            0 => episode,
-            cycle => episode % cycle,
+    /// The training run these flags describe.
+    fn plan(&self) -> TrainPlan {
+        TrainPlan {
+            episodes: self.episodes,
+            seed_cycle: self.seed_cycle,
+            checkpoint: self.checkpoint_dir(),
+            checkpoint_every: self.checkpoint_every,
+            out: self.out.clone(),
+            llm_log: self.llm.llm_log,
         }
     }
 }
@@ -92,7 +93,11 @@ pub fn train(args: TrainArgs) -> anyhow::Result<()> {
         );
         return Ok(());
     }
-    train_from(&args, &resolved, &mut *policy, first)?;
+    let mut progress = Progress::new(policy.name(), first, args.episodes);
+    train_from(&args.plan(), &resolved, &mut *policy, first, &mut |done| {
+        progress.episode(done)
+    })?;
+    progress.bar.finish_and_clear();
     println!(
         "trained {} episodes of {} ({} in total); curve {}, checkpoint {}",
         args.episodes - first,
@@ -102,69 +107,6 @@ pub fn train(args: TrainArgs) -> anyhow::Result<()> {
         checkpoint.display()
     );
     Ok(())
-}
-
-/// Trains episodes `first..args.episodes`, appending to the traces and the curve of a
-/// resumed run.
-fn train_from(
-    args: &TrainArgs,
-    resolved: &Resolved,
-    policy: &mut dyn Trainable,
-    first: u64,
-) -> anyhow::Result<()> {
-    let scenario = &resolved.scenario;
-    let resumed = first > 0;
-    let options = SessionOptions {
-        out: &args.out,
-        gui: false,
-        append: resumed,
-        llm_log: args.llm.llm_log,
-    };
-    let mut session = Session::open(resolved, policy.name(), options)?;
-    let curve_path = args.out.join("train.csv");
-    if resumed {
-        truncate_curve(&curve_path, first)?;
-    }
-    let mut curve = crate::trace::open_csv(&curve_path, resumed)?;
-    let checkpoint = args.checkpoint_dir();
-    let mut progress = Progress::new(policy.name(), first, args.episodes);
-    for episode in first..args.episodes {
-        let seed = args.seed(scenario.episode.seed, episode);
-        let row = session.runner(scenario).run(&mut *policy, episode, seed)?;
-        let point = curve_row(policy, episode, seed, &row);
-        let epsilon = point.epsilon;
-        curve.serialize(point)?;
-        curve.flush()?;
-        if (episode + 1) % args.checkpoint_every == 0 || episode + 1 == args.episodes {
-            policy
-                .save_checkpoint(&checkpoint)
-                .with_context(|| format!("cannot save checkpoint '{}'", checkpoint.display()))?;
-        }
-        progress.episode(row.total_reward, epsilon);
-    }
-    progress.bar.finish_and_clear();
-    Ok(())
-}
-
-/// The learning-curve row of one episode.
-fn curve_row(policy: &dyn Trainable, episode: u64, seed: u64, row: &EpisodeRow) -> TrainRow {
-    let stats = policy.stats();
-    TrainRow {
-        policy: policy.name().to_string(),
-        episode,
-        seed,
-        total_reward: row.total_reward,
-        transport_reward: row.transport_reward,
-        telecom_reward: row.telecom_reward,
-        meta_reward: row.meta_return,
-        steps: row.steps,
-        collisions: row.collisions,
-        collision_rate: row.collision_rate,
-        epsilon: stats.epsilon,
-        updates: stats.updates,
-        transitions: stats.transitions,
-        wall_s: row.wall_s,
-    }
 }
 
 /// The progress bar, with the mean reward of the last 20 episodes.
@@ -189,47 +131,17 @@ impl Progress {
         }
     }
 
-    fn episode(&mut self, reward: f64, epsilon: f64) {
-        self.recent.push_back(reward);
+    fn episode(&mut self, done: EpisodeDone) {
+        self.recent.push_back(done.total_reward);
         if self.recent.len() > 20 {
             self.recent.pop_front();
         }
         let mean = self.recent.iter().sum::<f64>() / self.recent.len() as f64;
         self.bar.set_message(format!(
-            "mean reward (last {}) {mean:.2}, eps {epsilon:.2}",
+            "mean reward (last {}) {mean:.2}, eps {:.2}",
             self.recent.len(),
+            done.epsilon,
         ));
         self.bar.inc(1);
     }
-}
-
-/// Keeps the rows of train.csv whose episode is below `episodes`, so a resumed run
-/// continues the curve exactly where its checkpoint left it.
-fn truncate_curve(path: &Path, episodes: u64) -> anyhow::Result<()> {
-    if !path.is_file() {
-        return Ok(());
-    }
-    let mut reader = csv::Reader::from_path(path)
-        .with_context(|| format!("cannot read '{}'", path.display()))?;
-    let header = reader.headers()?.clone();
-    let column = header
-        .iter()
-        .position(|h| h == "episode")
-        .with_context(|| format!("'{}' has no episode column", path.display()))?;
-    let mut kept = Vec::new();
-    for record in reader.records() {
-        // A row cut by a kill is dropped with everything after it.
-        let Ok(record) = record else { break };
-        match record[column].parse::<u64>() {
-            Ok(episode) if episode < episodes => kept.push(record),
-            _ => break,
-        }
-    }
-    let mut writer = csv::Writer::from_path(path)?;
-    writer.write_record(&header)?;
-    for record in &kept {
-        writer.write_record(record)?;
-    }
-    writer.flush()?;
-    Ok(())
 }

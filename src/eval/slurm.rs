@@ -394,7 +394,7 @@ fn submit(script: &Path, out: &Path, api_key: Option<&str>) -> anyhow::Result<St
     let mut command = Command::new("sbatch");
     command.arg("--parsable").arg(script);
     if let Some(key) = api_key {
-        command.env(crate::cli::config::API_KEY_VAR, key);
+        command.env(crate::session::API_KEY_VAR, key);
     }
     let output = command
         .output()

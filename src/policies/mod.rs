@@ -5,8 +5,9 @@
 //! Adding a policy is one file in this folder that exports a [`PolicyEntry`] (see
 //! `keep_lane.rs`), plus its `mod` line and one line in [`REGISTRY`].
 
-mod builtin;
+mod entries;
 mod keep_lane;
+pub mod memory_learner;
 pub mod python;
 
 use std::path::Path;
@@ -15,23 +16,46 @@ use agents::Policy;
 use agents::rl::Trainable;
 use anyhow::bail;
 
-use crate::memory_learner::MemoryLearner;
-use crate::scenario::Scenario;
+use crate::scenario::{PolicySections, Scenario};
+use memory_learner::MemoryLearner;
 
 /// Every policy, in the order `--help` lists them.
 pub const REGISTRY: &[PolicyEntry] = &[
-    builtin::SUMO,
-    builtin::RANDOM,
-    builtin::RULE,
+    entries::SUMO,
+    entries::RANDOM,
+    entries::RULE,
     keep_lane::ENTRY,
-    builtin::RULE_META,
-    builtin::LLM_LLM,
-    builtin::LLM_RULEMETA,
-    builtin::RULE_LLMMETA,
-    builtin::DDQN,
-    builtin::ENVELOPE,
-    builtin::LLM_DDQN,
+    entries::RULE_META,
+    entries::LLM_LLM,
+    entries::LLM_RULEMETA,
+    entries::RULE_LLMMETA,
+    entries::DDQN,
+    entries::ENVELOPE,
+    entries::LLM_DDQN,
 ];
+
+/// The registry's view of the policies' own scenario sections, for
+/// [`Scenario::read_with`].
+pub const SECTIONS: RegistrySections = RegistrySections;
+
+/// The policy sections the registry knows (see [`SECTIONS`]).
+#[derive(Clone, Copy, Debug)]
+pub struct RegistrySections;
+
+impl PolicySections for RegistrySections {
+    fn check(&self, name: &str, section: &toml::Value) -> Option<anyhow::Result<toml::Value>> {
+        let entry = lookup(name).ok()?.section?;
+        Some((entry.check)(section))
+    }
+
+    fn names(&self) -> Vec<&'static str> {
+        REGISTRY
+            .iter()
+            .filter(|entry| entry.section.is_some())
+            .map(|entry| entry.name)
+            .collect()
+    }
+}
 
 /// What a constructor may read: the scenario and the run's command-line options.
 #[derive(Clone, Copy, Debug)]

@@ -10,7 +10,9 @@
 //! [`EpisodeRunner::play`] and [`EpisodeRunner::finish`] are the same loop one step at a
 //! time, for drivers that get their actions from outside (the Python envs, [`crate::env`]).
 
+pub mod rows;
 pub mod shield;
+mod sink;
 pub mod stats;
 pub mod swarm;
 
@@ -27,7 +29,8 @@ use channel::{HapsState, RadioEngine, UavRadio, UavRadioInput};
 use nalgebra::Point3;
 
 use crate::scenario::{CollisionAction, EndOnCollision, Scenario};
-use crate::trace::{EpisodeRow, HapsRow, StepRow, Traces};
+pub use rows::{EpisodeRow, HapsRow, StepRow};
+pub use sink::{NullSink, TraceSink};
 use stats::EpisodeStats;
 pub use stats::{EndReason, UavTally};
 use swarm::{Swarm, UavKey};
@@ -150,7 +153,7 @@ pub struct EpisodeRunner<'a> {
     scenario: &'a Scenario,
     sim: &'a mut dyn TrafficSim,
     radio: &'a mut RadioEngine,
-    traces: &'a mut Traces,
+    traces: &'a mut dyn TraceSink,
 }
 
 impl<'a> EpisodeRunner<'a> {
@@ -159,7 +162,7 @@ impl<'a> EpisodeRunner<'a> {
         scenario: &'a Scenario,
         sim: &'a mut dyn TrafficSim,
         radio: &'a mut RadioEngine,
-        traces: &'a mut Traces,
+        traces: &'a mut dyn TraceSink,
     ) -> Self {
         Self {
             scenario,

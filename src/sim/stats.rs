@@ -2,8 +2,8 @@
 
 use serde::Serialize;
 
+use super::rows::EpisodeRow;
 use crate::scenario::ShieldMode;
-use crate::trace::EpisodeRow;
 
 /// Why an episode ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]

@@ -13,11 +13,13 @@
 //! for servers other than llama.cpp.
 
 pub mod actions;
+pub mod agents;
 pub mod client;
 pub mod config;
 pub mod memory;
 pub mod parse;
 pub mod prompt;
+pub mod with_ddqn;
 
 pub use actions::{MetaAction, TelecomAction, TransportAction, UavDecision, UavId};
 pub use client::{

@@ -1,6 +1,8 @@
-//! What `run` and `train` set up before their first episode: the output directory, SUMO
-//! started once (so a bad config is rejected before any trace file exists), run.json, the
-//! radio engine and the open traces.
+//! What a driver sets up before its first episode, as a library: the scenario resolved
+//! with its overrides ([`resolve`]), then a [`Session`]: the output directory, SUMO
+//! started once (so a bad config is rejected before any trace file exists), run.json,
+//! the radio engine and the open traces. [`train`] is the training loop over a session.
+//! The CLI is one driver of it, the Python envs another.
 
 use std::path::Path;
 use std::time::Duration;
@@ -8,10 +10,18 @@ use std::time::Duration;
 use anyhow::Context;
 use bridge::{LibsumoSim, TraciSim, TrafficSim};
 
-use super::config::Resolved;
 use crate::scenario::Scenario;
 use crate::sim::EpisodeRunner;
-use crate::trace::{Traces, prepare_out_dir};
+use crate::trace::{CsvTraces, prepare_out_dir};
+
+pub mod resolve;
+pub mod train;
+
+pub use resolve::{
+    API_KEY_VAR, BASE_URL_VAR, LlmOverrides, OverrideError, PROMPTS_DIR_VAR, Resolved,
+    ScenarioOverrides, apply_shield_and_layout, load_scenario, radio_engine, read_scenario,
+    scenario_roads,
+};
 
 /// How a session runs SUMO and what it writes.
 #[derive(Clone, Copy, Debug)]
@@ -33,7 +43,7 @@ pub struct Session {
     /// The radio engine over the scenario's stations.
     pub radio: channel::RadioEngine,
     /// The open traces.
-    pub traces: Traces,
+    pub traces: CsvTraces,
 }
 
 impl Session {
@@ -59,7 +69,7 @@ impl Session {
         sim.start(&scenario.sumo_args(scenario.episode.seed))
             .map_err(|err| crate::sim::sumo_context(err, scenario))?;
         write_run_json(out, scenario, policy, &*sim)?;
-        let mut traces = Traces::open(out, options.append)?;
+        let mut traces = CsvTraces::open(out, options.append)?;
         if options.llm_log {
             traces = traces.with_llm_log(out, options.append)?;
         }
@@ -74,7 +84,7 @@ impl Session {
 
 /// Writes OUT/run.json: versions, policy, seed and the resolved scenario (never the API
 /// key, which the scenario does not serialise).
-fn write_run_json(
+pub fn write_run_json(
     out: &Path,
     scenario: &Scenario,
     policy: &str,

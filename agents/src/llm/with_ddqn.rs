@@ -9,7 +9,7 @@
 
 use std::path::Path;
 
-use crate::llm_agents::{LlmAgentsConfig, LlmUavPolicy};
+use crate::llm::agents::{LlmAgentsConfig, LlmUavPolicy};
 use crate::rl::{ActionSpace, DdqnConfig, DdqnPolicy, RlError, TrainStats, Trainable};
 use crate::{DecisionLog, JointAction, Observation, Policy, StepFeedback};
 

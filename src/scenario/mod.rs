@@ -1,12 +1,20 @@
-//! Scenario files: `scenario.toml` with SUMO inputs, episode settings, motion geometry
-//! and the channel and agent sections. Relative paths resolve against the scenario
-//! file's directory, so a copied scenario directory just works.
+//! Scenario files: the `scenario.toml` schema (SUMO inputs, episode settings, motion
+//! geometry, the channel, agent and shield sections) with the seed paper's defaults.
+//! Relative paths resolve against the scenario file's directory, so a copied scenario
+//! directory just works. The checks live in `validate.rs`, SUMO's command line for an
+//! episode in `command_line.rs`; the SUMO files a scenario names are read by
+//! [`crate::inputs`].
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use serde::{Deserialize, Serialize};
+
+use crate::inputs::SumoFiles;
+
+mod command_line;
+mod validate;
 
 /// Name of the scenario file looked up when `--scenario` names a directory.
 pub const SCENARIO_FILE: &str = "scenario.toml";
@@ -138,7 +146,7 @@ impl Default for MotionSection {
 }
 
 /// Which safety shield runs between a policy's decision and SUMO (`--shield`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ShieldMode {
     /// No shield: every action goes to SUMO as chosen (the seed paper's setting).
@@ -159,7 +167,9 @@ impl std::fmt::Display for ShieldMode {
 }
 
 /// `[shield]`: the safety shield and its thresholds (`src/sim/shield.rs` documents the
-/// prediction; the note of issue 12 justifies the defaults).
+/// prediction; `results/shield/README.md` justifies the defaults: τ = 2 s leaves two
+/// decisions to brake in, g = 2 m exceeds what the largest closing speed covers in one
+/// SUMO step).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ShieldSection {
@@ -185,7 +195,7 @@ impl Default for ShieldSection {
 /// `[agents]`: parameters of the policies. The component sections below are shared by
 /// several policies (`rule` drives `rule`, `rule-meta` and `rule-llmmeta`, ...); a policy
 /// with settings of its own has an `[agents.<name>]` section that its registry entry
-/// checks (see [`crate::policies`]).
+/// checks through [`PolicySections`].
 #[derive(Clone, Debug, Serialize, Deserialize)]
 // Unknown keys are refused by `Scenario::load`, which tells them from policy sections.
 #[serde(default)]
@@ -237,12 +247,25 @@ impl AgentsSection {
     }
 }
 
+/// The policies that have a section of their own in a scenario (`[agents.<name>]`). The
+/// policy registry implements it, so the schema checks those sections without knowing
+/// the policies.
+pub trait PolicySections {
+    /// Parses `name`'s section and returns it with its defaults filled in; `None` when no
+    /// policy called `name` has a section.
+    fn check(&self, name: &str, section: &toml::Value) -> Option<anyhow::Result<toml::Value>>;
+
+    /// The names of the policies with a section, for the error that lists them.
+    fn names(&self) -> Vec<&'static str>;
+}
+
 /// Checks every key of `[agents]` that is not a component section as the section of a
-/// registered policy; returns them with their defaults filled in.
+/// policy in `known`; returns them with their defaults filled in.
 fn policy_sections(
     file: &Path,
     text: &str,
     table: &toml::Table,
+    known: &dyn PolicySections,
 ) -> anyhow::Result<BTreeMap<String, toml::Value>> {
     let Some(agents) = table.get("agents").and_then(toml::Value::as_table) else {
         return Ok(BTreeMap::new());
@@ -253,20 +276,12 @@ fn policy_sections(
         if components.contains(key) {
             continue;
         }
-        let Some(section) = crate::policies::lookup(key)
-            .ok()
-            .and_then(|entry| entry.section)
-        else {
-            let policies: Vec<&str> = crate::policies::REGISTRY
-                .iter()
-                .filter(|entry| entry.section.is_some())
-                .map(|entry| entry.name)
-                .collect();
+        let Some(checked) = known.check(key, value) else {
             bail!(
                 "{}: unknown key 'agents.{key}' (settings: {}; policy sections: {})",
                 file.display(),
                 components.join(", "),
-                policies.join(", ")
+                known.names().join(", ")
             );
         };
         let header = format!("[agents.{key}]");
@@ -274,8 +289,8 @@ fn policy_sections(
             .lines()
             .position(|l| l.trim() == header)
             .map_or(String::new(), |n| format!("{}:", n + 1));
-        let checked = (section.check)(value)
-            .map_err(|err| anyhow::anyhow!("{}:{line} {header}: {err}", file.display()))?;
+        let checked =
+            checked.map_err(|err| anyhow::anyhow!("{}:{line} {header}: {err}", file.display()))?;
         sections.insert(key.clone(), checked);
     }
     Ok(sections)
@@ -303,23 +318,16 @@ pub struct Scenario {
 }
 
 impl Scenario {
-    /// Loads `path` (a `scenario.toml` or a directory holding one), resolves relative
-    /// paths and validates every section.
-    pub fn load(path: &Path) -> anyhow::Result<Scenario> {
-        let scenario = Scenario::read(path)?;
-        scenario.validate()?;
-        Ok(scenario)
-    }
-
-    /// Reads `path` like [`Scenario::load`] but validates nothing, so that overrides can
-    /// be applied before the one validation.
-    pub fn read(path: &Path) -> anyhow::Result<Scenario> {
-        Scenario::read_with(path, &Fallbacks::default())
-    }
-
-    /// [`Scenario::read`], taking the keys the file leaves out from `fallbacks` where
-    /// they are set (the CLI fills them from the environment).
-    pub fn read_with(path: &Path, fallbacks: &Fallbacks) -> anyhow::Result<Scenario> {
+    /// Reads `path` (a `scenario.toml` or a directory holding one) and resolves its
+    /// relative paths, taking the keys the file leaves out from `fallbacks` where they are
+    /// set (the CLI fills them from the environment) and checking the policies' own
+    /// sections against `known`. It validates nothing else, so that overrides can be
+    /// applied before the one validation ([`Scenario::validate`]).
+    pub fn read_with(
+        path: &Path,
+        fallbacks: &Fallbacks,
+        known: &dyn PolicySections,
+    ) -> anyhow::Result<Scenario> {
         let file = if path.is_dir() {
             path.join(SCENARIO_FILE)
         } else {
@@ -333,7 +341,7 @@ impl Scenario {
         // The same file as a plain table: the one way to tell a key the file leaves out
         // from one set to its default, and to find the policies' own sections.
         let table: toml::Table = toml::from_str(&text).map_err(in_file)?;
-        scenario.agents.policies = policy_sections(&file, &text, &table)?;
+        scenario.agents.policies = policy_sections(&file, &text, &table, known)?;
         let base = file.parent().unwrap_or(Path::new(".")).to_path_buf();
         scenario.sumo.config = base.join(&scenario.sumo.config);
         scenario.sumo.demand = scenario.sumo.demand.map(|demand| base.join(demand));
@@ -355,8 +363,8 @@ impl Scenario {
         else {
             return Ok(());
         };
-        let pois = crate::network::read_station_pois(file)?;
-        let all = |value: fn(&crate::network::StationPoi) -> Option<f64>, default: f64| {
+        let pois = crate::inputs::read_station_pois(file)?;
+        let all = |value: fn(&crate::inputs::StationPoi) -> Option<f64>, default: f64| {
             pois.iter()
                 .map(|poi| value(poi).unwrap_or(default))
                 .collect()
@@ -374,143 +382,6 @@ impl Scenario {
         self.sumo.demand = Some(demand);
     }
 
-    /// Checks values that would otherwise fail mid-run.
-    pub fn validate(&self) -> anyhow::Result<()> {
-        self.validate_all_but_channel()?;
-        self.channel
-            .validate()
-            .map_err(|err| anyhow::anyhow!("{}: {err}", self.path.display()))
-    }
-
-    /// [`Scenario::validate`] without the `[channel]` section, for callers that override
-    /// the channel first and validate it themselves.
-    pub fn validate_all_but_channel(&self) -> anyhow::Result<()> {
-        let where_ = self.path.display();
-        let sumo = &self.sumo;
-        if !sumo.config.is_file() {
-            bail!(
-                "{where_}: sumo.config '{}' does not exist",
-                sumo.config.display()
-            );
-        }
-        if let Some(demand) = &sumo.demand
-            && !demand.is_file()
-        {
-            bail!(
-                "{where_}: demand file '{}' does not exist",
-                demand.display()
-            );
-        }
-        if !(sumo.step_length_s > 0.0 && sumo.step_length_s.is_finite()) {
-            bail!(
-                "{where_}: sumo.step_length_s must be positive, got {}",
-                sumo.step_length_s
-            );
-        }
-        let ratio = sumo.decision_interval_s / sumo.step_length_s;
-        if !(ratio >= 1.0 && (ratio - ratio.round()).abs() < 1e-6) {
-            bail!(
-                "{where_}: sumo.decision_interval_s ({}) must be a positive whole multiple of sumo.step_length_s ({})",
-                sumo.decision_interval_s,
-                sumo.step_length_s
-            );
-        }
-        if sumo.leader_lookahead_m.is_nan() || sumo.leader_lookahead_m <= 0.0 {
-            bail!("{where_}: sumo.leader_lookahead_m must be positive");
-        }
-        // Duration::from_secs_f64 panics on values that are not finite and positive.
-        if !(sumo.traci_timeout_s > 0.0 && sumo.traci_timeout_s.is_finite()) {
-            bail!(
-                "{where_}: sumo.traci_timeout_s must be a positive number of seconds, got {}",
-                sumo.traci_timeout_s
-            );
-        }
-        if self.agents.meta_every_steps == 0 {
-            bail!("{where_}: agents.meta_every_steps must be at least 1");
-        }
-        if self.episode.steps == 0 {
-            bail!("{where_}: episode.steps must be at least 1");
-        }
-        self.validate_shield()?;
-        self.validate_motion()
-    }
-
-    /// Checks `[shield]`.
-    fn validate_shield(&self) -> anyhow::Result<()> {
-        let where_ = self.path.display();
-        let shield = &self.shield;
-        if !(shield.ttc_s > 0.0 && shield.ttc_s.is_finite()) {
-            bail!(
-                "{where_}: shield.ttc_s must be a positive number of seconds, got {}",
-                shield.ttc_s
-            );
-        }
-        if !(shield.min_gap_m >= 0.0 && shield.min_gap_m.is_finite()) {
-            bail!(
-                "{where_}: shield.min_gap_m must be a number of metres >= 0, got {}",
-                shield.min_gap_m
-            );
-        }
-        Ok(())
-    }
-
-    /// Checks `[motion]`.
-    fn validate_motion(&self) -> anyhow::Result<()> {
-        let where_ = self.path.display();
-        let motion = &self.motion;
-        let [v_min, v_max] = motion.speed_range_mps;
-        if !(v_min >= 0.0 && v_max > v_min) {
-            bail!(
-                "{where_}: motion.speed_range_mps must be [v_min, v_max] with 0 <= v_min < v_max, got [{v_min}, {v_max}]"
-            );
-        }
-        let levels = &motion.target_speeds_mps;
-        if levels.is_empty()
-            || levels.windows(2).any(|pair| pair[0] >= pair[1])
-            || levels.iter().any(|&level| level < v_min || level > v_max)
-        {
-            bail!(
-                "{where_}: motion.target_speeds_mps must be ascending, non-empty and inside speed_range_mps, got {levels:?}"
-            );
-        }
-        if motion.lane_altitudes_m.is_empty()
-            || motion
-                .lane_altitudes_m
-                .iter()
-                .any(|z| !z.is_finite() || *z < 0.0)
-        {
-            bail!("{where_}: motion.lane_altitudes_m must list a non-negative altitude per lane");
-        }
-        Ok(())
-    }
-
-    /// Checks that `[motion] lane_altitudes_m` gives an altitude to every lane of the
-    /// widest road UAVs of class `vclass` may use, so no UAV flies at an altitude the
-    /// table does not know.
-    pub fn check_lane_altitudes(
-        &self,
-        network: &crate::network::Network,
-        vclass: &str,
-    ) -> anyhow::Result<()> {
-        let table = self.motion.lane_altitudes_m.len();
-        match network.widest_edge_for(vclass) {
-            None => bail!(
-                "network '{}' has no road that vehicles of class '{vclass}' (vType '{}') may use",
-                network.path.display(),
-                self.sumo.uav_type
-            ),
-            Some(edge) if edge.lanes.len() > table => bail!(
-                "{}: motion.lane_altitudes_m gives {table} altitudes, but edge '{}' of '{}' has {} lanes that UAVs (vClass '{vclass}') may use; give one altitude per lane index 0..{}",
-                self.path.display(),
-                edge.id,
-                network.path.display(),
-                edge.lanes.len(),
-                edge.lanes.len() - 1
-            ),
-            Some(_) => Ok(()),
-        }
-    }
-
     /// Number of SUMO sub-steps per decision.
     pub fn substeps(&self) -> u32 {
         (self.sumo.decision_interval_s / self.sumo.step_length_s).round() as u32
@@ -524,28 +395,7 @@ impl Scenario {
 
     /// Reads the SUMO config, once: the network and route files it names.
     pub fn sumo_files(&self) -> anyhow::Result<SumoFiles> {
-        let config = &self.sumo.config;
-        let text = std::fs::read_to_string(config)
-            .with_context(|| format!("cannot read SUMO config '{}'", config.display()))?;
-        let doc = roxmltree::Document::parse(&text).map_err(|err| {
-            anyhow::anyhow!("SUMO config '{}' is not valid XML: {err}", config.display())
-        })?;
-        let base = config.parent().unwrap_or(Path::new("."));
-        let net = doc
-            .descendants()
-            .find(|node| node.has_tag_name("net-file"))
-            .and_then(|node| node.attribute("value"))
-            .with_context(|| format!("SUMO config '{}' names no net-file", config.display()))?;
-        let routes = doc
-            .descendants()
-            .filter(|node| node.has_tag_name("route-files"))
-            .filter_map(|node| node.attribute("value"))
-            .flat_map(|value| value.split(',').map(|part| base.join(part.trim())))
-            .collect();
-        Ok(SumoFiles {
-            net: base.join(net),
-            routes,
-        })
+        SumoFiles::read(&self.sumo.config)
     }
 
     /// The demand files the run uses: `--demand`, else the scenario's, else the route
@@ -555,35 +405,6 @@ impl Scenario {
             Some(demand) => vec![demand.clone()],
             None => files.routes.clone(),
         }
-    }
-
-    /// SUMO arguments for an episode with this seed.
-    pub fn sumo_args(&self, seed: u64) -> Vec<String> {
-        let sumo = &self.sumo;
-        let mut args = vec![
-            "-c".to_string(),
-            sumo.config.display().to_string(),
-            "--step-length".into(),
-            sumo.step_length_s.to_string(),
-            "--seed".into(),
-            seed.to_string(),
-            "--collision.action".into(),
-            sumo.collision_action.as_sumo().into(),
-            "--collision.mingap-factor".into(),
-            sumo.collision_mingap_factor.to_string(),
-            "--no-step-log".into(),
-            "true".into(),
-        ];
-        if !sumo.show_warnings {
-            args.push("--no-warnings".into());
-            args.push("true".into());
-        }
-        if let Some(demand) = &sumo.demand {
-            args.push("--route-files".into());
-            args.push(demand.display().to_string());
-        }
-        args.extend(sumo.extra_args.iter().cloned());
-        args
     }
 }
 
@@ -630,22 +451,6 @@ impl Fallbacks {
     }
 }
 
-/// The files a SUMO config names, read by [`Scenario::sumo_files`].
-#[derive(Clone, Debug)]
-pub struct SumoFiles {
-    /// The network (`net-file`).
-    pub net: PathBuf,
-    /// The route files (`route-files`), possibly none.
-    pub routes: Vec<PathBuf>,
-}
-
-impl SumoFiles {
-    /// Reads the network.
-    pub fn network(&self) -> anyhow::Result<crate::network::Network> {
-        crate::network::Network::read(&self.net)
-    }
-}
-
 /// One line naming file, line and column for a TOML parse or type error.
 fn toml_error_line(file: &Path, text: &str, err: &toml::de::Error) -> String {
     let message = err.message().trim().replace('\n', " ");
@@ -658,71 +463,4 @@ fn toml_error_line(file: &Path, text: &str, err: &toml::de::Error) -> String {
         }
         None => format!("{}: {message}", file.display()),
     }
-}
-
-/// A demand file's text, with a one-line error naming it.
-pub(crate) fn read_demand(file: &Path) -> anyhow::Result<String> {
-    std::fs::read_to_string(file)
-        .with_context(|| format!("cannot read demand file '{}'", file.display()))
-}
-
-/// A demand file's XML, with a one-line error naming it.
-pub(crate) fn parse_demand<'a>(
-    file: &Path,
-    text: &'a str,
-) -> anyhow::Result<roxmltree::Document<'a>> {
-    roxmltree::Document::parse(text)
-        .map_err(|err| anyhow::anyhow!("demand file '{}' is not valid XML: {err}", file.display()))
-}
-
-/// Counts the vehicles, flows and trips of vType `uav_type` in the demand files, so a
-/// demand without UAVs fails before SUMO starts.
-pub fn count_uav_demand(files: &[PathBuf], uav_type: &str) -> anyhow::Result<usize> {
-    let mut count = 0;
-    for file in files {
-        let text = read_demand(file)?;
-        let doc = parse_demand(file, &text)?;
-        count += doc
-            .descendants()
-            .filter(|node| matches!(node.tag_name().name(), "vehicle" | "flow" | "trip"))
-            .filter(|node| node.attribute("type") == Some(uav_type))
-            .count();
-    }
-    Ok(count)
-}
-
-/// The ids of the UAVs (vType `uav_type`) the demand files can bring, in file order: each
-/// vehicle and trip, and each vehicle of a flow with a `number` (SUMO names them
-/// `<flow>.<i>`). A flow without a `number` has no fixed set of ids and is refused.
-pub fn uav_ids_in_demand(files: &[PathBuf], uav_type: &str) -> anyhow::Result<Vec<String>> {
-    let mut ids = Vec::new();
-    for file in files {
-        let text = read_demand(file)?;
-        let doc = parse_demand(file, &text)?;
-        let uavs = doc
-            .descendants()
-            .filter(|node| node.attribute("type") == Some(uav_type));
-        for node in uavs {
-            let id = node.attribute("id").unwrap_or_default();
-            match node.tag_name().name() {
-                "vehicle" | "trip" => ids.push(id.to_string()),
-                "flow" => ids.extend(flow_ids(node, id, file)?),
-                _ => {}
-            }
-        }
-    }
-    Ok(ids)
-}
-
-fn flow_ids(node: roxmltree::Node, id: &str, file: &Path) -> anyhow::Result<Vec<String>> {
-    let number: usize = node
-        .attribute("number")
-        .and_then(|n| n.parse().ok())
-        .with_context(|| {
-            format!(
-                "flow '{id}' in '{}' has no 'number', so its UAVs have no fixed ids; give it one",
-                file.display()
-            )
-        })?;
-    Ok((0..number).map(|i| format!("{id}.{i}")).collect())
 }
