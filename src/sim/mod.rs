@@ -15,6 +15,8 @@ pub mod shield;
 mod sink;
 pub mod stats;
 pub mod swarm;
+#[cfg(test)]
+mod tests;
 
 use std::collections::HashMap;
 use std::time::Instant;
