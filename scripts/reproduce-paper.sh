@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Reproduces the seed paper's Figs. 2-3 (issue 14) into results/paper/: trains DDQN and
+# Reproduces the seed paper's Figs. 2-3 into results/paper/: trains DDQN and
 # Envelope at each density and seed, evaluates every method with and without the shield
 # over the density x station grid, runs the LLM methods, draws the figures and writes the
 # README table of the paper's claims. Staged and resumable: rerun the same command after

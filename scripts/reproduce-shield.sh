@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates results/shield/ (issue 12): the evaluation grid with and without the
+# Regenerates results/shield/: the evaluation grid with and without the
 # safety shield (--shield none|ttc) for random, rule, ddqn and envelope at 5-40 UAVs,
 # with ddqn and envelope trained as scripts/reproduce-small.sh trains them, plus llm-llm
 # at 5 UAVs on the local model; then the figures and the table (skylane_research's shield_table).
@@ -40,8 +40,8 @@ for policy in ddqn envelope; do
     "$bin" train --policy "$policy" --episodes 300 --seed 1 --checkpoint-every 50 \
         --checkpoint "$out/checkpoints/$policy" --out "$out/train-$policy" > /dev/null
 done
-# ddqn trained as above but with the shield on (issue 12: "training with the shield on
-# is a flag"), evaluated with it: the shielded ddqn that learned on the shield's mask.
+# ddqn trained as above but with the shield on, evaluated with it: the shielded ddqn
+# that learned on the shield's mask.
 "$bin" train --policy ddqn --episodes 300 --seed 1 --checkpoint-every 50 --shield ttc \
     --checkpoint "$out/checkpoints-trained-ttc/ddqn" --out "$out/train-ddqn-trained-ttc" > /dev/null
 policies=random,rule,ddqn,envelope

@@ -1,4 +1,4 @@
-//! The safety shield of issue 12: between a policy's decision and SUMO, it keeps every
+//! The safety shield (`--shield ttc`): between a policy's decision and SUMO, it keeps every
 //! UAV to the transport actions that a short prediction finds safe.
 //!
 //! # The prediction (pure, [`assess`])

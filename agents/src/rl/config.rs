@@ -70,7 +70,7 @@ pub enum NextActionBy {
     #[default]
     Online,
     /// The target net itself, a' = argmax Q_target(s', ·) (DQN, Mnih et al. 2015), as
-    /// Stable-Baselines3's DQN does; kept for the cross-check of issue 14.
+    /// Stable-Baselines3's DQN does; kept for the cross-check against SB3's DQN.
     Target,
 }
 
