@@ -353,44 +353,62 @@ impl Core {
             .map_err(|e| RlError::InvalidConfig(format!("config does not serialise: {e}")))?;
         let online = self.online.export()?;
         let target = self.target.export()?;
+        let mut arrays = self.param_arrays(&online, &target);
+        arrays.extend(self.replay_arrays());
+        checkpoint::write(dir, self.manifest(policy, config), arrays)
+    }
+
+    /// The networks' weights and the Adam moments, named `<prefix>.<parameter>`.
+    fn param_arrays<'a>(&'a self, online: &'a [Vec<f32>], target: &'a [Vec<f32>]) -> Arrays<'a> {
         let names = self.online.param_names();
         let shapes = self.online.param_shapes();
-        let mut arrays: Arrays<'_> = Vec::new();
+        let mut arrays: Arrays<'a> = Vec::new();
         for (prefix, values) in [
-            ("online", &online),
-            ("target", &target),
-            ("adam_m", &self.adam.m),
-            ("adam_v", &self.adam.v),
+            ("online", online),
+            ("target", target),
+            ("adam_m", self.adam.m.as_slice()),
+            ("adam_v", self.adam.v.as_slice()),
         ] {
             for ((name, shape), v) in names.iter().zip(&shapes).zip(values.iter()) {
                 arrays.push((format!("{prefix}.{name}"), shape.clone(), Array::F32(v)));
             }
         }
+        arrays
+    }
+
+    /// The replay buffer's columns, cut to the rows it holds.
+    fn replay_arrays(&self) -> Arrays<'_> {
         let r = &self.replay;
         let n = r.len();
-        arrays.push((
-            "replay.states".into(),
-            vec![n, r.state_len],
-            Array::F32(&r.states),
-        ));
-        arrays.push((
-            "replay.next_states".into(),
-            vec![n, r.state_len],
-            Array::F32(&r.next_states),
-        ));
-        arrays.push(("replay.actions".into(), vec![n], Array::U32(&r.actions)));
-        arrays.push((
-            "replay.rewards".into(),
-            vec![n, OBJECTIVES],
-            Array::F32(&r.rewards),
-        ));
-        arrays.push(("replay.dones".into(), vec![n], Array::U8(&r.dones)));
-        arrays.push((
-            "replay.next_masks".into(),
-            vec![n],
-            Array::U32(&r.next_masks),
-        ));
-        let manifest = Manifest::new(
+        vec![
+            (
+                "replay.states".into(),
+                vec![n, r.state_len],
+                Array::F32(&r.states),
+            ),
+            (
+                "replay.next_states".into(),
+                vec![n, r.state_len],
+                Array::F32(&r.next_states),
+            ),
+            ("replay.actions".into(), vec![n], Array::U32(&r.actions)),
+            (
+                "replay.rewards".into(),
+                vec![n, OBJECTIVES],
+                Array::F32(&r.rewards),
+            ),
+            ("replay.dones".into(), vec![n], Array::U8(&r.dones)),
+            (
+                "replay.next_masks".into(),
+                vec![n],
+                Array::U32(&r.next_masks),
+            ),
+        ]
+    }
+
+    /// The manifest describing this learner's shape, progress and replay ring.
+    fn manifest(&self, policy: &str, config: serde_json::Value) -> Manifest {
+        Manifest::new(
             policy,
             self.state_len,
             self.n_actions,
@@ -401,12 +419,11 @@ impl Core {
             self.adam.step,
             RngState::capture(&self.rng),
             ReplayMeta {
-                capacity: r.capacity,
-                len: n,
-                head: r.head,
+                capacity: self.replay.capacity,
+                len: self.replay.len(),
+                head: self.replay.head,
             },
-        );
-        checkpoint::write(dir, manifest, arrays)
+        )
     }
 
     /// Replaces the learner state with the checkpoint in `dir`. Everything is read and
@@ -420,23 +437,18 @@ impl Core {
     ) -> Result<(), RlError> {
         let config = serde_json::to_value(config).unwrap_or_default();
         let mut m = checkpoint::read_manifest(dir)?;
-        // Checkpoints from before encoders had names all used `rl`; saying so keeps the
-        // settings-differ warning below quiet about them.
-        if let Some(stored) = m.config.as_object_mut() {
-            stored
-                .entry("encoder")
-                .or_insert_with(|| RlEncoder::NAME.into());
-            // Likewise for checkpoints from before gradient_steps, which took one each time.
-            stored.entry("gradient_steps").or_insert_with(|| 1.into());
-        }
-        let mismatch = |what: &'static str, expected: String, found: String| RlError::Mismatch {
-            path: dir.to_path_buf(),
-            what,
-            expected,
-            found,
-        };
+        fill_legacy_defaults(&mut m.config);
+        self.check_identity(dir, policy, &m)?;
+        self.check_shape(dir, &m)?;
+        let loaded = self.read_state(dir, &m)?;
+        warn_config_differences(&m.config, &config);
+        self.install(loaded, &m)
+    }
+
+    /// Fails unless the checkpoint was written by `policy` with this learner's encoder.
+    fn check_identity(&self, dir: &Path, policy: &str, m: &Manifest) -> Result<(), RlError> {
         if m.policy != policy {
-            return Err(mismatch("policy", policy.into(), m.policy));
+            return Err(mismatch(dir, "policy", policy.into(), m.policy.clone()));
         }
         let encoder = m
             .config
@@ -445,67 +457,82 @@ impl Core {
             .unwrap_or(RlEncoder::NAME);
         if encoder != self.encoder.name() {
             return Err(mismatch(
+                dir,
                 "state encoder",
                 self.encoder.name().into(),
                 encoder.into(),
             ));
         }
-        if m.state_len != self.state_len {
-            return Err(mismatch(
-                "state_len",
-                self.state_len.to_string(),
-                m.state_len.to_string(),
-            ));
-        }
-        if m.action_count != self.n_actions {
-            return Err(mismatch(
-                "action_count",
-                self.n_actions.to_string(),
-                m.action_count.to_string(),
-            ));
-        }
-        if m.objectives != self.heads {
-            return Err(mismatch(
-                "objectives",
-                self.heads.to_string(),
-                m.objectives.to_string(),
-            ));
+        Ok(())
+    }
+
+    /// Fails unless the checkpoint's state, action, objective and layer sizes are this
+    /// learner's.
+    fn check_shape(&self, dir: &Path, m: &Manifest) -> Result<(), RlError> {
+        let counts = [
+            ("state_len", self.state_len, m.state_len),
+            ("action_count", self.n_actions, m.action_count),
+            ("objectives", self.heads, m.objectives),
+        ];
+        for (what, expected, found) in counts {
+            if found != expected {
+                return Err(mismatch(dir, what, expected.to_string(), found.to_string()));
+            }
         }
         if m.layers != self.online.sizes() {
             return Err(mismatch(
+                dir,
                 "network layers",
                 format!("{:?}", self.online.sizes()),
                 format!("{:?}", m.layers),
             ));
         }
-        let corrupt = |reason: String| RlError::Corrupt {
-            path: dir.to_path_buf(),
-            reason,
-        };
+        Ok(())
+    }
+
+    /// Reads and checks everything the checkpoint holds beyond its manifest, changing
+    /// nothing yet.
+    fn read_state(&self, dir: &Path, m: &Manifest) -> Result<LoadedState, RlError> {
         let rm = m.replay;
         if rm.capacity == 0 || rm.len > rm.capacity || rm.head >= rm.capacity {
-            return Err(corrupt(format!("impossible replay ring {rm:?}")));
+            return Err(corrupt(dir, format!("impossible replay ring {rm:?}")));
         }
         let rng = m
             .rng
             .restore()
-            .ok_or_else(|| corrupt("unreadable RNG state".into()))?;
-        let file = StateFile::open(dir, &m)?;
+            .ok_or_else(|| corrupt(dir, "unreadable RNG state".into()))?;
+        let file = StateFile::open(dir, m)?;
+        let (online, target, adam_m, adam_v) = (
+            self.read_params(&file, "online")?,
+            self.read_params(&file, "target")?,
+            self.read_params(&file, "adam_m")?,
+            self.read_params(&file, "adam_v")?,
+        );
+        let replay = self.read_replay(dir, &file, rm)?;
+        Ok(LoadedState {
+            online,
+            target,
+            adam_m,
+            adam_v,
+            replay,
+            rng,
+        })
+    }
+
+    /// One flattened vector per network parameter, stored as `<prefix>.<parameter>`.
+    fn read_params(&self, file: &StateFile, prefix: &str) -> Result<Vec<Vec<f32>>, RlError> {
         let names = self.online.param_names();
         let shapes = self.online.param_shapes();
-        let read = |prefix: &str| -> Result<Vec<Vec<f32>>, RlError> {
-            names
-                .iter()
-                .zip(&shapes)
-                .map(|(name, shape)| file.f32(&format!("{prefix}.{name}"), shape))
-                .collect()
-        };
-        let (online, target, adam_m, adam_v) = (
-            read("online")?,
-            read("target")?,
-            read("adam_m")?,
-            read("adam_v")?,
-        );
+        names
+            .iter()
+            .zip(&shapes)
+            .map(|(name, shape)| file.f32(&format!("{prefix}.{name}"), shape))
+            .collect()
+    }
+
+    /// The stored replay ring, checked against this learner's actions and resized to its
+    /// capacity.
+    fn read_replay(&self, dir: &Path, file: &StateFile, rm: ReplayMeta) -> Result<Replay, RlError> {
         let s = self.state_len;
         let n = rm.len;
         let replay = Replay {
@@ -525,33 +552,82 @@ impl Core {
             head: rm.head,
         };
         if replay.actions.iter().any(|&a| a as usize >= self.n_actions) {
-            return Err(corrupt("replay holds an out-of-range action".into()));
+            return Err(corrupt(dir, "replay holds an out-of-range action".into()));
         }
-        let replay = if rm.capacity == self.p.replay_capacity {
+        Ok(if rm.capacity == self.p.replay_capacity {
             replay
         } else {
             replay.resized(self.p.replay_capacity)
-        };
-        let changed = checkpoint::config_differences(&m.config, &config);
-        if !changed.is_empty() {
-            tracing::warn!(
-                ?changed,
-                "resuming with settings that differ from the checkpoint's; using the current ones"
-            );
-        }
+        })
+    }
 
-        self.online.import(&online)?;
-        self.target.import(&target)?;
-        self.adam.m = adam_m;
-        self.adam.v = adam_v;
+    /// Makes the checked checkpoint state this learner's, dropping any half-finished
+    /// transitions.
+    fn install(&mut self, loaded: LoadedState, m: &Manifest) -> Result<(), RlError> {
+        self.online.import(&loaded.online)?;
+        self.target.import(&loaded.target)?;
+        self.adam.m = loaded.adam_m;
+        self.adam.v = loaded.adam_v;
         self.adam.step = m.adam_step;
-        self.replay = replay;
-        self.rng = rng;
+        self.replay = loaded.replay;
+        self.rng = loaded.rng;
         self.counters = m.counters;
         self.last_loss = None;
         self.decided.clear();
         self.pending.clear();
         Ok(())
+    }
+}
+
+/// A checkpoint's arrays and RNG, read and checked but not yet installed.
+struct LoadedState {
+    online: Vec<Vec<f32>>,
+    target: Vec<Vec<f32>>,
+    adam_m: Vec<Vec<f32>>,
+    adam_v: Vec<Vec<f32>>,
+    replay: Replay,
+    rng: ChaCha8Rng,
+}
+
+/// Adds the settings older checkpoints predate, with the values those versions used.
+fn fill_legacy_defaults(config: &mut serde_json::Value) {
+    // Checkpoints from before encoders had names all used `rl`; saying so keeps the
+    // settings-differ warning quiet about them.
+    if let Some(stored) = config.as_object_mut() {
+        stored
+            .entry("encoder")
+            .or_insert_with(|| RlEncoder::NAME.into());
+        // Likewise for checkpoints from before gradient_steps, which took one each time.
+        stored.entry("gradient_steps").or_insert_with(|| 1.into());
+    }
+}
+
+/// Names the settings in which the current `config` differs from the checkpoint's.
+fn warn_config_differences(stored: &serde_json::Value, config: &serde_json::Value) {
+    let changed = checkpoint::config_differences(stored, config);
+    if !changed.is_empty() {
+        tracing::warn!(
+            ?changed,
+            "resuming with settings that differ from the checkpoint's; using the current ones"
+        );
+    }
+}
+
+/// The checkpoint in `dir` was made for a different learner: `what` differs.
+fn mismatch(dir: &Path, what: &'static str, expected: String, found: String) -> RlError {
+    RlError::Mismatch {
+        path: dir.to_path_buf(),
+        what,
+        expected,
+        found,
+    }
+}
+
+/// The checkpoint in `dir` cannot be what a save wrote.
+fn corrupt(dir: &Path, reason: String) -> RlError {
+    RlError::Corrupt {
+        path: dir.to_path_buf(),
+        reason,
     }
 }
 
