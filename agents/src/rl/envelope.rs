@@ -17,7 +17,7 @@ use rand::Rng;
 use super::config::{EnvelopeConfig, normalise_preference};
 use super::core::{Core, GradientLearner, allowed_actions};
 use super::net::DEVICE;
-use super::replay::{ALL_ACTIONS, OBJECTIVES};
+use super::replay::{ALL_ACTIONS, Batch, OBJECTIVES};
 use super::{RlError, TrainStats, Trainable};
 use crate::{JointAction, Observation, Policy, StepFeedback, UavKey};
 
@@ -89,66 +89,103 @@ impl EnvelopePolicy {
     /// One gradient step on a replay mini-batch; returns the homotopy loss.
     fn update(&mut self) -> Result<f64, RlError> {
         let lambda = self.config.lambda(self.core.counters.updates);
+        let nw = self.config.preferences_per_update;
         let core = &mut self.core;
-        let (b, nw, a) = (
-            core.p.batch_size,
-            self.config.preferences_per_update,
-            core.n_actions,
-        );
-        let batch = core.replay.sample(&mut core.rng, b);
+        let batch = core.replay.sample(&mut core.rng, core.p.batch_size);
         let prefs: Vec<[f32; OBJECTIVES]> =
             (0..nw).map(|_| sample_preference(&mut core.rng)).collect();
-        let rows = b * nw;
-        let s = core.state_len;
-        // Row j·N_ω + k pairs transition j with preference k, for s' and for s alike.
-        let pair = |states: &[f32]| -> Vec<f32> {
-            let mut x = Vec::with_capacity(rows * (s + OBJECTIVES));
-            for j in 0..b {
-                for w in &prefs {
-                    x.extend_from_slice(&states[j * s..(j + 1) * s]);
-                    x.extend_from_slice(w);
-                }
-            }
-            x
-        };
-        let next = Core::matrix(pair(&batch.next_states), rows)?;
-        let q_next = core.target.forward(&next)?.flatten_all()?.to_vec1()?;
-        let y = masked_envelope_targets(
-            &q_next,
-            &prefs,
-            &batch.rewards,
-            &batch.dones,
-            &batch.next_masks,
-            a,
-            core.p.gamma,
-        );
-
-        let q_all = core
-            .online
-            .forward(&Core::matrix(pair(&batch.states), rows)?)?;
-        let index: Vec<u32> = batch
-            .actions
-            .iter()
-            .flat_map(|&act| {
-                let first = act * OBJECTIVES as u32;
-                std::iter::repeat_n([first, first + 1], nw)
-            })
-            .flatten()
-            .collect();
-        let index = Tensor::from_vec(index, (rows, OBJECTIVES), &DEVICE)?;
-        let q = q_all.gather(&index, 1)?;
-        let y = Tensor::from_vec(y.concat(), (rows, OBJECTIVES), &DEVICE)?;
-        let w: Vec<f32> = (0..b).flat_map(|_| prefs.concat()).collect();
-        let w = Tensor::from_vec(w, (rows, OBJECTIVES), &DEVICE)?;
-        let diff = (y - q)?;
-        // L_A: squared error of the vector; L_B: error of its ω-scalarisation.
-        let loss_a = diff.sqr()?.sum(1)?.mean_all()?;
-        let loss_b = (diff * w)?.sum(1)?.abs()?.mean_all()?;
-        let loss = ((loss_a * (1.0 - lambda))? + (loss_b * lambda)?)?;
+        let y = batch_targets(core, &batch, &prefs)?;
+        let q = taken_q_values(core, &batch, &prefs)?;
+        let loss = homotopy_loss(&y, q, &prefs, core.p.batch_size, lambda)?;
         let grads = loss.backward()?;
         core.adam.step(&core.online, &grads, core.p.max_grad_norm)?;
         Ok(f64::from(loss.to_scalar::<f32>()?))
     }
+}
+
+/// The network input pairing each of the first `transitions` states with every
+/// preference.
+fn pair_with_preferences(
+    states: &[f32],
+    transitions: usize,
+    state_len: usize,
+    prefs: &[[f32; OBJECTIVES]],
+) -> Vec<f32> {
+    let s = state_len;
+    let mut x = Vec::with_capacity(transitions * prefs.len() * (s + OBJECTIVES));
+    // Row j·N_ω + k pairs transition j with preference k, for s' and for s alike.
+    for j in 0..transitions {
+        for w in prefs {
+            x.extend_from_slice(&states[j * s..(j + 1) * s]);
+            x.extend_from_slice(w);
+        }
+    }
+    x
+}
+
+/// The envelope target of every (transition, preference) row, from the target network.
+fn batch_targets(
+    core: &Core,
+    batch: &Batch,
+    prefs: &[[f32; OBJECTIVES]],
+) -> Result<Vec<[f32; OBJECTIVES]>, RlError> {
+    let b = core.p.batch_size;
+    let pairs = pair_with_preferences(&batch.next_states, b, core.state_len, prefs);
+    let next = Core::matrix(pairs, b * prefs.len())?;
+    let q_next = core.target.forward(&next)?.flatten_all()?.to_vec1()?;
+    Ok(masked_envelope_targets(
+        &q_next,
+        prefs,
+        &batch.rewards,
+        &batch.dones,
+        &batch.next_masks,
+        core.n_actions,
+        core.p.gamma,
+    ))
+}
+
+/// The online network's vector Q-values of the action each row's transition took,
+/// `(rows, objectives)`.
+fn taken_q_values(
+    core: &Core,
+    batch: &Batch,
+    prefs: &[[f32; OBJECTIVES]],
+) -> Result<Tensor, RlError> {
+    let (b, nw) = (core.p.batch_size, prefs.len());
+    let rows = b * nw;
+    let pairs = pair_with_preferences(&batch.states, b, core.state_len, prefs);
+    let q_all = core.online.forward(&Core::matrix(pairs, rows)?)?;
+    let index: Vec<u32> = batch
+        .actions
+        .iter()
+        .flat_map(|&act| {
+            let first = act * OBJECTIVES as u32;
+            std::iter::repeat_n([first, first + 1], nw)
+        })
+        .flatten()
+        .collect();
+    let index = Tensor::from_vec(index, (rows, OBJECTIVES), &DEVICE)?;
+    Ok(q_all.gather(&index, 1)?)
+}
+
+/// The homotopy loss (1 − λ)·L_A + λ·L_B of the Q-values `q` against the targets `y`,
+/// rows paired with `prefs` as in [`pair_with_preferences`].
+fn homotopy_loss(
+    y: &[[f32; OBJECTIVES]],
+    q: Tensor,
+    prefs: &[[f32; OBJECTIVES]],
+    transitions: usize,
+    lambda: f64,
+) -> Result<Tensor, RlError> {
+    let rows = transitions * prefs.len();
+    let y = Tensor::from_vec(y.concat(), (rows, OBJECTIVES), &DEVICE)?;
+    let w: Vec<f32> = (0..transitions).flat_map(|_| prefs.concat()).collect();
+    let w = Tensor::from_vec(w, (rows, OBJECTIVES), &DEVICE)?;
+    let diff = (y - q)?;
+    // L_A: squared error of the vector; L_B: error of its ω-scalarisation.
+    let loss_a = diff.sqr()?.sum(1)?.mean_all()?;
+    let loss_b = (diff * w)?.sum(1)?.abs()?.mean_all()?;
+    Ok(((loss_a * (1.0 - lambda))? + (loss_b * lambda)?)?)
 }
 
 /// A preference drawn uniformly from the 2-simplex.
