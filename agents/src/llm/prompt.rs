@@ -256,6 +256,8 @@ impl Template {
     }
 }
 
+/// Splits one section's `body` (starting at `first_line` of the template) into text and
+/// placeholders, adding each placeholder's name to `seen`.
 fn parse_pieces(
     template: &str,
     first_line: usize,
@@ -263,11 +265,6 @@ fn parse_pieces(
     known: &[&str],
     seen: &mut Vec<String>,
 ) -> Result<Vec<Piece>, PromptError> {
-    let syntax = |line: usize, message: String| PromptError::Syntax {
-        template: template.into(),
-        line,
-        message,
-    };
     let mut pieces = Vec::new();
     let mut text = String::new();
     let mut line = first_line;
@@ -283,35 +280,20 @@ fn parse_pieces(
                 text.push('}');
             }
             '{' => {
-                let mut name = String::new();
-                loop {
-                    match chars.next() {
-                        Some('}') => break,
-                        Some(c) if c.is_ascii_alphanumeric() || c == '_' => name.push(c),
-                        _ => {
-                            return Err(syntax(
-                                line,
-                                "unclosed or malformed placeholder; write {{ for a literal brace"
-                                    .into(),
-                            ));
-                        }
-                    }
-                }
-                if !known.contains(&name.as_str()) {
-                    return Err(PromptError::UnknownPlaceholder {
-                        template: template.into(),
-                        line,
-                        name,
-                        known: known.join(", "),
-                    });
-                }
+                let name = read_placeholder(&mut chars, template, line, known)?;
                 if !text.is_empty() {
                     pieces.push(Piece::Text(std::mem::take(&mut text)));
                 }
                 seen.push(name.clone());
                 pieces.push(Piece::Var(name));
             }
-            '}' => return Err(syntax(line, "stray }; write }} for a literal brace".into())),
+            '}' => {
+                return Err(syntax_error(
+                    template,
+                    line,
+                    "stray }; write }} for a literal brace".into(),
+                ));
+            }
             c => {
                 if c == '\n' {
                     line += 1;
@@ -324,6 +306,48 @@ fn parse_pieces(
         pieces.push(Piece::Text(text));
     }
     Ok(pieces)
+}
+
+/// Reads a placeholder's name up to its closing brace (the opening one already read) and
+/// checks that the builder knows it.
+fn read_placeholder(
+    chars: &mut impl Iterator<Item = char>,
+    template: &str,
+    line: usize,
+    known: &[&str],
+) -> Result<String, PromptError> {
+    let mut name = String::new();
+    loop {
+        match chars.next() {
+            Some('}') => break,
+            Some(c) if c.is_ascii_alphanumeric() || c == '_' => name.push(c),
+            _ => {
+                return Err(syntax_error(
+                    template,
+                    line,
+                    "unclosed or malformed placeholder; write {{ for a literal brace".into(),
+                ));
+            }
+        }
+    }
+    if !known.contains(&name.as_str()) {
+        return Err(PromptError::UnknownPlaceholder {
+            template: template.into(),
+            line,
+            name,
+            known: known.join(", "),
+        });
+    }
+    Ok(name)
+}
+
+/// A syntax error at `line` of `template`.
+fn syntax_error(template: &str, line: usize, message: String) -> PromptError {
+    PromptError::Syntax {
+        template: template.into(),
+        line,
+        message,
+    }
 }
 
 /// Normalisation and discretisation of the UAV observation matrix (the paper normalises
