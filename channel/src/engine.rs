@@ -236,13 +236,26 @@ impl RadioEngine {
     /// One control step: the HAPS command applies first, then every UAV associates per its telecom action.
     pub fn step(&mut self, uavs: &[UavRadioInput], command: &HapsCommand) -> RadioStep {
         self.step_index += 1;
-        let n = uavs.len();
         let n_tbs = self.links.n_tbs();
-        let h = self.haps_id();
         let mut s = std::mem::take(&mut self.s);
+        self.evaluate_links(uavs, &mut s);
+        self.resume_attachments(uavs, &mut s);
+        let (enforced, applied) = self.apply_command(command, uavs, &mut s);
+        for oi in 0..uavs.len() {
+            let j = s.order[oi];
+            if !s.pinned[j] {
+                self.associate(j, uavs[j].telecom, &mut s);
+            }
+        }
+        let out = self.finish(uavs, &mut s, enforced, applied, n_tbs);
+        self.s = s;
+        out
+    }
 
+    /// Orders the inputs by key and evaluates every TBS link and the HAPS SNR at their positions.
+    fn evaluate_links(&mut self, uavs: &[UavRadioInput], s: &mut Scratch) {
         s.order.clear();
-        s.order.extend(0..n);
+        s.order.extend(0..uavs.len());
         s.order.sort_unstable_by_key(|&j| uavs[j].key);
         debug_assert!(
             s.order.windows(2).all(|w| uavs[w[0]].key != uavs[w[1]].key),
@@ -259,7 +272,12 @@ impl RadioEngine {
         let mut haps_snr = std::mem::take(&mut s.haps_snr);
         self.haps_snr(&s.order, &s.positions, &mut haps_snr);
         s.haps_snr = haps_snr;
+    }
 
+    /// Loads last step's stations and offload flags as this step's tentative attachments.
+    fn resume_attachments(&self, uavs: &[UavRadioInput], s: &mut Scratch) {
+        let n = uavs.len();
+        let h = self.haps_id();
         // Start from last step's attachments: incumbents hold their slot until their turn.
         s.prev.clear();
         s.offloaded.clear();
@@ -283,19 +301,6 @@ impl RadioEngine {
                 }
             }
         }
-
-        let (enforced, applied) = self.apply_command(command, uavs, &mut s);
-
-        for oi in 0..n {
-            let j = s.order[oi];
-            if !s.pinned[j] {
-                self.associate(j, uavs[j].telecom, &mut s);
-            }
-        }
-
-        let out = self.finish(uavs, &mut s, enforced, applied, n_tbs);
-        self.s = s;
-        out
     }
 
     /// Applies Offload / Recall; returns the enforced-handover count and the command as applied.
@@ -415,13 +420,35 @@ impl RadioEngine {
         command: HapsCommand,
         n_tbs: usize,
     ) -> RadioStep {
-        let h = self.haps_id();
-        let n = uavs.len();
+        let haps = self.share_haps(uavs, s);
+        let mut out = Vec::with_capacity(uavs.len());
+        for (j, u) in uavs.iter().enumerate() {
+            out.push(self.uav_outcome(j, u.key, s, &haps, n_tbs));
+        }
+        let sum_wr = s.order.iter().map(|&j| out[j].wr_mbps).sum();
+        let now = self.step_index;
+        self.states.retain(|_, st| st.seen_at == now);
         let cfg = &self.cfg;
-        let n_att = s.counts[h];
+        RadioStep {
+            uavs: out,
+            haps: HapsState {
+                load_mbps: haps.load,
+                capacity_mbps: cfg.haps_capacity_mbps,
+                saturated: haps.load > cfg.haps_capacity_mbps,
+                attached: haps.attached,
+                enforced_handovers: enforced,
+                command,
+                sum_wr_mbps: sum_wr,
+            },
+        }
+    }
+
+    /// Splits the HAPS band among its final members: their rates go to `s.haps_rate`.
+    fn share_haps(&self, uavs: &[UavRadioInput], s: &mut Scratch) -> HapsShares {
+        let n_att = s.counts[self.haps_id()];
         let share = 1.0 / f64::from(n_att.max(1));
         s.haps_rate.clear();
-        s.haps_rate.resize(n, 0.0);
+        s.haps_rate.resize(uavs.len(), 0.0);
         let mut load = 0.0;
         for &k in &s.on_haps {
             s.haps_rate[k] = self.haps.rate_mbps(s.haps_snr[k], share);
@@ -429,95 +456,108 @@ impl RadioEngine {
         }
         let mut attached: Vec<UavKey> = s.on_haps.iter().map(|&k| uavs[k].key).collect();
         attached.sort_unstable();
-        let join_share = 1.0 / f64::from(n_att + 1);
+        HapsShares {
+            n_att,
+            share,
+            join_share: 1.0 / f64::from(n_att + 1),
+            load,
+            attached,
+        }
+    }
 
-        let mut out = Vec::with_capacity(n);
-        for (j, u) in uavs.iter().enumerate() {
-            let serving = s.assign[j];
-            let (rate, sinr_db, wr) = match serving {
-                Some(i) if i < n_tbs => {
-                    let r = self.links.rate[i * n + j];
-                    (
-                        r,
-                        self.links.sinr_db[i * n + j],
-                        weighted_rate(r, cfg.quota_tbs, s.counts[i], self.mu(s.prev[j], i)),
-                    )
-                }
-                Some(_) => {
-                    let r = s.haps_rate[j];
-                    (
-                        r,
-                        units::lin_to_db(s.haps_snr[j] / share),
-                        weighted_rate(r, cfg.quota_haps, n_att, self.mu(s.prev[j], h)),
-                    )
-                }
-                None => (0.0, f64::NEG_INFINITY, 0.0),
-            };
-            let handover = match (s.prev[j], serving) {
-                (Some(a), Some(b)) if a != b => {
-                    if a == h || b == h {
-                        HandoverKind::Vertical
-                    } else {
-                        HandoverKind::Horizontal
-                    }
-                }
-                _ => HandoverKind::None,
-            };
-            let st = self.states.entry(u.key).or_default();
-            st.serving = serving;
-            st.offloaded = s.offloaded[j];
-            st.steps += 1;
-            st.seen_at = self.step_index;
-            match handover {
-                HandoverKind::Horizontal => st.horizontal += 1,
-                HandoverKind::Vertical => st.vertical += 1,
-                HandoverKind::None => {}
+    /// UAV j's outcome of the step, booked into its memory under `key`.
+    fn uav_outcome(
+        &mut self,
+        j: usize,
+        key: UavKey,
+        s: &Scratch,
+        haps: &HapsShares,
+        n_tbs: usize,
+    ) -> UavRadio {
+        let serving = s.assign[j];
+        let (rate, sinr_db, wr) = self.serving_link(j, s, haps, n_tbs);
+        let handover = handover_kind(s.prev[j], serving, self.haps_id());
+        let n_r = self.tbs_meeting_target(j, s.assign.len(), n_tbs);
+        let n_h = self.haps_open_at_target(j, s, haps);
+        let st = self.states.entry(key).or_default();
+        st.record(serving, s.offloaded[j], self.step_index, handover);
+        UavRadio {
+            key,
+            serving,
+            serving_kind: serving.map(|i| self.stations[i].kind),
+            sinr_db,
+            rate_mbps: rate,
+            wr_mbps: wr,
+            handover,
+            n_r,
+            n_h,
+            horizontal_handovers: st.horizontal,
+            vertical_handovers: st.vertical,
+            xi: f64::from(st.horizontal + st.vertical) / f64::from(st.steps),
+            offloaded: s.offloaded[j],
+        }
+    }
+
+    /// Rate, SINR (dB) and WR of UAV j on its final station; an outage has none.
+    fn serving_link(
+        &self,
+        j: usize,
+        s: &Scratch,
+        haps: &HapsShares,
+        n_tbs: usize,
+    ) -> (f64, f64, f64) {
+        let n = s.assign.len();
+        let cfg = &self.cfg;
+        match s.assign[j] {
+            Some(i) if i < n_tbs => {
+                let r = self.links.rate[i * n + j];
+                (
+                    r,
+                    self.links.sinr_db[i * n + j],
+                    weighted_rate(r, cfg.quota_tbs, s.counts[i], self.mu(s.prev[j], i)),
+                )
             }
-            let n_r = (0..n_tbs)
-                .filter(|&i| {
-                    let at = i * n + j;
-                    self.links.rx_dbm[at] >= cfg.candidate_threshold_dbm
-                        && self.links.rate[at] >= cfg.target_rate_mbps
-                })
-                .count() as u32;
-            let on_haps = serving == Some(h);
-            let haps_open = !s.offloaded[j] && (on_haps || n_att < cfg.quota_haps);
-            let haps_rate = if on_haps {
-                s.haps_rate[j]
-            } else {
-                self.haps.rate_mbps(s.haps_snr[j], join_share)
-            };
-            out.push(UavRadio {
-                key: u.key,
-                serving,
-                serving_kind: serving.map(|i| self.stations[i].kind),
-                sinr_db,
-                rate_mbps: rate,
-                wr_mbps: wr,
-                handover,
-                n_r,
-                n_h: u32::from(haps_open && haps_rate >= cfg.target_rate_mbps),
-                horizontal_handovers: st.horizontal,
-                vertical_handovers: st.vertical,
-                xi: f64::from(st.horizontal + st.vertical) / f64::from(st.steps),
-                offloaded: s.offloaded[j],
-            });
+            Some(_) => {
+                let r = s.haps_rate[j];
+                (
+                    r,
+                    units::lin_to_db(s.haps_snr[j] / haps.share),
+                    weighted_rate(
+                        r,
+                        cfg.quota_haps,
+                        haps.n_att,
+                        self.mu(s.prev[j], self.haps_id()),
+                    ),
+                )
+            }
+            None => (0.0, f64::NEG_INFINITY, 0.0),
         }
-        let sum_wr = s.order.iter().map(|&j| out[j].wr_mbps).sum();
-        let now = self.step_index;
-        self.states.retain(|_, st| st.seen_at == now);
-        RadioStep {
-            uavs: out,
-            haps: HapsState {
-                load_mbps: load,
-                capacity_mbps: cfg.haps_capacity_mbps,
-                saturated: load > cfg.haps_capacity_mbps,
-                attached,
-                enforced_handovers: enforced,
-                command,
-                sum_wr_mbps: sum_wr,
-            },
-        }
+    }
+
+    /// N_R of UAV j: TBS in range whose rate meets the target rate.
+    fn tbs_meeting_target(&self, j: usize, n: usize, n_tbs: usize) -> u32 {
+        let cfg = &self.cfg;
+        (0..n_tbs)
+            .filter(|&i| {
+                let at = i * n + j;
+                self.links.rx_dbm[at] >= cfg.candidate_threshold_dbm
+                    && self.links.rate[at] >= cfg.target_rate_mbps
+            })
+            .count() as u32
+    }
+
+    /// N_H of UAV j: 1 while the HAPS is open to it and its rate there (as a member, or at
+    /// the share of one more) meets the target rate.
+    fn haps_open_at_target(&self, j: usize, s: &Scratch, haps: &HapsShares) -> u32 {
+        let cfg = &self.cfg;
+        let on_haps = s.assign[j] == Some(self.haps_id());
+        let haps_open = !s.offloaded[j] && (on_haps || haps.n_att < cfg.quota_haps);
+        let haps_rate = if on_haps {
+            s.haps_rate[j]
+        } else {
+            self.haps.rate_mbps(s.haps_snr[j], haps.join_share)
+        };
+        u32::from(haps_open && haps_rate >= cfg.target_rate_mbps)
     }
 
     /// One row per UAV × station (TBS then the HAPS); HAPS rows use b = 1, p = 1 and draw fading if enabled.
@@ -582,6 +622,56 @@ impl RadioEngine {
             1.0,
         ));
         (tbs, haps)
+    }
+}
+
+/// The HAPS after association, as every UAV's outcome needs it.
+struct HapsShares {
+    /// UAVs attached to the HAPS.
+    n_att: u32,
+    /// Each member's bandwidth share b.
+    share: f64,
+    /// The share b of a UAV that would join.
+    join_share: f64,
+    /// Load B_t, Mbps.
+    load: f64,
+    /// Keys of the members, ascending.
+    attached: Vec<UavKey>,
+}
+
+impl UavState {
+    /// Books one step present on `serving` (with its offload flag and handover) at step `now`.
+    fn record(
+        &mut self,
+        serving: Option<usize>,
+        offloaded: bool,
+        now: u64,
+        handover: HandoverKind,
+    ) {
+        self.serving = serving;
+        self.offloaded = offloaded;
+        self.steps += 1;
+        self.seen_at = now;
+        match handover {
+            HandoverKind::Horizontal => self.horizontal += 1,
+            HandoverKind::Vertical => self.vertical += 1,
+            HandoverKind::None => {}
+        }
+    }
+}
+
+/// The handover of moving from `prev` to `serving`: vertical when the HAPS (`haps`) is at
+/// either end, none unless both are stations and they differ.
+fn handover_kind(prev: Option<usize>, serving: Option<usize>, haps: usize) -> HandoverKind {
+    match (prev, serving) {
+        (Some(a), Some(b)) if a != b => {
+            if a == haps || b == haps {
+                HandoverKind::Vertical
+            } else {
+                HandoverKind::Horizontal
+            }
+        }
+        _ => HandoverKind::None,
     }
 }
 
@@ -730,14 +820,39 @@ mod tests {
         assert_eq!(r.haps.attached, keys(&[2]));
     }
 
+    /// One step of a scripted flight: the UAV's x, the HAPS command, the checks.
+    type FlightStep = (f64, HapsCommand, fn(&RadioStep));
+
     #[test]
     fn handovers_offload_and_recall() {
         // TBS 0 at x = 0, TBS 1 at x = 2000; the UAV flies from x = 100 to x = 1900 with t3.
         let mut e = engine_with(&[[0.0, 0.0], [2000.0, 0.0]], |_| {});
-        let at = |x| [uav(7, x, 0.0, 100.0, TelecomAction::T3)];
+        let steps: [FlightStep; 5] = [
+            (
+                100.0,
+                HapsCommand::Offload(keys(&[7, 7, 99])),
+                offload_bars_the_haps,
+            ),
+            (1900.0, HapsCommand::Idle, next_tbs_is_a_horizontal_handover),
+            (
+                1900.0,
+                HapsCommand::Recall(keys(&[7])),
+                recall_enforces_the_haps,
+            ),
+            (
+                1900.0,
+                HapsCommand::Offload(keys(&[7])),
+                offload_enforces_a_tbs,
+            ),
+            (1900.0, HapsCommand::Idle, staying_put_is_no_handover),
+        ];
+        for (x, command, check) in steps {
+            check(&e.step(&[uav(7, x, 0.0, 100.0, TelecomAction::T3)], &command));
+        }
+    }
 
-        // Step 1: Offload bars the HAPS (it is not on it: no enforced handover); TBS 0 serves.
-        let r = e.step(&at(100.0), &HapsCommand::Offload(keys(&[7, 7, 99])));
+    /// Step 1: Offload bars the HAPS (it is not on it: no enforced handover); TBS 0 serves.
+    fn offload_bars_the_haps(r: &RadioStep) {
         assert_eq!(
             r.haps.command,
             HapsCommand::Offload(keys(&[7])),
@@ -754,9 +869,10 @@ mod tests {
             (Some(0), HandoverKind::None, true, 0)
         );
         assert_eq!(u.n_h, 0, "offloaded: HAPS not available");
+    }
 
-        // Step 2: near TBS 1 → horizontal handover; WR = R/1·(1 − 0.2).
-        let r = e.step(&at(1900.0), &HapsCommand::Idle);
+    /// Step 2: near TBS 1 → horizontal handover; WR = R/1·(1 − 0.2).
+    fn next_tbs_is_a_horizontal_handover(r: &RadioStep) {
         let u = &r.uavs[0];
         assert_eq!(
             (
@@ -769,9 +885,10 @@ mod tests {
         );
         assert!((u.wr_mbps - 0.8 * u.rate_mbps).abs() < 1e-9);
         assert!((u.xi - 0.5).abs() < 1e-12, "1 handover in 2 steps");
+    }
 
-        // Step 3: Recall moves it onto the HAPS although t3 prefers TBS 1: vertical, enforced.
-        let r = e.step(&at(1900.0), &HapsCommand::Recall(keys(&[7])));
+    /// Step 3: Recall moves it onto the HAPS although t3 prefers TBS 1: vertical, enforced.
+    fn recall_enforces_the_haps(r: &RadioStep) {
         let u = &r.uavs[0];
         assert_eq!(
             (u.serving, u.serving_kind, u.handover, u.offloaded),
@@ -791,9 +908,10 @@ mod tests {
             "TBS→HAPS μ = 0.5"
         );
         assert_eq!(u.n_h, 1);
+    }
 
-        // Step 4: Offload forces it back to a TBS: vertical, enforced.
-        let r = e.step(&at(1900.0), &HapsCommand::Offload(keys(&[7])));
+    /// Step 4: Offload forces it back to a TBS: vertical, enforced.
+    fn offload_enforces_a_tbs(r: &RadioStep) {
         let u = &r.uavs[0];
         assert_eq!(
             (
@@ -806,9 +924,10 @@ mod tests {
         );
         assert_eq!((r.haps.enforced_handovers, r.haps.attached.len()), (1, 0));
         assert!((u.xi - 0.75).abs() < 1e-12);
+    }
 
-        // Step 5: staying put is no handover, and WR = R (μ_stay = 0).
-        let r = e.step(&at(1900.0), &HapsCommand::Idle);
+    /// Step 5: staying put is no handover, and WR = R (μ_stay = 0).
+    fn staying_put_is_no_handover(r: &RadioStep) {
         let u = &r.uavs[0];
         assert_eq!(u.handover, HandoverKind::None);
         assert!((u.wr_mbps - u.rate_mbps).abs() < 1e-12);
