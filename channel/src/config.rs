@@ -303,6 +303,15 @@ impl Check {
 impl ChannelConfig {
     /// Rejects anything that would make a link budget NaN/∞ or an association impossible; run at load time.
     pub fn validate(&self) -> Result<(), ChannelError> {
+        self.validate_tbs_radio()?;
+        self.validate_haps()?;
+        self.validate_association()?;
+        self.validate_tbs_sites()?;
+        self.rewards.validate()
+    }
+
+    /// The terrestrial link budget's parameters: carrier, noise, antennas, path loss, LoS.
+    fn validate_tbs_radio(&self) -> Result<(), ChannelError> {
         Check::positive("carrier_freq_hz", self.carrier_freq_hz)?;
         Check::positive("bandwidth_hz", self.bandwidth_hz)?;
         Check::finite("noise_psd_dbm_per_hz", self.noise_psd_dbm_per_hz)?;
@@ -332,8 +341,11 @@ impl ChannelConfig {
         Check::finite("eta_nlos_db", self.eta_nlos_db)?;
         Check::positive("min_distance_m", self.min_distance_m)?;
         Check::finite("candidate_threshold_dbm", self.candidate_threshold_dbm)?;
-        self.los.validate()?;
+        self.los.validate()
+    }
 
+    /// The HAPS link's parameters.
+    fn validate_haps(&self) -> Result<(), ChannelError> {
         Check::positive("haps_altitude_m", self.haps_altitude_m)?;
         if let Some([x, y]) = self.haps_xy {
             Check::finite("haps_xy[0]", x)?;
@@ -353,7 +365,11 @@ impl ChannelConfig {
             "must lie in (0, 1]",
         )?;
         Check::positive("haps_capacity_mbps", self.haps_capacity_mbps)?;
+        Ok(())
+    }
 
+    /// Quotas, handover costs μ and the target rate of association.
+    fn validate_association(&self) -> Result<(), ChannelError> {
         Check::at_least_one("quota_tbs", u64::from(self.quota_tbs))?;
         Check::at_least_one("quota_haps", u64::from(self.quota_haps))?;
         Check::within("mu_stay", self.mu_stay, 0.0, 1.0, "must lie in [0, 1]")?;
@@ -372,7 +388,11 @@ impl ChannelConfig {
             "must lie in [0, 1]",
         )?;
         Check::non_negative("target_rate_mbps", self.target_rate_mbps)?;
+        Ok(())
+    }
 
+    /// Where the TBS stand: the layout, an explicit position list and its per-station lists.
+    fn validate_tbs_sites(&self) -> Result<(), ChannelError> {
         Check::non_negative("tbs_lateral_band_m", self.tbs_lateral_band_m)?;
         self.validate_layout()?;
         match &self.tbs_positions {
@@ -398,7 +418,7 @@ impl ChannelConfig {
         ] {
             self.validate_per_station(name, list.as_deref())?;
         }
-        self.rewards.validate()
+        Ok(())
     }
 
     /// A per-station list must have one finite entry per `tbs_positions` entry.
@@ -755,72 +775,89 @@ mod tests {
         );
     }
 
+    /// Configs with one field out of range, each with how its error must start.
+    fn out_of_range_prefixes() -> Vec<(ChannelConfig, &'static str)> {
+        let mut nan_w2 = ChannelConfig::default();
+        nan_w2.rewards.w2 = f64::NAN;
+        let mut far_p1 = ChannelConfig::default();
+        far_p1.los.p1_offset = 9000.0;
+        vec![
+            (
+                ChannelConfig {
+                    mu_tbs_haps: 1.5,
+                    ..Default::default()
+                },
+                "channel.mu_tbs_haps must lie in [0, 1]",
+            ),
+            (
+                ChannelConfig {
+                    downtilt_deg: 95.0,
+                    ..Default::default()
+                },
+                "channel.downtilt_deg",
+            ),
+            (
+                ChannelConfig {
+                    min_distance_m: 0.0,
+                    ..Default::default()
+                },
+                "channel.min_distance_m",
+            ),
+            (
+                ChannelConfig {
+                    target_rate_mbps: -1.0,
+                    ..Default::default()
+                },
+                "channel.target_rate_mbps",
+            ),
+            (
+                ChannelConfig {
+                    array_gain_floor: 0.0,
+                    ..Default::default()
+                },
+                "channel.array_gain_floor",
+            ),
+            (nan_w2, "channel.rewards.w2 must be a finite number"),
+            (far_p1, "channel.los.p1_offset"),
+        ]
+    }
+
+    /// Configs with a field out of range, each with its whole error.
+    fn out_of_range_errors() -> Vec<(ChannelConfig, &'static str)> {
+        vec![
+            (
+                ChannelConfig {
+                    n_elements: 0,
+                    ..Default::default()
+                },
+                "channel.n_elements must be at least 1, got 0",
+            ),
+            (
+                ChannelConfig {
+                    tbs_positions: Some(vec![[0.0, 0.0]]),
+                    tbs_azimuths_deg: Some(vec![1.0, 2.0]),
+                    ..Default::default()
+                },
+                "channel.tbs_azimuths_deg must have 1 entries, one per tbs_positions entry, got 2 entries",
+            ),
+            (
+                ChannelConfig {
+                    tbs_azimuths_deg: Some(vec![1.0]),
+                    ..Default::default()
+                },
+                "channel.tbs_azimuths_deg requires tbs_positions, got 1 entries",
+            ),
+        ]
+    }
+
     #[test]
     fn rejects_other_out_of_range_fields() {
-        assert_eq!(
-            err(ChannelConfig {
-                n_elements: 0,
-                ..Default::default()
-            }),
-            "channel.n_elements must be at least 1, got 0"
-        );
-        assert!(
-            err(ChannelConfig {
-                mu_tbs_haps: 1.5,
-                ..Default::default()
-            })
-            .starts_with("channel.mu_tbs_haps must lie in [0, 1]")
-        );
-        assert!(
-            err(ChannelConfig {
-                downtilt_deg: 95.0,
-                ..Default::default()
-            })
-            .starts_with("channel.downtilt_deg")
-        );
-        assert!(
-            err(ChannelConfig {
-                min_distance_m: 0.0,
-                ..Default::default()
-            })
-            .starts_with("channel.min_distance_m")
-        );
-        assert!(
-            err(ChannelConfig {
-                target_rate_mbps: -1.0,
-                ..Default::default()
-            })
-            .starts_with("channel.target_rate_mbps")
-        );
-        assert!(
-            err(ChannelConfig {
-                array_gain_floor: 0.0,
-                ..Default::default()
-            })
-            .starts_with("channel.array_gain_floor")
-        );
-        let mut c = ChannelConfig::default();
-        c.rewards.w2 = f64::NAN;
-        assert!(err(c).starts_with("channel.rewards.w2 must be a finite number"));
-        let mut c = ChannelConfig::default();
-        c.los.p1_offset = 9000.0;
-        assert!(err(c).starts_with("channel.los.p1_offset"));
-        let e = err(ChannelConfig {
-            tbs_positions: Some(vec![[0.0, 0.0]]),
-            tbs_azimuths_deg: Some(vec![1.0, 2.0]),
-            ..Default::default()
-        });
-        assert_eq!(
-            e,
-            "channel.tbs_azimuths_deg must have 1 entries, one per tbs_positions entry, got 2 entries"
-        );
-        let e = err(ChannelConfig {
-            tbs_azimuths_deg: Some(vec![1.0]),
-            ..Default::default()
-        });
-        assert_eq!(
-            e,
-            "channel.tbs_azimuths_deg requires tbs_positions, got 1 entries"
-        );
+        for (config, prefix) in out_of_range_prefixes() {
+            let e = err(config);
+            assert!(e.starts_with(prefix), "{e}");
+        }
+        for (config, expected) in out_of_range_errors() {
+            assert_eq!(err(config), expected);
+        }
     }
 }
