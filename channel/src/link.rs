@@ -749,6 +749,69 @@ mod tests {
         }
     }
 
+    /// `a` in degrees wrapped onto (−180, 180], the paper's azimuth difference.
+    fn wrap_deg(a: f64) -> f64 {
+        let w = (a + 180.0).rem_euclid(360.0) - 180.0;
+        if w == -180.0 { 180.0 } else { w }
+    }
+
+    /// Best-sector element gain plus array gain (eqs. 1-5) toward the offset (dx, dy, dz)
+    /// from station `s`, by libm and the paper's literal angle recipe.
+    fn libm_gain_dbi(cfg: &ChannelConfig, s: &Station, dx: f64, dy: f64, dz: f64) -> f64 {
+        let d2 = dx.hypot(dy);
+        let zeta = dz.atan2(d2).to_degrees();
+        let beta = dy.atan2(dx).to_degrees();
+        let best = cfg
+            .sector_offsets_deg
+            .iter()
+            .map(|o| {
+                let phi = wrap_deg(beta - (s.sector0_azimuth_deg + o));
+                let ah = -(12.0 * (phi / 65.0).powi(2)).min(30.0);
+                let av = -(12.0 * (zeta / 65.0).powi(2)).min(30.0);
+                8.0 - (-(ah + av)).min(30.0)
+            })
+            .fold(f64::NEG_INFINITY, f64::max);
+        let psi = FRAC_PI_2 * (zeta.to_radians().sin() - (-10f64).to_radians().sin());
+        let f = if psi.sin().abs() < 1e-12 {
+            8f64.sqrt()
+        } else {
+            (8.0 * psi).sin() / (8f64.sqrt() * psi.sin())
+        };
+        best + 10.0 * (f * f).max(1e-3).log10()
+    }
+
+    /// Mean path loss (eqs. 6-7) of a UAV at altitude `z`, `d2` and `d3` metres from the
+    /// station on the ground and in space, by libm.
+    fn libm_path_loss_db(z: f64, d2: f64, d3: f64) -> f64 {
+        let h = z.max(22.5);
+        let plos = if h > 100.0 {
+            1.0
+        } else {
+            let d1 = (460.0 * h.log10() - 700.0).max(18.0);
+            let p1 = 4300.0 * h.log10() - 3800.0;
+            if d2 <= d1 {
+                1.0
+            } else {
+                d1 / d2 + (-d2 / p1).exp() * (1.0 - d1 / d2)
+            }
+        };
+        let fspl = 20.0 * (4.0 * PI * d3 * 2.1e9 / SPEED_OF_LIGHT).log10();
+        plos * (fspl + 1.0) + (1.0 - plos) * (fspl + 20.0)
+    }
+
+    /// Checks every link's SINR (eq. 9) against the received powers `rx[tbs][uav]` in dBm.
+    fn assert_sinr_matches_libm(lb: &LinkBudget, rx: &[Vec<f64>], n_uav: usize) {
+        let noise = 10f64.powf((-174.0 + 10.0 * 20e6f64.log10() + 7.0) / 10.0);
+        for j in 0..n_uav {
+            let tot: f64 = (0..7).map(|i| 10f64.powf(rx[i][j] / 10.0)).sum();
+            for (i, row) in rx.iter().enumerate() {
+                let s = 10f64.powf(row[j] / 10.0);
+                let sinr = s / (tot - s + noise);
+                assert!((lb.link(i, j).sinr_db - 10.0 * sinr.log10()).abs() < 1e-9);
+            }
+        }
+    }
+
     #[test]
     fn kernel_matches_libm_formulas() {
         // Independent scalar evaluation of eqs. 1-9 with libm and the paper's literal angle recipe.
@@ -767,49 +830,14 @@ mod tests {
             11,
         )
         .unwrap();
-        let wrap = |a: f64| {
-            let w = (a + 180.0).rem_euclid(360.0) - 180.0;
-            if w == -180.0 { 180.0 } else { w }
-        };
         let mut rx = vec![vec![0.0; q.len()]; 7];
         for (i, s) in st[..7].iter().enumerate() {
             for (j, p) in q.iter().enumerate() {
                 let (dx, dy, dz) = (p.x - s.position.x, p.y - s.position.y, p.z - s.position.z);
                 let d2 = dx.hypot(dy);
                 let d3 = (d2 * d2 + dz * dz).sqrt().max(1.0);
-                let zeta = dz.atan2(d2).to_degrees();
-                let beta = dy.atan2(dx).to_degrees();
-                let best = cfg
-                    .sector_offsets_deg
-                    .iter()
-                    .map(|o| {
-                        let phi = wrap(beta - (s.sector0_azimuth_deg + o));
-                        let ah = -(12.0 * (phi / 65.0).powi(2)).min(30.0);
-                        let av = -(12.0 * (zeta / 65.0).powi(2)).min(30.0);
-                        8.0 - (-(ah + av)).min(30.0)
-                    })
-                    .fold(f64::NEG_INFINITY, f64::max);
-                let psi = FRAC_PI_2 * (zeta.to_radians().sin() - (-10f64).to_radians().sin());
-                let f = if psi.sin().abs() < 1e-12 {
-                    8f64.sqrt()
-                } else {
-                    (8.0 * psi).sin() / (8f64.sqrt() * psi.sin())
-                };
-                let gain = best + 10.0 * (f * f).max(1e-3).log10();
-                let h = p.z.max(22.5);
-                let plos = if h > 100.0 {
-                    1.0
-                } else {
-                    let d1 = (460.0 * h.log10() - 700.0).max(18.0);
-                    let p1 = 4300.0 * h.log10() - 3800.0;
-                    if d2 <= d1 {
-                        1.0
-                    } else {
-                        d1 / d2 + (-d2 / p1).exp() * (1.0 - d1 / d2)
-                    }
-                };
-                let fspl = 20.0 * (4.0 * PI * d3 * 2.1e9 / SPEED_OF_LIGHT).log10();
-                let pl = plos * (fspl + 1.0) + (1.0 - plos) * (fspl + 20.0);
+                let gain = libm_gain_dbi(&cfg, s, dx, dy, dz);
+                let pl = libm_path_loss_db(p.z, d2, d3);
                 rx[i][j] = 40.0 + gain - pl;
                 let l = lb.link(i, j);
                 assert!(
@@ -821,15 +849,7 @@ mod tests {
                 assert!((l.rx_power_dbm - rx[i][j]).abs() < 1e-9);
             }
         }
-        let noise = 10f64.powf((-174.0 + 10.0 * 20e6f64.log10() + 7.0) / 10.0);
-        for j in 0..q.len() {
-            let tot: f64 = (0..7).map(|i| 10f64.powf(rx[i][j] / 10.0)).sum();
-            for (i, row) in rx.iter().enumerate() {
-                let s = 10f64.powf(row[j] / 10.0);
-                let sinr = s / (tot - s + noise);
-                assert!((lb.link(i, j).sinr_db - 10.0 * sinr.log10()).abs() < 1e-9);
-            }
-        }
+        assert_sinr_matches_libm(&lb, &rx, q.len());
     }
 
     #[test]
