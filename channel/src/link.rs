@@ -436,63 +436,97 @@ impl LinkBudget {
     /// The staged all-pairs loops; inlined into each ISA wrapper so each gets its own vector code.
     #[inline(always)]
     fn kernel(&mut self) {
+        self.total_mw[..self.n_uavs].fill(0.0);
+        for i in 0..self.tbs.len() {
+            self.geometry_and_path_loss(i);
+            self.array_polynomial(i);
+            self.received_power(i);
+        }
+        self.sinr_and_rate();
+    }
+
+    /// Stage A for TBS `i`: geometry, element gain, LoS, path loss (eqs. 1-3, 6, 7).
+    #[inline(always)]
+    fn geometry_and_path_loss(&mut self, i: usize) {
         let n = self.n_uavs;
-        let k = &self.k;
+        let (k, st) = (&self.k, &self.tbs[i]);
         let (ux, uy, uz) = (&self.ux[..n], &self.uy[..n], &self.uz[..n]);
         let (d1, inv_p1) = (&self.d1[..n], &self.inv_p1[..n]);
         let elem = &mut self.elem[..n];
         let two_c = &mut self.two_c[..n];
+        let row = i * n..(i + 1) * n;
+        let dist = &mut self.distance[row.clone()];
+        let elev = &mut self.elevation[row.clone()];
+        let plos = &mut self.p_los[row.clone()];
+        let pl = &mut self.path_loss[row];
+        for j in 0..n {
+            let a = pair_a(k, st, ux[j], uy[j], uz[j], d1[j], inv_p1[j]);
+            dist[j] = a.d3;
+            elev[j] = a.zeta_deg;
+            plos[j] = a.p_los;
+            pl[j] = a.path_loss_db;
+            elem[j] = a.elem_dbi;
+            two_c[j] = a.two_cos_psi;
+        }
+    }
+
+    /// Stage B for TBS `i`: U_{N−1}(cos ψ) into `u_cur` (eq. 4).
+    #[inline(always)]
+    fn array_polynomial(&mut self, i: usize) {
+        let n = self.n_uavs;
+        let elements = self.tbs[i].n;
+        let two_c = &self.two_c[..n];
         let u_prev = &mut self.u_prev[..n];
         let u_cur = &mut self.u_cur[..n];
-        let total = &mut self.total_mw[..n];
-        total.fill(0.0);
-        for (i, st) in self.tbs.iter().enumerate() {
-            let row = i * n..(i + 1) * n;
-            let dist = &mut self.distance[row.clone()];
-            let elev = &mut self.elevation[row.clone()];
-            let plos = &mut self.p_los[row.clone()];
-            let pl = &mut self.path_loss[row.clone()];
-            // Stage A: geometry, element gain, LoS, path loss (eqs. 1-3, 6, 7).
-            for j in 0..n {
-                let a = pair_a(k, st, ux[j], uy[j], uz[j], d1[j], inv_p1[j]);
-                dist[j] = a.d3;
-                elev[j] = a.zeta_deg;
-                plos[j] = a.p_los;
-                pl[j] = a.path_loss_db;
-                elem[j] = a.elem_dbi;
-                two_c[j] = a.two_cos_psi;
-            }
-            // Stage B: U_{N−1}(cos ψ) one recurrence step per pass, so each pass vectorises (eq. 4).
-            if st.n > 1 {
-                u_prev.fill(1.0);
-                u_cur.copy_from_slice(two_c);
-                for _ in 2..st.n {
-                    for j in 0..n {
-                        let next = two_c[j] * u_cur[j] - u_prev[j];
-                        u_prev[j] = u_cur[j];
-                        u_cur[j] = next;
-                    }
+        // One recurrence step per pass, so each pass vectorises.
+        if elements > 1 {
+            u_prev.fill(1.0);
+            u_cur.copy_from_slice(two_c);
+            for _ in 2..elements {
+                for j in 0..n {
+                    let next = two_c[j] * u_cur[j] - u_prev[j];
+                    u_prev[j] = u_cur[j];
+                    u_cur[j] = next;
                 }
-            } else {
-                u_cur.fill(1.0);
             }
-            // Stage C: station gain (eq. 5) and received power (eq. 8).
-            let gain = &mut self.gain[row.clone()];
-            let rx_dbm = &mut self.rx_dbm[row.clone()];
-            let rx_mw = &mut self.rx_mw[row];
-            for j in 0..n {
-                let g = elem[j] + k.array_gain_db(u_cur[j], st.inv_n);
-                let p = st.tx_dbm + g - pl[j];
-                let mw = units::dbm_to_mw(p);
-                gain[j] = g;
-                rx_dbm[j] = p;
-                rx_mw[j] = mw;
-                total[j] += mw;
-            }
+        } else {
+            u_cur.fill(1.0);
         }
-        // Stage D: SINR against all other TBS (eq. 9) and the rate. With I = interference + noise,
-        // SINR_dB = P_dBm − 10·log10 I and 1 + SINR = (total + noise)/I, so the rate is
-        // W·(log2(total + noise) − log2 I): one log per pair and no division.
+    }
+
+    /// Stage C for TBS `i`: station gain (eq. 5) and received power (eq. 8), added to each
+    /// UAV's total.
+    #[inline(always)]
+    fn received_power(&mut self, i: usize) {
+        let n = self.n_uavs;
+        let (k, st) = (&self.k, &self.tbs[i]);
+        let (elem, u_cur) = (&self.elem[..n], &self.u_cur[..n]);
+        let total = &mut self.total_mw[..n];
+        let row = i * n..(i + 1) * n;
+        let pl = &self.path_loss[row.clone()];
+        let gain = &mut self.gain[row.clone()];
+        let rx_dbm = &mut self.rx_dbm[row.clone()];
+        let rx_mw = &mut self.rx_mw[row];
+        for j in 0..n {
+            let g = elem[j] + k.array_gain_db(u_cur[j], st.inv_n);
+            let p = st.tx_dbm + g - pl[j];
+            let mw = units::dbm_to_mw(p);
+            gain[j] = g;
+            rx_dbm[j] = p;
+            rx_mw[j] = mw;
+            total[j] += mw;
+        }
+    }
+
+    /// Stage D: SINR against all other TBS (eq. 9) and the rate, for every pair.
+    #[inline(always)]
+    fn sinr_and_rate(&mut self) {
+        let n = self.n_uavs;
+        let k = &self.k;
+        let total = &self.total_mw[..n];
+        // With I = interference + noise, SINR_dB = P_dBm − 10·log10 I and 1 + SINR =
+        // (total + noise)/I, so the rate is W·(log2(total + noise) − log2 I): one log per
+        // pair and no division.
         let log2_all = &mut self.u_prev[..n];
         for j in 0..n {
             log2_all[j] = fastmath::log2(total[j] + k.noise_mw);
