@@ -150,87 +150,34 @@ fn series_label(policy: &str, shield: Option<&str>) -> String {
     }
 }
 
+/// The learning-curve panels: column in a [`Run`], file-name part, title.
+const LEARNING_PANELS: [(usize, &str, &str); 4] = [
+    (1, "total", "Total reward per episode"),
+    (2, "transport", "Transport reward per episode"),
+    (3, "telecom", "Telecom reward per episode"),
+    (4, "steps", "Steps per episode"),
+];
+
+/// The x axes of the eval-grid figures: file-name part, eval.csv column, axis label.
+const EVAL_AXES: [(&str, &str, &str); 2] = [
+    ("uavs", "uavs_grid", "UAVs on the corridor"),
+    ("stations", "stations", "terrestrial base stations"),
+];
+
+/// The metrics of the eval-grid figures: eval.csv column, title, unit.
+const EVAL_METRICS: [(&str, &str, &str); 4] = [
+    ("total_reward", "Total reward", "reward per episode"),
+    ("telecom_reward", "Telecom reward", "reward per episode"),
+    ("collision_rate", "Collision rate", "collided UAVs / UAVs"),
+    ("steps", "Average steps", "decision steps per episode"),
+];
+
 /// Writes every figure the data in `dir` supports; returns the files written.
 pub fn plot_dir(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
-    let mut written = Vec::new();
-    let curves = learning_curves(dir)?;
-    if !curves.is_empty() {
-        let panels = [
-            (1, "total", "Total reward per episode"),
-            (2, "transport", "Transport reward per episode"),
-            (3, "telecom", "Telecom reward per episode"),
-            (4, "steps", "Steps per episode"),
-        ];
-        for (column, name, title) in panels {
-            let series: Vec<Series> = curves
-                .iter()
-                .map(|(policy, runs)| curve_series(policy, runs, column))
-                .collect();
-            let path = dir.join(format!("learning_{name}.png"));
-            let unit = if name == "steps" {
-                "decision steps"
-            } else {
-                "reward (sum over steps)"
-            };
-            line_chart(&path, title, "training episode", unit, &series)?;
-            written.push(path);
-        }
-    }
+    let mut written = plot_learning_curves(dir, &learning_curves(dir)?)?;
     let eval = dir.join("eval.csv");
     if eval.is_file() {
-        let (header, rows) = read(&eval)?;
-        let policy = index(&header, "policy", &eval)?;
-        // Grids from before the shield have no `shield` column: all ran without one.
-        let shield = header.iter().position(|h| h == "shield");
-        let series_of =
-            |row: &[String]| series_label(&row[policy], shield.map(|s| row[s].as_str()));
-        for (axis, axis_column, axis_label) in [
-            ("uavs", "uavs_grid", "UAVs on the corridor"),
-            ("stations", "stations", "terrestrial base stations"),
-        ] {
-            let x = index(&header, axis_column, &eval)?;
-            for (metric, label, unit) in [
-                ("total_reward", "Total reward", "reward per episode"),
-                ("telecom_reward", "Telecom reward", "reward per episode"),
-                ("collision_rate", "Collision rate", "collided UAVs / UAVs"),
-                ("steps", "Average steps", "decision steps per episode"),
-            ] {
-                let m = index(&header, metric, &eval)?;
-                let mut groups: BTreeMap<String, BTreeMap<u64, Vec<f64>>> = BTreeMap::new();
-                for row in &rows {
-                    let key: u64 = row[x].parse().unwrap_or(0);
-                    let value: f64 = row[m].parse().unwrap_or(f64::NAN);
-                    groups
-                        .entry(series_of(row))
-                        .or_default()
-                        .entry(key)
-                        .or_default()
-                        .push(value);
-                }
-                let series: Vec<Series> = groups
-                    .into_iter()
-                    .map(|(name, by_x)| Series {
-                        label: name,
-                        points: by_x
-                            .into_iter()
-                            .map(|(x, values)| {
-                                let ci = MeanCi::of(&values);
-                                (x as f64, ci.mean, ci.half_width)
-                            })
-                            .collect(),
-                    })
-                    .collect();
-                let path = dir.join(format!("{axis}_{metric}.png"));
-                line_chart(
-                    &path,
-                    &format!("{label} against {axis_label} (mean, 95% CI)"),
-                    axis_label,
-                    unit,
-                    &series,
-                )?;
-                written.push(path);
-            }
-        }
+        written.extend(plot_eval_grid(dir, &eval)?);
     }
     if written.is_empty() {
         bail!(
@@ -239,6 +186,116 @@ pub fn plot_dir(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
         );
     }
     Ok(written)
+}
+
+/// Writes one learning-curve figure per panel into `dir` (none without curves); returns
+/// the files written.
+fn plot_learning_curves(
+    dir: &Path,
+    curves: &BTreeMap<String, Vec<Run>>,
+) -> anyhow::Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
+    if curves.is_empty() {
+        return Ok(written);
+    }
+    for (column, name, title) in LEARNING_PANELS {
+        let series: Vec<Series> = curves
+            .iter()
+            .map(|(policy, runs)| curve_series(policy, runs, column))
+            .collect();
+        let path = dir.join(format!("learning_{name}.png"));
+        let unit = if name == "steps" {
+            "decision steps"
+        } else {
+            "reward (sum over steps)"
+        };
+        line_chart(&path, title, "training episode", unit, &series)?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+/// Writes one figure per axis and metric of the grid in `eval` into `dir`; returns the
+/// files written.
+fn plot_eval_grid(dir: &Path, eval: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let grid = EvalGrid::read(eval)?;
+    let mut written = Vec::new();
+    for (axis, axis_column, axis_label) in EVAL_AXES {
+        let x = index(&grid.header, axis_column, eval)?;
+        for (metric, label, unit) in EVAL_METRICS {
+            let m = index(&grid.header, metric, eval)?;
+            let path = dir.join(format!("{axis}_{metric}.png"));
+            line_chart(
+                &path,
+                &format!("{label} against {axis_label} (mean, 95% CI)"),
+                axis_label,
+                unit,
+                &grid.series(x, m),
+            )?;
+            written.push(path);
+        }
+    }
+    Ok(written)
+}
+
+/// An eval.csv grid with the columns that name each row's series.
+struct EvalGrid {
+    header: Vec<String>,
+    rows: Vec<Vec<String>>,
+    /// The `policy` column.
+    policy: usize,
+    /// The `shield` column, if the grid has one.
+    shield: Option<usize>,
+}
+
+impl EvalGrid {
+    /// Reads the grid in `path`, which must have a `policy` column.
+    fn read(path: &Path) -> anyhow::Result<EvalGrid> {
+        let (header, rows) = read(path)?;
+        let policy = index(&header, "policy", path)?;
+        // Grids from before the shield have no `shield` column: all ran without one.
+        let shield = header.iter().position(|h| h == "shield");
+        Ok(EvalGrid {
+            header,
+            rows,
+            policy,
+            shield,
+        })
+    }
+
+    /// The series of `row`, as [`series_label`] names it.
+    fn series_of(&self, row: &[String]) -> String {
+        series_label(&row[self.policy], self.shield.map(|s| row[s].as_str()))
+    }
+
+    /// Column `m` against column `x`, one series per label: the mean and 95% CI of the
+    /// rows at each x.
+    fn series(&self, x: usize, m: usize) -> Vec<Series> {
+        let mut groups: BTreeMap<String, BTreeMap<u64, Vec<f64>>> = BTreeMap::new();
+        for row in &self.rows {
+            let key: u64 = row[x].parse().unwrap_or(0);
+            let value: f64 = row[m].parse().unwrap_or(f64::NAN);
+            groups
+                .entry(self.series_of(row))
+                .or_default()
+                .entry(key)
+                .or_default()
+                .push(value);
+        }
+        groups
+            .into_iter()
+            .map(|(name, by_x)| Series {
+                label: name,
+                points: by_x
+                    .into_iter()
+                    .map(|(x, values)| {
+                        let ci = MeanCi::of(&values);
+                        (x as f64, ci.mean, ci.half_width)
+                    })
+                    .collect(),
+            })
+            .collect()
+    }
 }
 
 #[cfg(test)]
