@@ -457,6 +457,20 @@ fn lane_around(
     out
 }
 
+/// What one step's shield pass carries from one UAV to the next.
+struct ShieldPass<'a> {
+    /// The UAV vType's limits.
+    limits: TypeLimits,
+    /// How far a moved UAV can be and still change an assessment (m).
+    reach_m: f64,
+    /// Every flying UAV, plus the UAVs moved so far in their target lanes.
+    bodies: Vec<Body<'a>>,
+    /// The UAVs moved so far, in their target lanes.
+    moved: Vec<Body<'a>>,
+    /// The UAVs to brake to the lowest level.
+    brakes: Vec<UavKey>,
+}
+
 impl EpisodeRunner<'_> {
     /// Before the policy decides: fills every UAV's `allowed` mask from the observed
     /// state (all allowed without a shield).
@@ -504,51 +518,78 @@ impl EpisodeRunner<'_> {
             return Ok(());
         }
         let limits = ep.shield.limits.context("shield masks were not computed")?;
-        let reach = self.reach_m(&limits);
-        let mut bodies = bodies(&ep.swarm, &[])?;
-        let mut moved: Vec<Body<'_>> = Vec::new();
-        let mut verdicts = Vec::with_capacity(observation.uavs.len());
-        let mut brakes = Vec::new();
-        for n in 0..observation.uavs.len() {
-            let seen = &observation.uavs[n];
-            // A UAV SUMO drives (the ego env's others) gets no command to shield.
-            if !ep.swarm.get(seen.key).controlled {
-                verdicts.push(Verdict::unshielded(decision.actions[n].transport));
-                continue;
-            }
-            let mut assessment = ep.shield.assessments[n];
-            // Only a lane change taken before, near enough to matter, can change it.
-            if moved.iter().any(|m| m.near(seen, reach)) {
-                assessment = self.assess_uav(ep, observation, n, &bodies, &limits)?;
-            }
-            let chosen = decision.actions[n].transport;
-            let (action, how) = substitute(chosen, &assessment);
-            decision.actions[n] = JointAction {
-                transport: action,
-                ..decision.actions[n]
-            };
-            let target = seen.lane_index + lane_step(action);
-            if target != seen.lane_index && (0..seen.lane_count).contains(&target) {
-                let copy = moved_copy(&ep.swarm, seen.key, target)?;
-                moved.push(copy.clone());
-                bodies.push(copy);
-            }
-            if how == Override::Brake {
-                brakes.push(seen.key);
-            }
-            verdicts.push(Verdict {
-                mask: ep.shield.assessments[n].mask(),
-                chosen,
-                action: how,
-                unavoidable: action == TransportAction::Slower && assessment.brake_collides,
-            });
-        }
-        drop((bodies, moved));
+        let (verdicts, brakes) = self.shield_in_order(ep, observation, decision, limits)?;
         for key in brakes {
             ep.swarm.get_mut(key).brake = true;
         }
         ep.shield.verdicts = verdicts;
         Ok(())
+    }
+
+    /// Checks the choices one UAV after another in observation order; returns the
+    /// verdicts and the UAVs to brake.
+    fn shield_in_order(
+        &self,
+        ep: &Episode,
+        observation: &Observation,
+        decision: &mut Decision,
+        limits: TypeLimits,
+    ) -> anyhow::Result<(Vec<Verdict>, Vec<UavKey>)> {
+        let mut pass = ShieldPass {
+            limits,
+            reach_m: self.reach_m(&limits),
+            bodies: bodies(&ep.swarm, &[])?,
+            moved: Vec::new(),
+            brakes: Vec::new(),
+        };
+        let mut verdicts = Vec::with_capacity(observation.uavs.len());
+        for n in 0..observation.uavs.len() {
+            verdicts.push(self.shield_uav(ep, observation, decision, n, &mut pass)?);
+        }
+        Ok((verdicts, pass.brakes))
+    }
+
+    /// The verdict on the `n`-th observed UAV's choice, replaced in `decision` when its
+    /// mask forbids it; an accepted lane change moves the UAV in `pass`.
+    fn shield_uav<'a>(
+        &self,
+        ep: &'a Episode,
+        observation: &Observation,
+        decision: &mut Decision,
+        n: usize,
+        pass: &mut ShieldPass<'a>,
+    ) -> anyhow::Result<Verdict> {
+        let seen = &observation.uavs[n];
+        // A UAV SUMO drives (the ego env's others) gets no command to shield.
+        if !ep.swarm.get(seen.key).controlled {
+            return Ok(Verdict::unshielded(decision.actions[n].transport));
+        }
+        let mut assessment = ep.shield.assessments[n];
+        // Only a lane change taken before, near enough to matter, can change it.
+        if pass.moved.iter().any(|m| m.near(seen, pass.reach_m)) {
+            assessment = self.assess_uav(ep, observation, n, &pass.bodies, &pass.limits)?;
+        }
+        let chosen = decision.actions[n].transport;
+        let (action, how) = substitute(chosen, &assessment);
+        decision.actions[n] = JointAction {
+            transport: action,
+            ..decision.actions[n]
+        };
+        let target = seen.lane_index + lane_step(action);
+        if target != seen.lane_index && (0..seen.lane_count).contains(&target) {
+            let copy = moved_copy(&ep.swarm, seen.key, target)?;
+            pass.moved.push(copy.clone());
+            pass.bodies.push(copy);
+        }
+        if how == Override::Brake {
+            pass.brakes.push(seen.key);
+        }
+        Ok(Verdict {
+            mask: ep.shield.assessments[n].mask(),
+            chosen,
+            action: how,
+            unavoidable: action == TransportAction::Slower && assessment.brake_collides,
+        })
     }
 
     /// How far a neighbour can be and still matter within one interval (m): the UAV's
