@@ -1,6 +1,6 @@
 //! Benchmark of the control loop (run by scripts/bench.sh, not a test).
 //!
-//! For one demand file it measures, in this process and on the same scenario:
+//! For one UAV count it measures, in this process and on the same generated episodes:
 //! - `bare`: SUMO stepping the same episodes with no controller (the floor);
 //! - `loop`: the full skylane loop with the `rule` policy (reads, decisions, commands,
 //!   radio engine, rewards and CSV traces).
@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use bridge::{LibsumoSim, StepEvents, TrafficSim};
 use skylane::scenario::EndOnCollision;
-use skylane::session::load_scenario;
+use skylane::session::{LlmOverrides, Resolved, ScenarioOverrides};
 use skylane::sim::EpisodeRunner;
 use skylane::trace::CsvTraces;
 
@@ -20,13 +20,19 @@ fn main() -> anyhow::Result<()> {
     let uavs: usize = args.next().unwrap_or_else(|| "5".into()).parse()?;
     let episodes: u64 = args.next().unwrap_or_else(|| "20".into()).parse()?;
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut scenario = load_scenario(
+    let overrides = ScenarioOverrides {
+        uavs: Some(uavs),
+        ..ScenarioOverrides::default()
+    };
+    let mut resolved = Resolved::from_file(
         &root.join("sumo-scenarios/aerial-highway"),
         &Default::default(),
+        &overrides,
+        &LlmOverrides::default(),
     )?;
-    scenario.set_demand(root.join(format!("sumo-scenarios/aerial-highway/uavs-{uavs}.rou.xml")));
     // Every episode runs its full length, so both sides step the same simulated time.
-    scenario.episode.end_on_collision = EndOnCollision::Never;
+    resolved.scenario.episode.end_on_collision = EndOnCollision::Never;
+    let scenario = &resolved.scenario;
     let substeps = u64::from(scenario.substeps());
     let decisions = u64::from(scenario.episode.steps);
 
@@ -36,7 +42,10 @@ fn main() -> anyhow::Result<()> {
     let mut reset_s = 0.0;
     for episode in 0..episodes {
         let reset = Instant::now();
-        sim.start(&scenario.sumo_args(scenario.episode.seed + episode))?;
+        let (args, _) = resolved
+            .traffic
+            .episode_args(scenario, scenario.episode.seed + episode)?;
+        sim.start(&args)?;
         reset_s += reset.elapsed().as_secs_f64();
         for _ in 0..1 + decisions * substeps {
             events.clear();
@@ -45,24 +54,21 @@ fn main() -> anyhow::Result<()> {
     }
     let bare_s = bare_started.elapsed().as_secs_f64();
 
-    let [x0, y0, x1, y1] = sim.net_boundary()?;
-    let corridor = channel::Corridor {
-        start: [x0, 0.5 * (y0 + y1)],
-        end: [x1, 0.5 * (y0 + y1)],
-    };
-    let stations = channel::layout_stations(&scenario.channel, &corridor, 1)?;
-    let mut radio = channel::RadioEngine::new(scenario.channel.clone(), stations, 1)?;
+    let mut radio = resolved.radio_engine(1)?;
     let out = tempfile::tempdir()?;
     let mut traces = CsvTraces::create(out.path())?;
     let mut policy = agents::RulePolicy::new(scenario.agents.rule.clone());
     let loop_started = Instant::now();
     let mut steps_run = 0u64;
     for episode in 0..episodes {
-        let row = EpisodeRunner::new(&scenario, &mut sim, &mut radio, &mut traces).run(
-            &mut policy,
-            episode,
-            scenario.episode.seed + episode,
-        )?;
+        let row = EpisodeRunner::new(
+            scenario,
+            &resolved.traffic,
+            &mut sim,
+            &mut radio,
+            &mut traces,
+        )
+        .run(&mut policy, episode, scenario.episode.seed + episode)?;
         steps_run += u64::from(row.steps);
     }
     let loop_s = loop_started.elapsed().as_secs_f64();

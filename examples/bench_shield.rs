@@ -1,6 +1,6 @@
 //! Benchmark of the safety shield (run by `scripts/bench.sh shield`, not a test).
 //!
-//! Plays the same episodes of one demand file with the `rule` policy, shield off and
+//! Plays the same generated episodes of one UAV count with the `rule` policy, shield off and
 //! shield on (`ttc`), in alternating rounds in this one process (so both share the SUMO,
 //! the radio engine and the machine's load), and prints one JSON line with the median
 //! decision steps per second of each and the time per step of `ttc` over `none`.
@@ -8,21 +8,22 @@
 
 use std::time::Instant;
 
-use bridge::{LibsumoSim, TrafficSim};
-use skylane::scenario::{EndOnCollision, Scenario, ShieldMode};
-use skylane::session::load_scenario;
+use bridge::LibsumoSim;
+use skylane::scenario::{EndOnCollision, ShieldMode};
+use skylane::session::{LlmOverrides, Resolved, ScenarioOverrides};
 use skylane::sim::EpisodeRunner;
 use skylane::trace::CsvTraces;
 
 /// Decision steps per second of `episodes` episodes under `mode`.
 fn steps_per_s(
-    scenario: &mut Scenario,
+    resolved: &mut Resolved,
     mode: ShieldMode,
     sim: &mut LibsumoSim,
     radio: &mut channel::RadioEngine,
     episodes: u64,
 ) -> anyhow::Result<f64> {
-    scenario.shield.mode = mode;
+    resolved.scenario.shield.mode = mode;
+    let scenario = &resolved.scenario;
     let out = tempfile::tempdir()?;
     let mut traces = CsvTraces::create(out.path())?;
     let mut policy = agents::RulePolicy::new(scenario.agents.rule.clone());
@@ -30,7 +31,7 @@ fn steps_per_s(
     let mut steps = 0u64;
     for episode in 0..episodes {
         let seed = scenario.episode.seed + episode;
-        let row = EpisodeRunner::new(scenario, sim, radio, &mut traces).run(
+        let row = EpisodeRunner::new(scenario, &resolved.traffic, sim, radio, &mut traces).run(
             &mut policy,
             episode,
             seed,
@@ -51,22 +52,20 @@ fn main() -> anyhow::Result<()> {
     let episodes: u64 = args.next().unwrap_or_else(|| "5".into()).parse()?;
     let rounds: usize = args.next().unwrap_or_else(|| "5".into()).parse()?;
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut scenario = load_scenario(
+    let overrides = ScenarioOverrides {
+        uavs: Some(uavs),
+        ..ScenarioOverrides::default()
+    };
+    let mut resolved = Resolved::from_file(
         &root.join("sumo-scenarios/aerial-highway"),
         &Default::default(),
+        &overrides,
+        &LlmOverrides::default(),
     )?;
-    scenario.set_demand(root.join(format!("sumo-scenarios/aerial-highway/uavs-{uavs}.rou.xml")));
     // Every episode runs its full length under both modes, so both step the same time.
-    scenario.episode.end_on_collision = EndOnCollision::Never;
+    resolved.scenario.episode.end_on_collision = EndOnCollision::Never;
     let mut sim = LibsumoSim::new()?;
-    sim.start(&scenario.sumo_args(scenario.episode.seed))?;
-    let [x0, y0, x1, y1] = sim.net_boundary()?;
-    let corridor = channel::Corridor {
-        start: [x0, 0.5 * (y0 + y1)],
-        end: [x1, 0.5 * (y0 + y1)],
-    };
-    let stations = channel::layout_stations(&scenario.channel, &corridor, 1)?;
-    let mut radio = channel::RadioEngine::new(scenario.channel.clone(), stations, 1)?;
+    let mut radio = resolved.radio_engine(1)?;
     let (mut none, mut ttc) = (Vec::new(), Vec::new());
     for round in 0..rounds {
         // Alternate which goes first, so a machine getting busier favours neither.
@@ -76,7 +75,7 @@ fn main() -> anyhow::Result<()> {
             [ShieldMode::Ttc, ShieldMode::None]
         };
         for mode in order {
-            let rate = steps_per_s(&mut scenario, mode, &mut sim, &mut radio, episodes)?;
+            let rate = steps_per_s(&mut resolved, mode, &mut sim, &mut radio, episodes)?;
             match mode {
                 ShieldMode::None => none.push(rate),
                 ShieldMode::Ttc => ttc.push(rate),

@@ -18,7 +18,6 @@ use anyhow::{Context, bail};
 use bridge::{LibsumoSim, VehicleState};
 use channel::{RadioEngine, UavRadio};
 
-use crate::inputs::uav_ids_in_demand;
 use crate::policies::{self, BuildContext};
 use crate::scenario::Fallbacks;
 use crate::session::{LlmOverrides, OverrideError, Resolved, ScenarioOverrides, write_run_json};
@@ -84,6 +83,8 @@ pub struct EnvConfig {
     pub scenario: PathBuf,
     /// Demand file replacing the scenario's.
     pub demand: Option<PathBuf>,
+    /// Generated demand with this many UAVs, replacing the scenario's demand.
+    pub uavs: Option<usize>,
     /// Terrestrial base stations, replacing the scenario's `n_tbs`.
     pub stations: Option<usize>,
     /// Base seed (station layout; episode e runs with seed + e unless reset names one).
@@ -201,9 +202,7 @@ impl Env {
             &policies::encoder_params(&resolved.scenario, &config.encoder),
         )?;
         let scenario = &resolved.scenario;
-        let files = scenario.sumo_files()?;
-        let possible_agents =
-            uav_ids_in_demand(&scenario.demand_files(&files), &scenario.sumo.uav_type)?;
+        let possible_agents = resolved.uav_ids()?;
         let driver = Driver::new(&config.mode, &resolved, &possible_agents)?;
         let radio = resolved.radio_engine(scenario.episode.seed)?;
         let traces: Box<dyn TraceSink> = match &config.trace_dir {
@@ -256,13 +255,10 @@ impl Env {
         self.next_index += 1;
         let seed = seed.unwrap_or(self.resolved.scenario.episode.seed + index);
         let sim = self.sim.open()?;
-        if let Some(dir) = self.run_json.take() {
-            let policy = self.driver.describe();
-            write_run_json(&dir, &self.resolved.scenario, &policy, sim)?;
-        }
         let mut stepper = runner(&self.resolved, sim, &mut self.radio, &mut *self.traces);
         let mut episode = stepper.begin(&mut self.driver, index, seed)?;
         let observation = stepper.next_observation(&mut episode)?;
+        self.write_run_json_once()?;
         let Some(observation) = observation else {
             bail!("no UAV is flying after the reset; check the demand's departure times");
         };
@@ -328,6 +324,15 @@ impl Env {
             done,
             episode: row,
         })
+    }
+
+    /// Writes `run.json` into the trace directory once SUMO runs (it records SUMO's version).
+    fn write_run_json_once(&mut self) -> anyhow::Result<()> {
+        let Some(dir) = self.run_json.take() else {
+            return Ok(());
+        };
+        let policy = self.driver.describe();
+        write_run_json(&dir, &self.resolved.scenario, &policy, self.sim.get()?)
     }
 
     /// Draws the current state as an RGB frame (`height x width x 3` bytes).
@@ -479,13 +484,14 @@ fn runner<'a>(
     radio: &'a mut RadioEngine,
     traces: &'a mut dyn TraceSink,
 ) -> EpisodeRunner<'a> {
-    EpisodeRunner::new(&resolved.scenario, sim, radio, traces)
+    EpisodeRunner::new(&resolved.scenario, &resolved.traffic, sim, radio, traces)
 }
 
 /// The env's scenario, resolved as `skylane run` resolves it.
 fn resolve(config: &EnvConfig) -> anyhow::Result<Resolved> {
     let overrides = ScenarioOverrides {
         demand: config.demand.clone(),
+        uavs: config.uavs,
         seed: config.seed,
         layout_seed: config.layout_seed,
         stations: config.stations,
@@ -515,6 +521,14 @@ fn name_the_argument(err: anyhow::Error) -> anyhow::Error {
         }
         Ok(OverrideError::Stations { count, source }) => {
             anyhow::anyhow!("stations={count}: {source}")
+        }
+        Ok(OverrideError::DemandAndUavs { .. }) => {
+            anyhow::anyhow!(
+                "demand= names a demand file and uavs= asks for generated demand; give one"
+            )
+        }
+        Ok(OverrideError::NoUavs) => {
+            anyhow::anyhow!("uavs=0: generated demand needs at least 1 UAV")
         }
         Ok(other) => other.into(),
         Err(err) => err,

@@ -94,7 +94,7 @@ fn shown(value: Option<&toml::Value>) -> String {
 pub struct Cell {
     /// Policy name.
     pub policy: String,
-    /// UAVs in the demand (`uavs-N.rou.xml` of the scenario).
+    /// UAVs: generated per episode, or a scenario's own `uavs-N.rou.xml`.
     pub uavs: usize,
     /// Terrestrial base stations.
     pub stations: usize,
@@ -137,7 +137,7 @@ pub struct Grid {
     /// Scenario file every cell loads: the resolved one eval writes to its output
     /// directory, so each setting reaches the cells without naming its flag again.
     pub scenario: PathBuf,
-    /// Directory holding the `uavs-N.rou.xml` demand files.
+    /// The scenario's directory, where `uavs-N.rou.xml` demand files may be.
     pub demand_dir: PathBuf,
     /// Policies.
     pub policies: Vec<String>,
@@ -161,8 +161,8 @@ pub struct Grid {
 }
 
 impl Grid {
-    /// The directory of a scenario given as a directory or a file, where its
-    /// `uavs-N.rou.xml` live.
+    /// The directory of a scenario given as a directory or a file, where its own
+    /// `uavs-N.rou.xml` may be.
     pub fn demand_dir_of(scenario: &Path) -> PathBuf {
         if scenario.is_dir() {
             scenario.to_path_buf()
@@ -204,16 +204,15 @@ impl Grid {
 }
 
 impl Grid {
-    /// The demand file of a UAV count, checked to exist.
-    fn demand(&self, uavs: usize) -> anyhow::Result<PathBuf> {
-        let demand = self.demand_dir.join(format!("uavs-{uavs}.rou.xml"));
-        if !demand.is_file() {
-            bail!(
-                "--uavs {uavs}: the scenario has no demand file '{}'",
-                demand.display()
-            );
+    /// How a cell flies `uavs` UAVs: a scenario that brings `uavs-N.rou.xml` files keeps
+    /// flying them; any other draws its demand per episode (`--uavs N`).
+    fn demand_args(&self, uavs: usize) -> Vec<OsString> {
+        let file = self.demand_dir.join(format!("uavs-{uavs}.rou.xml"));
+        if file.is_file() {
+            vec!["--demand".into(), file.into()]
+        } else {
+            vec!["--uavs".into(), uavs.to_string().into()]
         }
-        Ok(demand)
     }
 
     /// The `skylane run` arguments every cell shares: the resolved scenario, the episodes
@@ -231,7 +230,7 @@ impl Grid {
     pub fn cell_args(&self, cell: &Cell) -> anyhow::Result<Vec<OsString>> {
         let seed = self.seed_base + 1000 * cell.seed;
         let mut args: Vec<OsString> = vec!["--policy".into(), cell.policy.clone().into()];
-        args.extend(["--demand".into(), self.demand(cell.uavs)?.into()]);
+        args.extend(self.demand_args(cell.uavs));
         args.extend(["--stations".into(), cell.stations.to_string().into()]);
         args.extend(["--seed".into(), seed.to_string().into()]);
         if let Some(root) = &self.checkpoint_root {

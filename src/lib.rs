@@ -1,6 +1,7 @@
 //! The skylane co-simulator as a library, in floors:
 //!
 //! - [`inputs`] reads SUMO's files and [`scenario`] holds the `scenario.toml` schema;
+//!   [`traffic`] turns them into each episode's demand;
 //! - [`sim`] is the step pipeline, recording its rows through a [`sim::TraceSink`] that
 //!   [`trace`] implements per file format, and [`policies`] is the registry it runs;
 //! - [`session`] resolves a scenario with a driver's overrides, opens a run and trains;
@@ -20,6 +21,7 @@ pub mod scenario;
 pub mod session;
 pub mod sim;
 pub mod trace;
+pub mod traffic;
 
 /// An error and its causes on one line, as every driver reports a user error.
 pub fn one_line(err: &anyhow::Error) -> String {

@@ -1,7 +1,8 @@
 //! Golden traces: fixed commands whose traces must not change by a single byte (wall-time
-//! columns aside) when the code is reshaped. The files under `tests/golden/` were recorded
-//! with the code before the step-pipeline refactor; a difference here is a change of
-//! behaviour, not of style.
+//! columns aside) when the code is reshaped; a difference here is a change of behaviour,
+//! not of style. The `parade-*` files were recorded before the step-pipeline refactor, on
+//! the fixed departures every seed flew before demand was drawn per episode; the others
+//! pin the drawn demand.
 //!
 //! To record them again after a deliberate change of behaviour, run
 //! `SKYLANE_BLESS_GOLDEN=1 cargo test --test golden` and say why in the commit message.
@@ -99,9 +100,10 @@ fn check_against_golden_without(case: &str, out: &Path, traces: &[&str], ignored
     }
 }
 
-fn demand(uavs: usize) -> String {
-    scenario_dir()
-        .join(format!("uavs-{uavs}.rou.xml"))
+/// The fixed-departure demand file every seed flew before demand was drawn per episode.
+fn parade(uavs: usize) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join(format!("tests/fixtures/parade/uavs-{uavs}.rou.xml"))
         .display()
         .to_string()
 }
@@ -111,8 +113,22 @@ fn run_case(policy: &str, extra: &[&str]) {
     run_case_named(policy, policy, &SIZES, extra);
 }
 
-/// Runs `policy` at `sizes` and checks its traces against the golden case `name`-u<N>.
+/// Runs `policy` at `sizes` on drawn demand and checks its traces against the golden
+/// case `name`-u<N>.
 fn run_case_named(name: &str, policy: &str, sizes: &[(usize, &str, &str)], extra: &[&str]) {
+    run_sized(name, policy, sizes, extra, |uavs| {
+        vec!["--uavs".to_string(), uavs.to_string()]
+    });
+}
+
+/// Runs `policy` at `sizes` on the demand `demand(uavs)` gives, against `name`-u<N>.
+fn run_sized(
+    name: &str,
+    policy: &str,
+    sizes: &[(usize, &str, &str)],
+    extra: &[&str],
+    demand: impl Fn(usize) -> Vec<String>,
+) {
     let dir = tempfile::tempdir().unwrap();
     for &(uavs, seed, episodes) in sizes {
         let out = dir.path().join(format!("u{uavs}"));
@@ -121,8 +137,6 @@ fn run_case_named(name: &str, policy: &str, sizes: &[(usize, &str, &str)], extra
             "run",
             "--policy",
             policy,
-            "--demand",
-            &demand,
             "--seed",
             seed,
             "--episodes",
@@ -130,9 +144,22 @@ fn run_case_named(name: &str, policy: &str, sizes: &[(usize, &str, &str)], extra
             "--out",
             out.to_str().unwrap(),
         ];
+        args.extend(demand.iter().map(String::as_str));
         args.extend_from_slice(extra);
         ok(&skylane(&args));
         check_against_golden(&format!("{name}-u{uavs}"), &out, &TRACES);
+    }
+}
+
+/// A demand file of a user's flies exactly as it always did: these traces were recorded
+/// before demand was drawn per episode, on the fixed departures every seed flew then.
+#[test]
+fn a_demand_file_flies_as_before_drawn_demand() {
+    for policy in ["sumo", "random", "rule", "rule-meta"] {
+        let name = format!("parade-{policy}");
+        run_sized(&name, policy, &SIZES, &[], |uavs| {
+            vec!["--demand".to_string(), parade(uavs)]
+        });
     }
 }
 
@@ -243,15 +270,14 @@ fn llm_llm_traces_against_a_deterministic_peer_match_golden() {
     let peer = scripted_llm::ScriptedLlm::start();
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("u5");
-    let demand = demand(5);
     ok(&skylane(&[
         "run",
         "--policy",
         "llm-llm",
         "--llm-base-url",
         &peer.url,
-        "--demand",
-        &demand,
+        "--uavs",
+        "5",
         "--seed",
         "11",
         "--episodes",

@@ -93,10 +93,7 @@ fn sumo_reference_does_not_collide_and_random_does() {
     let scenario = scenario_copy(
         dir.path(),
         &[
-            (
-                "demand = \"uavs-5.rou.xml\"",
-                "demand = \"uavs-40.rou.xml\"",
-            ),
+            ("uavs = 5 ", "uavs = 40 "),
             ("end_on_collision = \"any\"", "end_on_collision = \"never\""),
         ],
     );
@@ -151,10 +148,7 @@ fn collisions_match_sumo_collision_output_exactly_once() {
         let scenario = scenario_copy(
             dir.path(),
             &[
-                (
-                    "demand = \"uavs-5.rou.xml\"",
-                    "demand = \"uavs-40.rou.xml\"",
-                ),
+                ("uavs = 5 ", "uavs = 40 "),
                 ("end_on_collision = \"any\"", "end_on_collision = \"never\""),
                 (
                     "collision_action = \"remove\"",
@@ -202,7 +196,7 @@ fn collisions_match_sumo_collision_output_exactly_once() {
 fn demand_flag_and_copied_scenario_directory_work() {
     let dir = tempfile::tempdir().unwrap();
     let scenario = scenario_copy(dir.path(), &[]);
-    let demand = scenario.join("uavs-10.rou.xml");
+    let demand = parade_demand(10);
     let out = dir.path().join("out");
     ok(&skylane(&[
         "run",
@@ -224,13 +218,7 @@ fn demand_flag_and_copied_scenario_directory_work() {
 fn a_killed_run_leaves_only_complete_rows() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let scenario = scenario_copy(
-        dir.path(),
-        &[(
-            "demand = \"uavs-5.rou.xml\"",
-            "demand = \"uavs-40.rou.xml\"",
-        )],
-    );
+    let scenario = scenario_copy(dir.path(), &[("uavs = 5 ", "uavs = 40 ")]);
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_skylane"))
         .args([
             "run",
@@ -399,15 +387,14 @@ fn the_scenario_file_beats_the_environment() {
 fn the_shield_keeps_random_collision_free_and_records_every_override() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let demand = scenario_dir().join("uavs-40.rou.xml");
     ok(&skylane(&[
         "run",
         "--policy",
         "random",
         "--shield",
         "ttc",
-        "--demand",
-        demand.to_str().unwrap(),
+        "--uavs",
+        "40",
         "--episodes",
         "2",
         "--out",

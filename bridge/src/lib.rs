@@ -173,6 +173,8 @@ pub trait TrafficSim {
     fn lane_count(&mut self, lane_id: &str) -> Result<i32, SimError>;
     /// Commands a target speed (m/s); how it is reached depends on the speed mode.
     fn set_speed(&mut self, id: &str, speed: f64) -> Result<(), SimError>;
+    /// Caps one vehicle's speed (m/s), commanded or its own: its `maxSpeed`.
+    fn set_max_speed(&mut self, id: &str, speed: f64) -> Result<(), SimError>;
     /// Sets which checks SUMO applies to commanded speeds.
     fn set_speed_mode(&mut self, id: &str, mode: SpeedMode) -> Result<(), SimError>;
     /// Sets which lane changes SUMO makes on its own and how requested ones behave.

@@ -67,6 +67,7 @@ struct PyApi {
     leader: Py<PyAny>,
     type_id: Py<PyAny>,
     set_speed: Py<PyAny>,
+    set_max_speed: Py<PyAny>,
     set_speed_mode: Py<PyAny>,
     set_lane_change_mode: Py<PyAny>,
     change_lane: Py<PyAny>,
@@ -104,6 +105,7 @@ impl PyApi {
             leader: get(&vehicle, "getLeader")?,
             type_id: get(&vehicle, "getTypeID")?,
             set_speed: get(&vehicle, "setSpeed")?,
+            set_max_speed: get(&vehicle, "setMaxSpeed")?,
             set_speed_mode: get(&vehicle, "setSpeedMode")?,
             set_lane_change_mode: get(&vehicle, "setLaneChangeMode")?,
             change_lane: get(&vehicle, "changeLane")?,
@@ -402,6 +404,10 @@ macro_rules! delegate_common {
         fn set_speed(&mut self, id: &str, speed: f64) -> Result<(), SimError> {
             self.session
                 .call(|py, api| api.set_speed.call1(py, (id, speed)).map(drop))
+        }
+        fn set_max_speed(&mut self, id: &str, speed: f64) -> Result<(), SimError> {
+            self.session
+                .call(|py, api| api.set_max_speed.call1(py, (id, speed)).map(drop))
         }
         fn set_speed_mode(&mut self, id: &str, mode: SpeedMode) -> Result<(), SimError> {
             self.session.call(|py, api| {

@@ -12,7 +12,7 @@ fn scenario_args(extra: &[&str]) -> Vec<String> {
         "-c".into(),
         format!("{dir}/aerial-highway.sumocfg"),
         "--route-files".into(),
-        format!("{dir}/uavs-10.rou.xml"),
+        format!("{dir}/../../tests/fixtures/parade/uavs-10.rou.xml"),
         "--collision.action".into(),
         "remove".into(),
         "--no-step-log".into(),

@@ -14,7 +14,7 @@ fn args() -> Vec<String> {
         "-c",
         &format!("{dir}/aerial-highway.sumocfg"),
         "--route-files",
-        &format!("{dir}/uavs-10.rou.xml"),
+        &format!("{dir}/../../tests/fixtures/parade/uavs-10.rou.xml"),
         "--step-length",
         "0.1",
         "--no-step-log",

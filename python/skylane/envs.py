@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import os
 import pathlib
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium
 import numpy as np
@@ -54,6 +54,22 @@ def _environment_fallbacks() -> dict:
         "llm_api_key": nonempty("OPENAI_API_KEY"),
         "prompts_dir": os.environ.get("SKYLANE_PROMPTS_DIR") or None,
     }
+
+
+class _Answer(NamedTuple):
+    """One UAV in the engine's answer to a reset or a step."""
+
+    id: str
+    observation: bytes
+    reward: float
+    terminated: bool
+    truncated: bool
+    info: dict
+
+
+def _answers(agents) -> list[_Answer]:
+    """The engine's per-UAV tuples, by name."""
+    return [_Answer(*agent) for agent in agents]
 
 
 def _observation(raw: bytes) -> np.ndarray:
@@ -145,6 +161,7 @@ class SkylaneParallelEnv(_EngineEnv, ParallelEnv):
         self,
         scenario: str | os.PathLike | None = None,
         demand: str | os.PathLike | None = None,
+        uavs: int | None = None,
         stations: int | None = None,
         seed: int | None = None,
         layout_seed: int | None = None,
@@ -173,20 +190,21 @@ class SkylaneParallelEnv(_EngineEnv, ParallelEnv):
 
     def reset(self, seed: int | None = None, options: dict | None = None):
         agents, _done, _episode = self._engine.reset(self._seeds.take(seed))
-        self.agents = [agent[0] for agent in agents]
-        observations = {agent[0]: _observation(agent[1]) for agent in agents}
-        infos = {agent[0]: _info(agent[5]) for agent in agents}
+        agents = _answers(agents)
+        self.agents = [agent.id for agent in agents]
+        observations = {agent.id: _observation(agent.observation) for agent in agents}
+        infos = {agent.id: _info(agent.info) for agent in agents}
         return observations, infos
 
     def step(self, actions: dict[str, Any]):
         agents, done, episode = self._engine.step({agent: int(action) for agent, action in actions.items()})
         observations, rewards, terminations, truncations, infos = {}, {}, {}, {}, {}
-        for agent_id, raw, reward, terminated, truncated, info in agents:
-            observations[agent_id] = _observation(raw)
-            rewards[agent_id] = reward
-            terminations[agent_id] = terminated
-            truncations[agent_id] = truncated
-            infos[agent_id] = _info(info)
+        for agent in _answers(agents):
+            observations[agent.id] = _observation(agent.observation)
+            rewards[agent.id] = agent.reward
+            terminations[agent.id] = agent.terminated
+            truncations[agent.id] = agent.truncated
+            infos[agent.id] = _info(agent.info)
         self.agents = [] if done else [a for a in observations if not (terminations[a] or truncations[a])]
         self.last_episode = episode
         return observations, rewards, terminations, truncations, infos
@@ -204,6 +222,7 @@ class SkylaneEgoEnv(_EngineEnv, gymnasium.Env):
         self,
         scenario: str | os.PathLike | None = None,
         demand: str | os.PathLike | None = None,
+        uavs: int | None = None,
         stations: int | None = None,
         seed: int | None = None,
         layout_seed: int | None = None,
@@ -226,21 +245,21 @@ class SkylaneEgoEnv(_EngineEnv, gymnasium.Env):
         super().reset(seed=seed)
         agents, _done, _episode = self._engine.reset(self._seeds.take(seed))
         ego = self._ego_of(agents)
-        self._last_observation = _observation(ego[1])
-        return self._last_observation, _info(ego[5])
+        self._last_observation = _observation(ego.observation)
+        return self._last_observation, _info(ego.info)
 
     def step(self, action):
         agents, _done, episode = self._engine.step({self.ego: int(action)})
-        _, raw, reward, terminated, truncated, info = self._ego_of(agents)
-        self._last_observation = _observation(raw)
-        info = _info(info)
+        ego = self._ego_of(agents)
+        self._last_observation = _observation(ego.observation)
+        info = _info(ego.info)
         if episode is not None:
             info["episode_row"] = episode
-        return self._last_observation, reward, terminated, truncated, info
+        return self._last_observation, ego.reward, ego.terminated, ego.truncated, info
 
-    def _ego_of(self, agents):
-        for agent in agents:
-            if agent[0] == self.ego:
+    def _ego_of(self, agents) -> _Answer:
+        for agent in _answers(agents):
+            if agent.id == self.ego:
                 return agent
         raise RuntimeError(f"the ego UAV '{self.ego}' is not in the engine's answer")
 

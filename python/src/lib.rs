@@ -35,11 +35,12 @@ impl Engine {
     /// Opens the scenario and claims this process's libsumo; `ego` or `others` given
     /// makes an ego engine, else a parallel one with `meta` inside.
     #[new]
-    #[pyo3(signature = (scenario, demand=None, stations=None, seed=None, layout_seed=None, encoder="rl", max_steps=None, trace_dir=None, meta="none", ego=None, others=None, shield=None, llm_base_url=None, llm_api_key=None, prompts_dir=None))]
+    #[pyo3(signature = (scenario, demand=None, uavs=None, stations=None, seed=None, layout_seed=None, encoder="rl", max_steps=None, trace_dir=None, meta="none", ego=None, others=None, shield=None, llm_base_url=None, llm_api_key=None, prompts_dir=None))]
     #[allow(clippy::too_many_arguments)] // mirrors the Python keyword arguments one to one
     fn new(
         scenario: PathBuf,
         demand: Option<PathBuf>,
+        uavs: Option<usize>,
         stations: Option<usize>,
         seed: Option<u64>,
         layout_seed: Option<u64>,
@@ -69,6 +70,7 @@ impl Engine {
         let config = EnvConfig {
             scenario,
             demand,
+            uavs,
             stations,
             seed,
             layout_seed,

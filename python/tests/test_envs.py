@@ -69,6 +69,22 @@ def test_the_same_seed_gives_the_same_observations_and_rewards():
     assert first != other, "another seed gives another episode"
 
 
+def start_positions(env, seed):
+    """Every UAV's position and speed right after a reset."""
+    _, infos = env.reset(seed=seed)
+    return {agent: (info["position"], info["speed"]) for agent, info in infos.items()}
+
+
+def test_another_seed_draws_another_traffic_and_uavs_sets_the_count():
+    with opened(skylane.parallel_env(uavs=12, max_steps=STEPS)) as env:
+        assert len(env.possible_agents) == 12
+        first, again, other = (start_positions(env, seed) for seed in (5, 5, 6))
+    assert first == again, "one seed, one traffic"
+    assert sorted(first) == sorted(other) and len(first) == 12, "every UAV departs at t = 0"
+    moved = [agent for agent in first if first[agent] != other[agent]]
+    assert len(moved) == 12, f"another seed places every UAV elsewhere: {moved}"
+
+
 def observations_after(env, steps, seed=5):
     """Each step's observations and truncation flags, IDLE+t1 for every UAV."""
     env.reset(seed=seed)
@@ -206,9 +222,8 @@ def test_supersuit_vector_env_runs_one_env_per_worker_process():
 
 
 def test_the_shield_masks_reach_the_infos_and_the_env_applies_them():
-    demand = skylane.default_scenario() / "uavs-40.rou.xml"
     overrides = collided = 0
-    with opened(skylane.parallel_env(demand=demand, shield="ttc", max_steps=STEPS)) as env:
+    with opened(skylane.parallel_env(uavs=40, shield="ttc", max_steps=STEPS)) as env:
         _, infos = env.reset(seed=4)
         while env.agents:
             for agent in env.agents:

@@ -19,6 +19,11 @@ pub struct ScenarioArgs {
     /// uav vType id (`uav` by default).
     #[arg(long)]
     pub demand: Option<PathBuf>,
+    /// Fly this many UAVs, the demand drawn per episode from its seed (the scenario's
+    /// [demand] settings, on its routes or the network's longest one); overrides
+    /// demand.uavs.
+    #[arg(long)]
+    pub uavs: Option<usize>,
     /// Base seed; overrides the scenario's episode.seed. Episode e runs with seed + e (train:
     /// see --seed-cycle).
     #[arg(long)]

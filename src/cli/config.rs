@@ -39,6 +39,7 @@ impl ScenarioArgs {
     pub fn overrides(&self) -> ScenarioOverrides {
         ScenarioOverrides {
             demand: self.demand.clone(),
+            uavs: self.uavs,
             seed: self.seed,
             layout_seed: self.layout_seed,
             stations: self.stations,
@@ -68,6 +69,12 @@ fn name_the_flag(err: anyhow::Error) -> anyhow::Error {
         Ok(OverrideError::Stations { count, source }) => {
             anyhow::anyhow!("--stations {count}: {source}")
         }
+        Ok(OverrideError::DemandAndUavs { .. }) => {
+            anyhow::anyhow!(
+                "--demand names a demand file and --uavs asks for generated demand; give one"
+            )
+        }
+        Ok(OverrideError::NoUavs) => anyhow::anyhow!("--uavs must be at least 1"),
         Ok(other) => other.into(),
         Err(err) => err,
     }

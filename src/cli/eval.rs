@@ -25,7 +25,8 @@ pub struct EvalArgs {
     /// LLM server and memory settings, for every cell.
     #[command(flatten)]
     pub llm: LlmArgs,
-    /// Scenario directory (must hold uavs-N.rou.xml for every --uavs value).
+    /// Scenario directory or file. Each --uavs count is drawn per episode from the
+    /// scenario's [demand] settings, unless the directory holds its own uavs-N.rou.xml.
     #[arg(long, default_value = "sumo-scenarios/aerial-highway")]
     pub scenario: PathBuf,
     /// Policies to compare, comma-separated.
@@ -258,7 +259,8 @@ mod tests {
             ..LlmArgs::default()
         };
         flags.apply(&mut scenario).unwrap();
-        scenario.set_demand(source.join("uavs-5.rou.xml"));
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        scenario.set_demand(root.join("tests/fixtures/parade/uavs-5.rou.xml"));
         let file = dir.path().join(RESOLVED_SCENARIO);
         write_resolved(&scenario, &file).unwrap();
         let loaded = load_scenario(&file, &Default::default()).unwrap();

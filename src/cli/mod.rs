@@ -7,6 +7,7 @@
 
 pub mod args;
 pub mod config;
+pub mod demand;
 pub mod eval;
 pub mod probe;
 pub mod run;
@@ -52,6 +53,11 @@ pub enum Command {
     ///
     /// Example: skylane coverage --altitude 100 --out runs/coverage
     Coverage(probe::CoverageArgs),
+    /// Write the demand an episode draws, as a SUMO route file: every vehicle's departure,
+    /// lane, speed and desired speed, drawn from the episode's seed as `run` draws it.
+    ///
+    /// Example: skylane demand --uavs 40 --seed 42 --out uavs-40-seed42.rou.xml
+    Demand(demand::DemandArgs),
     /// Run a grid of policies x UAV counts x station counts x seeds and summarise it.
     ///
     /// Every cell is a separate `skylane run` process; --jobs of them run in parallel, on
@@ -107,6 +113,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Run(args) => run::run(args),
         Command::Channel(args) => probe::channel(args),
         Command::Coverage(args) => probe::coverage(args),
+        Command::Demand(args) => demand::demand(args),
         Command::Eval(args) => eval::eval(args),
         Command::Train(args) => train::train(args),
         Command::ExportPolicy { from, to } => export_policy(&from, &to),

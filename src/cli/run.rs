@@ -65,7 +65,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let mut rows = Vec::new();
     for episode in 0..args.episodes {
         let seed = scenario.episode.seed + episode;
-        let row = session.runner(scenario).run(&mut *policy, episode, seed)?;
+        let row = session.runner(&resolved).run(&mut *policy, episode, seed)?;
         bar.set_message(format!("reward {:.2}", row.total_reward));
         bar.inc(1);
         rows.push(row);

@@ -11,6 +11,8 @@ pub struct SumoFiles {
     pub net: PathBuf,
     /// The route files (`route-files`), possibly none.
     pub routes: Vec<PathBuf>,
+    /// The additional files (`additional-files`), possibly none.
+    pub additionals: Vec<PathBuf>,
 }
 
 impl SumoFiles {
@@ -27,15 +29,17 @@ impl SumoFiles {
             .find(|node| node.has_tag_name("net-file"))
             .and_then(|node| node.attribute("value"))
             .with_context(|| format!("SUMO config '{}' names no net-file", config.display()))?;
-        let routes = doc
-            .descendants()
-            .filter(|node| node.has_tag_name("route-files"))
-            .filter_map(|node| node.attribute("value"))
-            .flat_map(|value| value.split(',').map(|part| base.join(part.trim())))
-            .collect();
+        let listed = |tag: &str| -> Vec<PathBuf> {
+            doc.descendants()
+                .filter(|node| node.has_tag_name(tag))
+                .filter_map(|node| node.attribute("value"))
+                .flat_map(|value| value.split(',').map(|part| base.join(part.trim())))
+                .collect()
+        };
         Ok(SumoFiles {
             net: base.join(net),
-            routes,
+            routes: listed("route-files"),
+            additionals: listed("additional-files"),
         })
     }
 

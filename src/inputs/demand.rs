@@ -72,15 +72,23 @@ fn flow_ids(node: roxmltree::Node, id: &str, file: &Path) -> anyhow::Result<Vec<
 /// The vehicle class of vType `uav_type` in the demand files; SUMO's default,
 /// `passenger`, when the type names none or is not found there.
 pub fn vehicle_class(demand: &[PathBuf], uav_type: &str) -> anyhow::Result<String> {
-    for file in demand {
+    Ok(vtype_class(demand, uav_type)?.unwrap_or_else(|| "passenger".to_string()))
+}
+
+/// The vehicle class of vType `id` if one of `files` defines it (`passenger` when it
+/// names none); `None` when none does.
+pub fn vtype_class(files: &[PathBuf], id: &str) -> anyhow::Result<Option<String>> {
+    for file in files {
         let text = read_demand(file)?;
         let doc = parse_demand(file, &text)?;
         let vtype = doc
             .descendants()
-            .find(|node| node.has_tag_name("vType") && node.attribute("id") == Some(uav_type));
+            .find(|node| node.has_tag_name("vType") && node.attribute("id") == Some(id));
         if let Some(vtype) = vtype {
-            return Ok(vtype.attribute("vClass").unwrap_or("passenger").to_string());
+            return Ok(Some(
+                vtype.attribute("vClass").unwrap_or("passenger").to_string(),
+            ));
         }
     }
-    Ok("passenger".to_string())
+    Ok(None)
 }

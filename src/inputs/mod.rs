@@ -9,6 +9,6 @@ mod network;
 mod pois;
 
 pub use config::SumoFiles;
-pub use demand::{count_uav_demand, uav_ids_in_demand, vehicle_class};
+pub use demand::{count_uav_demand, uav_ids_in_demand, vehicle_class, vtype_class};
 pub use network::{Edge, Lane, Network};
 pub use pois::{StationPoi, read_station_pois};

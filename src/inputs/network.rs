@@ -2,6 +2,7 @@
 //! their lanes, which vehicle classes each lane permits, and the lanes' shapes. Positions
 //! are network coordinates, as in SUMO's own outputs.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
@@ -17,6 +18,10 @@ pub struct Lane {
     pub disallow: Vec<String>,
     /// Centre line, in network coordinates (m).
     pub shape: Vec<[f64; 2]>,
+    /// Length along the lane (m).
+    pub length_m: f64,
+    /// Speed limit (m/s).
+    pub speed_mps: f64,
 }
 
 impl Lane {
@@ -71,6 +76,11 @@ impl Edge {
     pub fn usable_by(&self, vclass: &str) -> bool {
         self.lanes.iter().any(|lane| lane.permits(vclass))
     }
+
+    /// Its length (m): its first lane's, as netconvert gives every lane of an edge one.
+    pub fn length_m(&self) -> f64 {
+        self.lanes.first().map_or(0.0, |lane| lane.length_m)
+    }
 }
 
 /// A SUMO network as skylane reads it.
@@ -80,6 +90,8 @@ pub struct Network {
     pub path: PathBuf,
     /// Every edge, junction-internal ones included, in file order.
     pub edges: Vec<Edge>,
+    /// The road edges each road edge leads to (its `<connection>`s), in file order.
+    pub successors: BTreeMap<String, Vec<String>>,
 }
 
 impl Network {
@@ -103,6 +115,7 @@ impl Network {
         Ok(Network {
             path: path.to_path_buf(),
             edges,
+            successors: read_connections(&doc),
         })
     }
 
@@ -150,6 +163,34 @@ impl Network {
         }
         lo[0].is_finite().then_some((lo, hi))
     }
+
+    /// The edge called `id`.
+    pub fn edge(&self, id: &str) -> Option<&Edge> {
+        self.edges.iter().find(|edge| edge.id == id)
+    }
+}
+
+/// Which road edge leads to which: the `<connection>`s between non-internal edges.
+fn read_connections(doc: &roxmltree::Document<'_>) -> BTreeMap<String, Vec<String>> {
+    let mut successors: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    let connections = doc
+        .root_element()
+        .children()
+        .filter(|node| node.has_tag_name("connection"));
+    for connection in connections {
+        let (Some(from), Some(to)) = (connection.attribute("from"), connection.attribute("to"))
+        else {
+            continue;
+        };
+        if from.starts_with(':') || to.starts_with(':') {
+            continue;
+        }
+        let next = successors.entry(from.to_string()).or_default();
+        if !next.iter().any(|edge| edge == to) {
+            next.push(to.to_string());
+        }
+    }
+    successors
 }
 
 fn read_edge(node: &roxmltree::Node<'_, '_>) -> Result<Edge, String> {
@@ -175,7 +216,7 @@ fn read_lane(node: &roxmltree::Node<'_, '_>) -> Result<Lane, String> {
         node.attribute(name)
             .map(|list| list.split_whitespace().map(String::from).collect())
     };
-    let shape = node
+    let shape: Vec<[f64; 2]> = node
         .attribute("shape")
         .unwrap_or_default()
         .split_whitespace()
@@ -186,12 +227,25 @@ fn read_lane(node: &roxmltree::Node<'_, '_>) -> Result<Lane, String> {
             Some([x.parse().ok()?, y.parse().ok()?])
         })
         .collect();
+    let number = |name: &str| node.attribute(name).and_then(|v| v.parse::<f64>().ok());
+    let length_m = number("length").unwrap_or_else(|| polyline_length(&shape));
     Ok(Lane {
         index,
         allow: classes("allow"),
         disallow: classes("disallow").unwrap_or_default(),
+        length_m,
+        // SUMO's default lane speed when a network gives none.
+        speed_mps: number("speed").unwrap_or(13.89),
         shape,
     })
+}
+
+/// The length of a polyline (m).
+fn polyline_length(points: &[[f64; 2]]) -> f64 {
+    points
+        .windows(2)
+        .map(|pair| (pair[1][0] - pair[0][0]).hypot(pair[1][1] - pair[0][1]))
+        .sum()
 }
 
 #[cfg(test)]
@@ -204,6 +258,8 @@ mod tests {
             allow: allow.map(|a| a.split_whitespace().map(String::from).collect()),
             disallow: disallow.split_whitespace().map(String::from).collect(),
             shape: Vec::new(),
+            length_m: 100.0,
+            speed_mps: 20.0,
         }
     }
 

@@ -14,7 +14,10 @@ use serde::{Deserialize, Serialize};
 use crate::inputs::SumoFiles;
 
 mod command_line;
+mod demand;
 mod validate;
+
+pub use demand::{BACKGROUND_TYPE, DemandSection, VTypeSection};
 
 /// Name of the scenario file looked up when `--scenario` names a directory.
 pub const SCENARIO_FILE: &str = "scenario.toml";
@@ -312,6 +315,8 @@ pub struct Scenario {
     pub agents: AgentsSection,
     /// The safety shield between decide and actuate.
     pub shield: ShieldSection,
+    /// Traffic drawn per episode (ours; unset `uavs` flies the SUMO config's demand).
+    pub demand: DemandSection,
     /// Where the file was read from (not part of the file).
     #[serde(skip)]
     pub path: PathBuf,
@@ -377,9 +382,10 @@ impl Scenario {
         Ok(())
     }
 
-    /// Replaces the demand with a user's `.rou.xml` (`--demand`).
+    /// Replaces the demand with a user's `.rou.xml` (`--demand`), generated or not.
     pub fn set_demand(&mut self, demand: PathBuf) {
         self.sumo.demand = Some(demand);
+        self.demand.uavs = None;
     }
 
     /// Number of SUMO sub-steps per decision.
@@ -399,12 +405,19 @@ impl Scenario {
     }
 
     /// The demand files the run uses: `--demand`, else the scenario's, else the route
-    /// files named in the SUMO config.
+    /// files named in the SUMO config; none when the demand is generated.
     pub fn demand_files(&self, files: &SumoFiles) -> Vec<PathBuf> {
         match &self.sumo.demand {
+            _ if self.demand.generated() => Vec::new(),
             Some(demand) => vec![demand.clone()],
             None => files.routes.clone(),
         }
+    }
+
+    /// Flies `uavs` generated UAVs in place of any demand file (`--uavs`).
+    pub fn set_generated_uavs(&mut self, uavs: usize) {
+        self.demand.uavs = Some(uavs);
+        self.sumo.demand = None;
     }
 }
 

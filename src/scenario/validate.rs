@@ -3,7 +3,7 @@
 
 use anyhow::bail;
 
-use super::Scenario;
+use super::{BACKGROUND_TYPE, Scenario, VTypeSection};
 
 impl Scenario {
     /// Checks values that would otherwise fail mid-run.
@@ -64,7 +64,59 @@ impl Scenario {
             bail!("{where_}: episode.steps must be at least 1");
         }
         self.validate_shield()?;
+        self.validate_demand()?;
         self.validate_motion()
+    }
+
+    /// Checks `[demand]`.
+    fn validate_demand(&self) -> anyhow::Result<()> {
+        let where_ = self.path.display();
+        let demand = &self.demand;
+        if demand.uavs == Some(0) {
+            bail!(
+                "{where_}: demand.uavs must be at least 1 (leave it out to fly the SUMO config's demand)"
+            );
+        }
+        if demand.generated() && self.sumo.demand.is_some() {
+            bail!(
+                "{where_}: sumo.demand names a demand file and demand.uavs asks for generated demand; keep one"
+            );
+        }
+        if self.sumo.uav_type == BACKGROUND_TYPE {
+            bail!(
+                "{where_}: sumo.uav_type cannot be '{BACKGROUND_TYPE}', the background vehicles' vType"
+            );
+        }
+        let positive = |value: f64| value > 0.0 && value.is_finite();
+        if !positive(demand.start_zone_m) {
+            bail!(
+                "{where_}: demand.start_zone_m must be a positive length, got {}",
+                demand.start_zone_m
+            );
+        }
+        if !(demand.min_gap_m >= 0.0 && demand.min_gap_m.is_finite()) {
+            bail!(
+                "{where_}: demand.min_gap_m must be a length >= 0, got {}",
+                demand.min_gap_m
+            );
+        }
+        let [low, high] = demand.desired_speed_mps;
+        let top = demand
+            .uav_vtype
+            .max_speed_mps
+            .min(demand.background_vtype.max_speed_mps);
+        if !(positive(low) && high >= low && high <= top) {
+            bail!(
+                "{where_}: demand.desired_speed_mps must be [low, high] with 0 < low <= high <= the vTypes' max_speed_mps ({top}), got [{low}, {high}]"
+            );
+        }
+        for (name, vtype) in [
+            ("uav_vtype", &demand.uav_vtype),
+            ("background_vtype", &demand.background_vtype),
+        ] {
+            validate_vtype(&where_, name, vtype)?;
+        }
+        Ok(())
     }
 
     /// Checks `[shield]`.
@@ -142,4 +194,33 @@ impl Scenario {
             Some(_) => Ok(()),
         }
     }
+}
+
+/// Checks one `[demand.*_vtype]` table: SUMO rejects non-positive sizes and limits.
+fn validate_vtype(
+    where_: &std::path::Display<'_>,
+    name: &str,
+    vtype: &VTypeSection,
+) -> anyhow::Result<()> {
+    let fields = [
+        ("length_m", vtype.length_m),
+        ("width_m", vtype.width_m),
+        ("accel", vtype.accel),
+        ("decel", vtype.decel),
+        ("emergency_decel", vtype.emergency_decel),
+        ("max_speed_mps", vtype.max_speed_mps),
+        ("tau_s", vtype.tau_s),
+    ];
+    for (key, value) in fields {
+        if !(value > 0.0 && value.is_finite()) {
+            bail!("{where_}: demand.{name}.{key} must be positive, got {value}");
+        }
+    }
+    if !(vtype.min_gap_m >= 0.0 && vtype.min_gap_m.is_finite()) {
+        bail!(
+            "{where_}: demand.{name}.min_gap_m must be >= 0, got {}",
+            vtype.min_gap_m
+        );
+    }
+    Ok(())
 }

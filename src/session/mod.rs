@@ -76,9 +76,15 @@ impl Session {
         Ok(Session { sim, radio, traces })
     }
 
-    /// The runner for the next episode of `scenario`.
-    pub fn runner<'a>(&'a mut self, scenario: &'a Scenario) -> EpisodeRunner<'a> {
-        EpisodeRunner::new(scenario, &mut *self.sim, &mut self.radio, &mut self.traces)
+    /// The runner for the next episode of the resolved scenario.
+    pub fn runner<'a>(&'a mut self, resolved: &'a Resolved) -> EpisodeRunner<'a> {
+        EpisodeRunner::new(
+            &resolved.scenario,
+            &resolved.traffic,
+            &mut *self.sim,
+            &mut self.radio,
+            &mut self.traces,
+        )
     }
 }
 

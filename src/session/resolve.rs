@@ -8,9 +8,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::bail;
 
-use crate::inputs::{count_uav_demand, vehicle_class};
+use crate::inputs::{SumoFiles, count_uav_demand, uav_ids_in_demand, vehicle_class, vtype_class};
 use crate::policies::SECTIONS;
 use crate::scenario::{Fallbacks, Scenario, ShieldMode};
+use crate::traffic::Traffic;
 
 /// The variable that stands in for `agents.llm.client.base_url` when a file names none.
 pub const BASE_URL_VAR: &str = "OPENAI_BASE_URL";
@@ -38,6 +39,8 @@ pub fn load_scenario(path: &Path, fallbacks: &Fallbacks) -> anyhow::Result<Scena
 pub struct ScenarioOverrides {
     /// A demand file (`.rou.xml`) replacing the scenario's.
     pub demand: Option<PathBuf>,
+    /// Generated demand with this many UAVs (`demand.uavs`), replacing any demand file.
+    pub uavs: Option<usize>,
     /// The base seed (`episode.seed`).
     pub seed: Option<u64>,
     /// The station layout's own seed (`channel.tbs_layout_seed`).
@@ -52,6 +55,17 @@ pub struct ScenarioOverrides {
 /// Why an override could not be applied; each driver names the override its own way.
 #[derive(Debug, thiserror::Error)]
 pub enum OverrideError {
+    /// A demand file and generated demand were both asked for.
+    #[error("a demand file ({}) and {uavs} generated UAVs were both asked for; give one", .demand.display())]
+    DemandAndUavs {
+        /// The demand file.
+        demand: PathBuf,
+        /// The UAV count.
+        uavs: usize,
+    },
+    /// Generated demand with no UAV.
+    #[error("0 UAVs: generated demand needs at least 1")]
+    NoUavs,
     /// The demand file does not exist.
     #[error("demand file '{}' does not exist", .0.display())]
     MissingDemand(PathBuf),
@@ -76,6 +90,17 @@ pub enum OverrideError {
 impl ScenarioOverrides {
     /// Applies the overrides, then validates the channel they change.
     pub fn apply(&self, scenario: &mut Scenario) -> Result<(), OverrideError> {
+        match (&self.demand, self.uavs) {
+            (Some(demand), Some(uavs)) => {
+                return Err(OverrideError::DemandAndUavs {
+                    demand: demand.clone(),
+                    uavs,
+                });
+            }
+            (None, Some(0)) => return Err(OverrideError::NoUavs),
+            (None, Some(uavs)) => scenario.set_generated_uavs(uavs),
+            _ => {}
+        }
         if let Some(demand) = &self.demand {
             if !demand.is_file() {
                 return Err(OverrideError::MissingDemand(demand.clone()));
@@ -188,6 +213,8 @@ pub struct Resolved {
     pub scenario: Scenario,
     /// The roads the stations are laid out along.
     pub roads: channel::Roads,
+    /// Where each episode's demand comes from.
+    pub traffic: Traffic,
 }
 
 impl Resolved {
@@ -206,24 +233,34 @@ impl Resolved {
         Resolved::new(scenario)
     }
 
-    /// Reads the SUMO config and the network once: rejects a demand without UAVs and a
-    /// lane-altitude table narrower than the UAVs' widest road, and reads the roads.
+    /// Reads the SUMO config and the network once: rejects a demand file without UAVs
+    /// and a lane-altitude table narrower than the UAVs' widest road, reads the roads and
+    /// prepares the demand.
     pub fn new(scenario: Scenario) -> anyhow::Result<Resolved> {
         let files = scenario.sumo_files()?;
-        let demand = scenario.demand_files(&files);
-        if count_uav_demand(&demand, &scenario.sumo.uav_type)? == 0 {
-            let names: Vec<String> = demand.iter().map(|p| p.display().to_string()).collect();
-            bail!(
-                "demand '{}' has no vehicles of type '{}' for skylane to control",
-                names.join(","),
-                scenario.sumo.uav_type
-            );
+        if !scenario.demand.generated() {
+            check_demand_has_uavs(&scenario, &files)?;
         }
         let network = files.network()?;
-        let vclass = vehicle_class(&demand, &scenario.sumo.uav_type)?;
+        let vclass = uav_vehicle_class(&scenario, &files)?;
         scenario.check_lane_altitudes(&network, &vclass)?;
         let roads = network.roads_for(&vclass)?;
-        Ok(Resolved { scenario, roads })
+        let traffic = Traffic::new(&scenario, &files, &network, &vclass)?;
+        Ok(Resolved {
+            scenario,
+            roads,
+            traffic,
+        })
+    }
+
+    /// Every UAV an episode can bring, in demand order.
+    pub fn uav_ids(&self) -> anyhow::Result<Vec<String>> {
+        if let Some(ids) = self.traffic.uav_ids() {
+            return Ok(ids);
+        }
+        let scenario = &self.scenario;
+        let files = scenario.sumo_files()?;
+        uav_ids_in_demand(&scenario.demand_files(&files), &scenario.sumo.uav_type)
     }
 
     /// The scenario's stations, laid out from `seed`, and a radio engine over them.
@@ -232,11 +269,36 @@ impl Resolved {
     }
 }
 
+/// A demand file must bring vehicles of the UAV type, or there is nothing to control.
+fn check_demand_has_uavs(scenario: &Scenario, files: &SumoFiles) -> anyhow::Result<()> {
+    let demand = scenario.demand_files(files);
+    if count_uav_demand(&demand, &scenario.sumo.uav_type)? == 0 {
+        let names: Vec<String> = demand.iter().map(|p| p.display().to_string()).collect();
+        bail!(
+            "demand '{}' has no vehicles of type '{}' for skylane to control",
+            names.join(","),
+            scenario.sumo.uav_type
+        );
+    }
+    Ok(())
+}
+
+/// The UAVs' vehicle class: generated UAVs take it from the SUMO config's own vType if it
+/// defines one, else from `[demand.uav_vtype]`; a demand file's from its vType.
+fn uav_vehicle_class(scenario: &Scenario, files: &SumoFiles) -> anyhow::Result<String> {
+    let uav_type = &scenario.sumo.uav_type;
+    if scenario.demand.generated() {
+        return Ok(vtype_class(&files.additionals, uav_type)?
+            .unwrap_or_else(|| scenario.demand.uav_vtype.vclass.clone()));
+    }
+    vehicle_class(&scenario.demand_files(files), uav_type)
+}
+
 /// The roads of a scenario's network that its UAVs may use (for tools that need no
 /// resolved demand, such as the probe).
 pub fn scenario_roads(scenario: &Scenario) -> anyhow::Result<channel::Roads> {
     let files = scenario.sumo_files()?;
-    let vclass = vehicle_class(&scenario.demand_files(&files), &scenario.sumo.uav_type)?;
+    let vclass = uav_vehicle_class(scenario, &files)?;
     files.network()?.roads_for(&vclass)
 }
 

@@ -107,7 +107,7 @@ pub fn train_from(
     let mut curve = crate::trace::open_csv(&curve_path, resumed)?;
     for episode in first..plan.episodes {
         let seed = plan.seed(scenario.episode.seed, episode);
-        let row = session.runner(scenario).run(&mut *policy, episode, seed)?;
+        let row = session.runner(resolved).run(&mut *policy, episode, seed)?;
         let point = curve_row(policy, episode, seed, &row);
         let epsilon = point.epsilon;
         curve.serialize(point)?;

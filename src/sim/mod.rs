@@ -31,6 +31,7 @@ use channel::{HapsState, RadioEngine, UavRadio, UavRadioInput};
 use nalgebra::Point3;
 
 use crate::scenario::{CollisionAction, EndOnCollision, Scenario};
+use crate::traffic::Traffic;
 pub use rows::{EpisodeRow, HapsRow, StepRow};
 pub use sink::{NullSink, TraceSink};
 use stats::EpisodeStats;
@@ -153,6 +154,7 @@ impl StepReport {
 /// Runs one episode and writes its rows; returns the episode summary.
 pub struct EpisodeRunner<'a> {
     scenario: &'a Scenario,
+    traffic: &'a Traffic,
     sim: &'a mut dyn TrafficSim,
     radio: &'a mut RadioEngine,
     traces: &'a mut dyn TraceSink,
@@ -162,12 +164,14 @@ impl<'a> EpisodeRunner<'a> {
     /// Borrows everything one episode needs.
     pub fn new(
         scenario: &'a Scenario,
+        traffic: &'a Traffic,
         sim: &'a mut dyn TrafficSim,
         radio: &'a mut RadioEngine,
         traces: &'a mut dyn TraceSink,
     ) -> Self {
         Self {
             scenario,
+            traffic,
             sim,
             radio,
             traces,
@@ -190,8 +194,9 @@ impl<'a> EpisodeRunner<'a> {
         self.finish(ep)
     }
 
-    /// Starts SUMO and the radio for the episode, lets the t = 0 departures in and
-    /// associates them, so the first observation carries radio state.
+    /// Starts SUMO (on the episode's demand) and the radio for the episode, lets the
+    /// t = 0 departures in and associates them, so the first observation carries radio
+    /// state.
     pub fn begin(
         &mut self,
         policy: &mut dyn Policy,
@@ -200,13 +205,14 @@ impl<'a> EpisodeRunner<'a> {
     ) -> anyhow::Result<Episode> {
         let started = Instant::now();
         let scenario = self.scenario;
+        let (args, desired_mps) = self.traffic.episode_args(scenario, seed)?;
         self.sim
-            .start(&scenario.sumo_args(seed))
+            .start(&args)
             .map_err(|err| sumo_context(err, scenario))?;
         let reset_s = started.elapsed().as_secs_f64();
         self.radio.reset(seed);
         policy.begin_episode(index, seed);
-        let mut swarm = Swarm::default();
+        let mut swarm = Swarm::with_desired_speeds(desired_mps);
         let mut events = StepEvents::default();
         // One SUMO step inserts the vehicles departing at t = 0.
         let sim_time = self.advance_traffic(&mut swarm, &mut events, &*policy, 1)?;
@@ -537,6 +543,9 @@ impl<'a> EpisodeRunner<'a> {
         let levels = &scenario.motion.target_speeds_mps;
         let mut level = levels.len() - 1;
         if controls {
+            if let Some(desired) = swarm.desired_speed(id) {
+                self.sim.set_max_speed(id, desired)?;
+            }
             self.sim.set_speed_mode(id, SpeedMode::PHYSICS_ONLY)?;
             self.sim
                 .set_lane_change_mode(id, LaneChangeMode::CONTROLLER_ONLY)?;

@@ -52,9 +52,25 @@ pub struct Swarm {
     collisions: usize,
     /// UAVs that collided in the episode.
     collided_total: usize,
+    /// Each generated UAV's desired speed (m/s), which caps its commanded speed.
+    desired_mps: HashMap<String, f64>,
 }
 
 impl Swarm {
+    /// An empty swarm whose UAVs, when they enter, fly at most their desired speed
+    /// `desired_mps` (by SUMO id; none for a demand file's UAVs).
+    pub fn with_desired_speeds(desired_mps: HashMap<String, f64>) -> Swarm {
+        Swarm {
+            desired_mps,
+            ..Swarm::default()
+        }
+    }
+
+    /// The desired speed of UAV `id` (m/s), if the demand gave it one.
+    pub fn desired_speed(&self, id: &str) -> Option<f64> {
+        self.desired_mps.get(id).copied()
+    }
+
     /// Adds a UAV that just entered, flying at speed level `level`, commanded by skylane
     /// when `controlled`.
     pub fn admit(&mut self, id: &str, level: usize, controlled: bool) -> UavKey {

@@ -13,6 +13,12 @@ pub fn scenario_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("sumo-scenarios/aerial-highway")
 }
 
+/// A demand file at fixed departures (`tests/fixtures/parade/uavs-N.rou.xml`, N = 5, 10,
+/// 40): what every seed flew before demand was drawn per episode.
+pub fn parade_demand(uavs: usize) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/fixtures/parade/uavs-{uavs}.rou.xml"))
+}
+
 /// `skylane` with the given arguments, run from the repository root.
 pub fn skylane(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_skylane"))

@@ -1,9 +1,6 @@
-"""What the driver reads of the scenario: scenario.toml's values and the demand files."""
+"""What the driver reads of the scenario: scenario.toml's values and how it flies a UAV count."""
 
 import tomllib
-from pathlib import Path
-
-from .console import Failure
 
 
 def scenario_value(args, section: str, key: str, default: int) -> int:
@@ -18,9 +15,8 @@ def steps_per_episode(args) -> int:
     return scenario_value(args, "episode", "steps", 30)
 
 
-def demand(args, uavs: int) -> Path:
-    """The scenario's route file for `uavs` UAVs; a failure when it has none."""
+def demand_flags(args, uavs: int) -> list:
+    """How a run flies `uavs` UAVs, as `skylane eval` decides it: the scenario's own
+    uavs-N.rou.xml when it has one, else demand drawn per episode (`--uavs N`)."""
     path = args.scenario / f"uavs-{uavs}.rou.xml"
-    if not path.is_file():
-        raise Failure(f"the scenario has no demand for {uavs} UAVs: {path} is missing")
-    return path
+    return ["--demand", path] if path.is_file() else ["--uavs", uavs]

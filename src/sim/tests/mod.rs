@@ -11,6 +11,7 @@ use channel::{RadioEngine, Roads};
 use super::shield::Override;
 use super::{EndReason, EpisodeRow, EpisodeRunner, HapsRow, StepRow, TraceSink};
 use crate::scenario::{CollisionAction, EndOnCollision, Scenario, ShieldMode};
+use crate::traffic::Traffic;
 use scripted::{Command, ScriptedSim};
 
 /// One UAV's row of a step, as far as these tests look.
@@ -123,7 +124,7 @@ fn radio(scenario: &Scenario) -> RadioEngine {
 fn play(scenario: &Scenario, sim: &mut ScriptedSim, policy: &mut dyn Policy) -> Recorded {
     let mut radio = radio(scenario);
     let mut sink = Recorded::default();
-    let row = EpisodeRunner::new(scenario, sim, &mut radio, &mut sink)
+    let row = EpisodeRunner::new(scenario, &Traffic::Files, sim, &mut radio, &mut sink)
         .run(policy, 0, 7)
         .unwrap();
     assert_eq!(sink.episodes.len(), 1);

@@ -46,6 +46,8 @@ pub enum Command {
     ChangeLane(String, i32),
     /// `remove`.
     Remove(String),
+    /// `set_max_speed`.
+    MaxSpeed(String, f64),
 }
 
 /// The scripted simulation.
@@ -299,6 +301,11 @@ impl TrafficSim for ScriptedSim {
     fn set_speed(&mut self, id: &str, speed: f64) -> Result<(), SimError> {
         self.vehicle_mut(id)?.speed = speed;
         self.commands.push(Command::Speed(id.into(), speed));
+        Ok(())
+    }
+
+    fn set_max_speed(&mut self, id: &str, speed: f64) -> Result<(), SimError> {
+        self.commands.push(Command::MaxSpeed(id.into(), speed));
         Ok(())
     }
 

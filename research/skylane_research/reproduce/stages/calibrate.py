@@ -11,7 +11,7 @@ from ..console import hours, log
 from ..csvfiles import read_csv
 from ..layout import episodes_per_seed, eval_cells, learners, training_runs
 from ..process import run
-from ..scenario import demand, steps_per_episode
+from ..scenario import demand_flags, steps_per_episode
 
 
 def calibrate(args) -> dict:
@@ -44,7 +44,7 @@ def time_training(args, out: Path, learner: str, uavs: int) -> float:
     """Seconds per step of a short training run, over the episodes that learn."""
     shutil.rmtree(out, ignore_errors=True)
     run([args.bin, "train", "--policy", learner, "--episodes", args.calibration_episodes,
-         "--seed", 7, "--scenario", args.scenario, "--demand", demand(args, uavs),
+         "--seed", 7, "--scenario", args.scenario, *demand_flags(args, uavs),
          "--stations", args.train_stations,
          "--checkpoint-every", args.calibration_episodes, "--out", out])
     rows = read_csv(out / "train.csv")
@@ -60,7 +60,7 @@ def time_eval(args, out: Path, uavs: int) -> tuple[float, float]:
     shutil.rmtree(out, ignore_errors=True)
     start = time.monotonic()
     run([args.bin, "run", "--policy", "rule", "--episodes", 3, "--scenario", args.scenario,
-         "--demand", demand(args, uavs), "--stations", args.train_stations, "--out", out])
+         *demand_flags(args, uavs), "--stations", args.train_stations, "--out", out])
     cell = time.monotonic() - start
     per_episode = statistics.fmean(float(r["wall_s"]) for r in read_csv(out / "episodes.csv"))
     return per_episode, max(cell - 3 * per_episode, 0.0)

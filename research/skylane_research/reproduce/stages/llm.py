@@ -16,7 +16,7 @@ from ..layout import eval_seed, llm_plan, llm_work, train_seed
 from ..methods import LLM_META, LLM_METHODS, LLM_PER_UAV
 from ..options import layout_flags, strip_option
 from ..process import run, run_streamed
-from ..scenario import demand, scenario_value, steps_per_episode
+from ..scenario import demand_flags, scenario_value, steps_per_episode
 
 # The driver itself, which the stage reruns under the bundled model's server.
 DRIVER = "skylane_research.reproduce"
@@ -62,7 +62,7 @@ def llm_probe(args, url: str, model: str | None) -> float:
     out = llm_work(args) / "probe"
     shutil.rmtree(out, ignore_errors=True)
     cmd = [args.bin, "run", "--policy", "rule-llmmeta", "--episodes", 1, "--scenario",
-           args.scenario, "--demand", demand(args, 5), "--stations", args.train_stations,
+           args.scenario, *demand_flags(args, 5), "--stations", args.train_stations,
            "--llm-base-url", url,
            "--out", out, *(["--llm-model", model] if model else [])]
     start = time.monotonic()
@@ -101,7 +101,7 @@ def train_llm_ddqn(args, url: str, model_flags: list, uavs: int, ckpt: Path) -> 
         return
     cmd = [args.bin, "train", "--policy", "llm-ddqn", "--episodes",
            args.llm_train_episodes, "--seed", train_seed(0), "--scenario",
-           args.scenario, "--demand", demand(args, uavs), "--stations", args.train_stations,
+           args.scenario, *demand_flags(args, uavs), "--stations", args.train_stations,
            "--llm-base-url", url, "--checkpoint", ckpt, "--out", train_out,
            *layout_flags(args), *model_flags]
     if ckpt.exists():

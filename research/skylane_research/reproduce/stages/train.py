@@ -14,7 +14,7 @@ from ..layout import train_dir, train_seed, training_runs
 from ..options import layout_flags
 from ..process import CHILDREN, run
 from ..publish import publish_run
-from ..scenario import demand
+from ..scenario import demand_flags
 from ..settings import check_settings, run_settings
 from ..statistics import converged
 
@@ -69,7 +69,7 @@ def chunk_command(args, out: Path, done: int, uavs: int, seed_index: int, learne
     target = min(args.max_episodes, (done // args.check_every + 1) * args.check_every)
     cmd = [args.bin, "train", "--policy", learner, "--episodes", target,
            "--seed", train_seed(seed_index), "--scenario", args.scenario,
-           "--demand", demand(args, uavs),
+           *demand_flags(args, uavs),
            "--stations", args.train_stations, "--checkpoint-every", args.check_every,
            "--checkpoint", out / "checkpoint", "--out", out, *layout_flags(args)]
     if trained != "none":
