@@ -446,11 +446,21 @@ def layout_line(args) -> str:
 
 def render(args, summary: list[dict], rows: list[dict], llm: list[dict]) -> str:
     """OUT/README.md's text from summary.csv's, eval.csv's and llm/eval.csv's rows."""
-    lines = [*header_lines(args), *claims_section(args, summary), *training_section(args),
+    lines = [*header_lines(args), *notes_lines(args), *claims_section(args, summary),
+             *training_section(args),
              *shield_section(args, summary), *seed_section(args, rows),
              *station_section(args, rows), *reward_scale_section(),
              *llm_section(args, llm), *sb3_section(args), *wall_time_section()]
     return "\n".join(lines) + "\n"
+
+
+def notes_lines(args) -> list[str]:
+    """OUT/NOTES.md verbatim, when there is one: what a reader must know before trusting
+    the numbers below (the traffic they were made on, a machine's calibration, ...)."""
+    path = args.out / "NOTES.md"
+    if not path.is_file():
+        return []
+    return [*path.read_text().rstrip("\n").split("\n"), ""]
 
 
 def header_lines(args) -> list[str]:
