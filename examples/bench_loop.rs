@@ -1,6 +1,7 @@
 //! Benchmark of the control loop (run by scripts/bench.sh, not a test).
 //!
-//! For one UAV count it measures, in this process and on the same generated episodes:
+//! For one UAV count (5, 10 or 40: the fixed-departure demand of `tests/fixtures/parade`)
+//! it measures, in this process and on the same episodes:
 //! - `bare`: SUMO stepping the same episodes with no controller (the floor);
 //! - `loop`: the full skylane loop with the `rule` policy (reads, decisions, commands,
 //!   radio engine, rewards and CSV traces).
@@ -20,8 +21,10 @@ fn main() -> anyhow::Result<()> {
     let uavs: usize = args.next().unwrap_or_else(|| "5".into()).parse()?;
     let episodes: u64 = args.next().unwrap_or_else(|| "20".into()).parse()?;
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    // The fixed-departure demand files: every side, and every revision compared, flies
+    // the same traffic.
     let overrides = ScenarioOverrides {
-        uavs: Some(uavs),
+        demand: Some(root.join(format!("tests/fixtures/parade/uavs-{uavs}.rou.xml"))),
         ..ScenarioOverrides::default()
     };
     let mut resolved = Resolved::from_file(

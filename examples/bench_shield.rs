@@ -1,6 +1,7 @@
 //! Benchmark of the safety shield (run by `scripts/bench.sh shield`, not a test).
 //!
-//! Plays the same generated episodes of one UAV count with the `rule` policy, shield off and
+//! Plays the same episodes of one UAV count (a fixed-departure demand of
+//! `tests/fixtures/parade`) with the `rule` policy, shield off and
 //! shield on (`ttc`), in alternating rounds in this one process (so both share the SUMO,
 //! the radio engine and the machine's load), and prints one JSON line with the median
 //! decision steps per second of each and the time per step of `ttc` over `none`.
@@ -52,8 +53,10 @@ fn main() -> anyhow::Result<()> {
     let episodes: u64 = args.next().unwrap_or_else(|| "5".into()).parse()?;
     let rounds: usize = args.next().unwrap_or_else(|| "5".into()).parse()?;
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    // The fixed-departure demand files: every side, and every revision compared, flies
+    // the same traffic.
     let overrides = ScenarioOverrides {
-        uavs: Some(uavs),
+        demand: Some(root.join(format!("tests/fixtures/parade/uavs-{uavs}.rou.xml"))),
         ..ScenarioOverrides::default()
     };
     let mut resolved = Resolved::from_file(

@@ -111,7 +111,7 @@ if [[ "$what" == python || "$what" == all ]]; then
         cli_ratios=() plain_ratios=()
         for round in $(seq "$rounds"); do
             "$target/release/skylane" run --policy rule --episodes "$episodes" \
-                --demand sumo-scenarios/aerial-highway/uavs-$uavs.rou.xml --out "$work/cli-$uavs" > /dev/null
+                --demand tests/fixtures/parade/uavs-$uavs.rou.xml --out "$work/cli-$uavs" > /dev/null
             json="$(OMP_NUM_THREADS=1 "$py" -m "$bench.bench_env" "$uavs" "$work/cli-$uavs" "$work/dump.json")"
             cli=$(field "$json" cli_steps_per_s) env=$(field "$json" env_steps_per_s)
             plain=$(field "$json" plain_python_steps_per_s)

@@ -25,7 +25,7 @@ cargo build --release --quiet
 bin="${CARGO_TARGET_DIR:-target}/release/skylane"
 port="${SKYLANE_LLM_PORT:-8089}"
 rm -rf "$out"
-common=(--policy llm-llm --seed 1 --seed-cycle "$seeds" --demand sumo-scenarios/aerial-highway/uavs-5.rou.xml
+common=(--policy llm-llm --seed 1 --seed-cycle "$seeds" --uavs 5
     --llm-base-url "http://127.0.0.1:$port/v1" --llm-timeout 30)
 SKYLANE_LLM_PORT="$port" scripts/llm-server.sh with bash -c '
     set -euo pipefail

@@ -26,7 +26,7 @@ SKYLANE_LLM_PORT="$port" scripts/llm-server.sh with bash -c '
     set -euo pipefail
     bin="$1"; out="$2"; url="$3"; episodes="$4"
     "$bin" train --policy llm-ddqn --episodes "$episodes" --seed 1 --llm-base-url "$url" \
-        --demand sumo-scenarios/aerial-highway/uavs-5.rou.xml \
+        --uavs 5 \
         --checkpoint "$out/checkpoints/llm-ddqn" --out "$out/train-llm-ddqn"
     "$bin" eval --policies llm-llm,llm-ddqn --checkpoint-root "$out/checkpoints" --uavs 5 \
         --stations 10 --episodes 1 --seeds 1 --llm-base-url "$url" --out "$out/eval-llm"

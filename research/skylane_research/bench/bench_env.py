@@ -23,6 +23,8 @@ from ..checkout import ROOT
 from .bench_env_python import PlainPythonEnv
 
 SCENARIO = ROOT / "sumo-scenarios" / "aerial-highway"
+# Fixed-departure demand: every side of the comparison flies the same traffic.
+PARADE = ROOT / "tests" / "fixtures" / "parade"
 
 
 def cli_actions(cli_dir):
@@ -53,7 +55,7 @@ def cli_steps_per_s(cli_dir):
 
 def time_skylane_env(uavs, episodes, trace_dir):
     """(decision steps, steps per second) of `skylane.parallel_env` replaying `episodes`."""
-    env = skylane.parallel_env(demand=SCENARIO / f"uavs-{uavs}.rou.xml", trace_dir=trace_dir)
+    env = skylane.parallel_env(demand=PARADE / f"uavs-{uavs}.rou.xml", trace_dir=trace_dir)
     try:
         seconds, steps = 0.0, 0
         for episode in episodes.values():
@@ -70,7 +72,7 @@ def time_skylane_env(uavs, episodes, trace_dir):
 
 def sumo_args(uavs, seed):
     """SUMO's arguments for the bundled scenario at `uavs` UAVs, as skylane starts it."""
-    return ["-c", str(SCENARIO / "aerial-highway.sumocfg"), "--route-files", str(SCENARIO / f"uavs-{uavs}.rou.xml"),
+    return ["-c", str(SCENARIO / "aerial-highway.sumocfg"), "--route-files", str(PARADE / f"uavs-{uavs}.rou.xml"),
             "--step-length", "0.1", "--collision.action", "remove", "--collision.mingap-factor", "0",
             "--no-step-log", "true", "--no-warnings", "true", "--seed", str(seed)]
 

@@ -18,6 +18,8 @@ import libsumo as traci
 from ..checkout import ROOT
 
 SCENARIO = ROOT / "sumo-scenarios" / "aerial-highway"
+# Fixed-departure demand: every side of the comparison flies the same traffic.
+PARADE = ROOT / "tests" / "fixtures" / "parade"
 LEVELS = [5.0, 10.0, 15.0, 20.0]
 STEPS, SUBSTEPS, LOOKAHEAD = 30, 10, 200.0
 
@@ -26,7 +28,7 @@ def main() -> None:
     """Runs the loop over the episodes and prints its JSON line."""
     uavs, episodes = int(sys.argv[1]), int(sys.argv[2])
     args = ["-c", str(SCENARIO / "aerial-highway.sumocfg"),
-            "--route-files", str(SCENARIO / f"uavs-{uavs}.rou.xml"),
+            "--route-files", str(PARADE / f"uavs-{uavs}.rou.xml"),
             "--step-length", "0.1", "--collision.action", "remove", "--collision.mingap-factor", "0",
             "--no-step-log", "true"]
     sink = tempfile.TemporaryFile("w+", newline="")

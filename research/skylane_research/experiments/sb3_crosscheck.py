@@ -151,10 +151,9 @@ def train_sb3(args, transitions: int) -> DQN:
         if episode % 100 == 0:
             print(f"sb3-dqn: episode {episode}, {row['total_reward']:.2f}", flush=True)
 
-    demand = args.scenario / f"uavs-{args.uavs}.rou.xml"
     # `skylane train --seed S` lays its stations out (and seeds its radio) from S unless
     # --layout-seed fixed them, so SB3 must train on that layout too.
-    env = skylane.parallel_env(scenario=args.scenario, demand=demand, stations=args.stations,
+    env = skylane.parallel_env(scenario=args.scenario, uavs=args.uavs, stations=args.stations,
                                seed=args.train_seed, layout_seed=args.layout_seed)
     vec = SharedPolicyVecEnv(env, args.train_seed, on_episode)
     n = vec.num_envs
@@ -192,8 +191,7 @@ HELDOUT_COLUMNS = ("total_reward", "transport_reward", "telecom_reward", "collis
 
 def heldout_sb3(args, model: DQN) -> list[dict]:
     """SB3's greedy policy on the held-out seeds: each episode's totals."""
-    demand = args.scenario / f"uavs-{args.uavs}.rou.xml"
-    env = skylane.parallel_env(scenario=args.scenario, demand=demand, stations=args.stations,
+    env = skylane.parallel_env(scenario=args.scenario, uavs=args.uavs, stations=args.stations,
                                seed=args.heldout_seed, layout_seed=args.layout_seed)
     totals = []
     for e in range(args.heldout_episodes):
@@ -225,7 +223,7 @@ def heldout_ours(args) -> list[dict]:
     shutil.rmtree(out, ignore_errors=True)
     subprocess.run([str(args.bin), "run", "--policy", "ddqn", "--checkpoint",
                     str(args.ours / "checkpoint"), "--scenario", str(args.scenario),
-                    "--demand", str(args.scenario / f"uavs-{args.uavs}.rou.xml"),
+                    "--uavs", str(args.uavs),
                     "--stations", str(args.stations), "--seed", str(args.heldout_seed),
                     "--episodes", str(args.heldout_episodes), "--out", str(out),
                     *layout_flags(args)],

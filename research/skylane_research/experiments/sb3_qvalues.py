@@ -130,8 +130,7 @@ def play(env, q, episodes: int) -> dict:
 def main(argv) -> int:
     """Every net of every seed played, OUT/qvalues.csv written and each net's means printed."""
     args = parse_args(argv)
-    demand = args.scenario / f"uavs-{args.uavs}.rou.xml"
-    env = skylane.parallel_env(scenario=args.scenario, demand=demand, stations=args.stations)
+    env = skylane.parallel_env(scenario=args.scenario, uavs=args.uavs, stations=args.stations)
     table = []
     for k in range(args.seeds):
         for name, q in nets(args.out / f"k{k}").items():

@@ -93,7 +93,7 @@ def train_ours(args, k: int, out: Path) -> None:
     scenario = args.scenario
     subprocess.run([str(args.bin), "train", "--policy", "ddqn", "--episodes", str(args.episodes),
                     "--seed", str(train_seed(k)), "--scenario", str(scenario),
-                    "--demand", str(scenario / f"uavs-{args.uavs}.rou.xml"),
+                    "--uavs", str(args.uavs),
                     "--stations", str(args.stations), "--out", str(out), "--resume"],
                    check=True, stdout=subprocess.DEVNULL)
 

@@ -86,7 +86,7 @@ def read_checkpoint(directory: Path) -> tuple[dict, dict]:
 def sb3_learner(args, config: dict) -> DQN:
     """SB3's DQN with our checkpoint's hyper-parameters and a fresh (seeded) init."""
     th.manual_seed(args.rows_seed)
-    env = skylane.parallel_env(scenario=args.scenario, demand=args.scenario / "uavs-5.rou.xml")
+    env = skylane.parallel_env(scenario=args.scenario, uavs=5)
     model = DQN("MlpPolicy", SharedPolicyVecEnv(env, 0, lambda *_: None),
                 learning_rate=config["lr"], gamma=config["gamma"],
                 batch_size=config["batch_size"], buffer_size=config["batch_size"],
