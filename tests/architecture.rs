@@ -9,7 +9,13 @@ use std::path::{Path, PathBuf};
 const MAX_FUNCTION_LINES: usize = 60;
 
 /// The Rust source trees whose functions are measured.
-const MEASURED: [&str; 5] = ["src", "agents/src", "channel/src", "bridge/src", "python/src"];
+const MEASURED: [&str; 5] = [
+    "src",
+    "agents/src",
+    "channel/src",
+    "bridge/src",
+    "python/src",
+];
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -156,7 +162,11 @@ fn no_function_is_longer_than_sixty_lines() {
             }
         }
     }
-    assert!(long.is_empty(), "functions over {MAX_FUNCTION_LINES} lines:\n{}", long.join("\n"));
+    assert!(
+        long.is_empty(),
+        "functions over {MAX_FUNCTION_LINES} lines:\n{}",
+        long.join("\n")
+    );
 }
 
 /// The top-level module of the skylane crate a file of `src/` belongs to.
@@ -224,7 +234,10 @@ fn find_circle(graph: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>
 #[test]
 fn the_library_modules_import_each_other_without_a_circle() {
     let graph = module_graph();
-    assert!(graph.contains_key("sim") && graph.contains_key("trace"), "{graph:?}");
+    assert!(
+        graph.contains_key("sim") && graph.contains_key("trace"),
+        "{graph:?}"
+    );
     if let Some(circle) = find_circle(&graph) {
         panic!("import circle: {}", circle.join(" -> "));
     }
@@ -287,7 +300,13 @@ fn only_the_command_line_reads_configuration_from_the_environment() {
     // The bridge reads DISPLAY (whether sumo-gui can open) and SKYLANE_VENV (where the
     // embedded interpreter's packages are): facts of the machine, not configuration.
     let allowed = ["src/cli/", "src/main.rs", "bridge/src/"];
-    let trees = ["src", "agents/src", "channel/src", "bridge/src", "python/src"];
+    let trees = [
+        "src",
+        "agents/src",
+        "channel/src",
+        "bridge/src",
+        "python/src",
+    ];
     for needle in ["env::var(", "env::var_os(", "env::vars("] {
         let found = code_naming(needle, &trees, &allowed);
         assert!(found.is_empty(), "{needle} outside the CLI: {found:?}");
