@@ -188,8 +188,7 @@ pub fn plot_dir(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     Ok(written)
 }
 
-/// Writes one learning-curve figure per panel into `dir` (none without curves); returns
-/// the files written.
+/// Writes one learning-curve figure per panel into `dir`; returns the files written.
 fn plot_learning_curves(
     dir: &Path,
     curves: &BTreeMap<String, Vec<Run>>,
@@ -215,8 +214,7 @@ fn plot_learning_curves(
     Ok(written)
 }
 
-/// Writes one figure per axis and metric of the grid in `eval` into `dir`; returns the
-/// files written.
+/// Writes a figure per axis and metric of the grid `eval` into `dir`; returns the files.
 fn plot_eval_grid(dir: &Path, eval: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let grid = EvalGrid::read(eval)?;
     let mut written = Vec::new();
@@ -268,8 +266,7 @@ impl EvalGrid {
         series_label(&row[self.policy], self.shield.map(|s| row[s].as_str()))
     }
 
-    /// Column `m` against column `x`, one series per label: the mean and 95% CI of the
-    /// rows at each x.
+    /// Column `m` against column `x`, one series per label: each x's mean and 95% CI.
     fn series(&self, x: usize, m: usize) -> Vec<Series> {
         let mut groups: BTreeMap<String, BTreeMap<u64, Vec<f64>>> = BTreeMap::new();
         for row in &self.rows {

@@ -322,8 +322,7 @@ fn finite_or_zero(h: f64) -> f64 {
     if h.is_finite() { h } else { 0.0 }
 }
 
-/// The axes' extent `(x0, x1, y0, y1)`: the finite points with their bands, a unit square
-/// when there are none, and at least one unit of x.
+/// The axes' extent `(x0, x1, y0, y1)` over the finite points and their bands.
 fn data_bounds(series: &[Series]) -> (f64, f64, f64, f64) {
     let all = series.iter().flat_map(|s| s.points.iter());
     let (mut x0, mut x1, mut y0, mut y1) = (
@@ -364,8 +363,7 @@ fn band_outline(line: &Series) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// Draws one series in `colour`: its band, its line with a legend entry, and its points
-/// when there are few enough to see.
+/// Draws one series in `colour`: band, line with a legend entry, and points when few.
 fn draw_line(
     chart: &mut F64Chart<'_, '_>,
     colour: RGBAColor,

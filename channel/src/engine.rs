@@ -546,8 +546,7 @@ impl RadioEngine {
             .count() as u32
     }
 
-    /// N_H of UAV j: 1 while the HAPS is open to it and its rate there (as a member, or at
-    /// the share of one more) meets the target rate.
+    /// N_H of UAV j: 1 while the HAPS is open to it at a rate that meets the target rate.
     fn haps_open_at_target(&self, j: usize, s: &Scratch, haps: &HapsShares) -> u32 {
         let cfg = &self.cfg;
         let on_haps = s.assign[j] == Some(self.haps_id());
@@ -660,8 +659,7 @@ impl UavState {
     }
 }
 
-/// The handover of moving from `prev` to `serving`: vertical when the HAPS (`haps`) is at
-/// either end, none unless both are stations and they differ.
+/// The handover from `prev` to `serving`: vertical when the HAPS (`haps`) is at either end.
 fn handover_kind(prev: Option<usize>, serving: Option<usize>, haps: usize) -> HandoverKind {
     match (prev, serving) {
         (Some(a), Some(b)) if a != b => {

@@ -494,8 +494,7 @@ impl LinkBudget {
         }
     }
 
-    /// Stage C for TBS `i`: station gain (eq. 5) and received power (eq. 8), added to each
-    /// UAV's total.
+    /// Stage C for TBS `i`: station gain (eq. 5) and received power (eq. 8), into the totals.
     #[inline(always)]
     fn received_power(&mut self, i: usize) {
         let n = self.n_uavs;
@@ -789,8 +788,7 @@ mod tests {
         if w == -180.0 { 180.0 } else { w }
     }
 
-    /// Best-sector element gain plus array gain (eqs. 1-5) toward the offset (dx, dy, dz)
-    /// from station `s`, by libm and the paper's literal angle recipe.
+    /// Best-sector element plus array gain (eqs. 1-5) toward (dx, dy, dz) from `s`, by libm.
     fn libm_gain_dbi(cfg: &ChannelConfig, s: &Station, dx: f64, dy: f64, dz: f64) -> f64 {
         let d2 = dx.hypot(dy);
         let zeta = dz.atan2(d2).to_degrees();
@@ -814,8 +812,7 @@ mod tests {
         best + 10.0 * (f * f).max(1e-3).log10()
     }
 
-    /// Mean path loss (eqs. 6-7) of a UAV at altitude `z`, `d2` and `d3` metres from the
-    /// station on the ground and in space, by libm.
+    /// Mean path loss (eqs. 6-7) by libm at altitude `z`, ground and 3D distances `d2`, `d3`.
     fn libm_path_loss_db(z: f64, d2: f64, d3: f64) -> f64 {
         let h = z.max(22.5);
         let plos = if h > 100.0 {

@@ -526,8 +526,7 @@ impl EpisodeRunner<'_> {
         Ok(())
     }
 
-    /// Checks the choices one UAV after another in observation order; returns the
-    /// verdicts and the UAVs to brake.
+    /// Checks the choices one UAV after another; returns the verdicts and the UAVs to brake.
     fn shield_in_order(
         &self,
         ep: &Episode,
@@ -549,8 +548,7 @@ impl EpisodeRunner<'_> {
         Ok((verdicts, pass.brakes))
     }
 
-    /// The verdict on the `n`-th observed UAV's choice, replaced in `decision` when its
-    /// mask forbids it; an accepted lane change moves the UAV in `pass`.
+    /// The verdict on the `n`-th UAV's choice, replaced in `decision` when its mask forbids it.
     fn shield_uav<'a>(
         &self,
         ep: &'a Episode,

@@ -308,8 +308,7 @@ fn parse_pieces(
     Ok(pieces)
 }
 
-/// Reads a placeholder's name up to its closing brace (the opening one already read) and
-/// checks that the builder knows it.
+/// Reads a placeholder's name up to its closing brace and checks that the builder knows it.
 fn read_placeholder(
     chars: &mut impl Iterator<Item = char>,
     template: &str,

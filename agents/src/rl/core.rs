@@ -466,8 +466,7 @@ impl Core {
         Ok(())
     }
 
-    /// Fails unless the checkpoint's state, action, objective and layer sizes are this
-    /// learner's.
+    /// Fails unless the checkpoint's state, action, objective and layer sizes are this one's.
     fn check_shape(&self, dir: &Path, m: &Manifest) -> Result<(), RlError> {
         let counts = [
             ("state_len", self.state_len, m.state_len),
@@ -490,8 +489,7 @@ impl Core {
         Ok(())
     }
 
-    /// Reads and checks everything the checkpoint holds beyond its manifest, changing
-    /// nothing yet.
+    /// Reads and checks the state file and RNG that manifest `m` names; changes nothing.
     fn read_state(&self, dir: &Path, m: &Manifest) -> Result<LoadedState, RlError> {
         let rm = m.replay;
         if rm.capacity == 0 || rm.len > rm.capacity || rm.head >= rm.capacity {
@@ -530,8 +528,7 @@ impl Core {
             .collect()
     }
 
-    /// The stored replay ring, checked against this learner's actions and resized to its
-    /// capacity.
+    /// The stored replay ring, checked for out-of-range actions and resized to our capacity.
     fn read_replay(&self, dir: &Path, file: &StateFile, rm: ReplayMeta) -> Result<Replay, RlError> {
         let s = self.state_len;
         let n = rm.len;
@@ -561,8 +558,7 @@ impl Core {
         })
     }
 
-    /// Makes the checked checkpoint state this learner's, dropping any half-finished
-    /// transitions.
+    /// Makes the checked checkpoint state this learner's, dropping half-finished transitions.
     fn install(&mut self, loaded: LoadedState, m: &Manifest) -> Result<(), RlError> {
         self.online.import(&loaded.online)?;
         self.target.import(&loaded.target)?;

@@ -103,8 +103,7 @@ impl EnvelopePolicy {
     }
 }
 
-/// The network input pairing each of the first `transitions` states with every
-/// preference.
+/// The network input pairing each of the first `transitions` states with every preference.
 fn pair_with_preferences(
     states: &[f32],
     transitions: usize,
@@ -144,8 +143,7 @@ fn batch_targets(
     ))
 }
 
-/// The online network's vector Q-values of the action each row's transition took,
-/// `(rows, objectives)`.
+/// The online net's vector Q-values of the action each row's transition took, `(rows, 2)`.
 fn taken_q_values(
     core: &Core,
     batch: &Batch,
@@ -168,8 +166,7 @@ fn taken_q_values(
     Ok(q_all.gather(&index, 1)?)
 }
 
-/// The homotopy loss (1 − λ)·L_A + λ·L_B of the Q-values `q` against the targets `y`,
-/// rows paired with `prefs` as in [`pair_with_preferences`].
+/// The homotopy loss (1 − λ)·L_A + λ·L_B of Q-values `q` against targets `y`.
 fn homotopy_loss(
     y: &[[f32; OBJECTIVES]],
     q: Tensor,
