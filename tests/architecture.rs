@@ -99,10 +99,10 @@ fn long_functions(file: &Path) -> Vec<(usize, String, usize)> {
         let Some(name) = function_name(line) else {
             continue;
         };
-        if let Some(length) = body_length(&lines[start..]) {
-            if length > MAX_FUNCTION_LINES {
-                out.push((start + 1, name, length));
-            }
+        if let Some(length) = body_length(&lines[start..])
+            && length > MAX_FUNCTION_LINES
+        {
+            out.push((start + 1, name, length));
         }
     }
     out
