@@ -5,8 +5,8 @@
 //! stopped.
 
 pub mod slurm;
+pub mod summary;
 
-use std::collections::BTreeMap;
 use std::ffi::OsString;
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -14,7 +14,8 @@ use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
 use anyhow::{Context, bail};
-use serde::Serialize;
+
+pub use summary::{GroupBy, MeanCi, metric_value, summarise_file};
 
 /// The marker a cell's directory gets once its run ended well; only such cells count
 /// as done, under either executor.
@@ -360,19 +361,18 @@ fn last_log_line(dir: &Path) -> String {
 }
 
 /// Metrics aggregated in `summary.csv`, by their `episodes.csv` column names.
-pub const METRICS: [&str; 8] = [
+pub const METRICS: [&str; 10] = [
     "total_reward",
     "transport_reward",
     "telecom_reward",
     "meta_return",
     "collision_rate",
+    "collision_episode",
     "steps",
+    "uav_steps",
     "mean_speed",
     "shield_override_rate",
 ];
-
-/// Per (policy, UAVs, stations): one row of [`METRICS`] values per episode.
-type Groups = BTreeMap<(String, usize, usize), Vec<Vec<f64>>>;
 
 /// Builds `eval.csv` (one row per cell x episode) and `summary.csv` (means and 95%
 /// confidence intervals per policy x UAVs x stations) from the cells' episodes.
@@ -380,46 +380,39 @@ pub fn aggregate(grid: &Grid, out: &Path) -> anyhow::Result<usize> {
     let eval_path = out.join("eval.csv");
     let mut eval = csv::Writer::from_path(&eval_path)
         .with_context(|| format!("cannot create '{}'", eval_path.display()))?;
-    let mut groups = Groups::new();
     let mut rows = 0;
     for (n, cell) in grid.cells()?.iter().enumerate() {
-        rows += append_cell(&mut eval, n == 0, cell, out, &mut groups)?;
+        rows += append_cell(&mut eval, n == 0, cell, out)?;
     }
     eval.flush()?;
-    write_summary(&out.join("summary.csv"), &groups)?;
+    drop(eval);
+    let by = ["policy", "uavs_grid=uavs", "stations"].map(GroupBy::parse);
+    summarise_file(&eval_path, &by, &METRICS, &out.join("summary.csv"))?;
     Ok(rows)
 }
 
-/// Appends a cell's episodes to `eval.csv` (with the header first when `first`) and
-/// their metrics to `groups`; returns the rows appended.
+/// Appends a cell's episodes to `eval.csv`, with the header first when `first`; returns
+/// the rows appended.
 fn append_cell(
     eval: &mut csv::Writer<std::fs::File>,
     first: bool,
     cell: &Cell,
     out: &Path,
-    groups: &mut Groups,
 ) -> anyhow::Result<usize> {
     let path = cell.dir(out).join("episodes.csv");
     let mut reader = csv::Reader::from_path(&path)
         .with_context(|| format!("cannot read '{}'", path.display()))?;
     let header = reader.headers()?.clone();
+    for metric in METRICS {
+        if !header.iter().any(|h| h == metric) {
+            bail!("'{}' has no column {metric}", path.display());
+        }
+    }
     if first {
         let mut full = vec!["uavs_grid", "stations", "seed_index"];
         full.extend(header.iter());
         eval.write_record(&full)?;
     }
-    let indices: Vec<usize> = METRICS
-        .iter()
-        .map(|m| {
-            header
-                .iter()
-                .position(|h| h == *m)
-                .with_context(|| format!("'{}' has no column {m}", path.display()))
-        })
-        .collect::<anyhow::Result<_>>()?;
-    let group = groups
-        .entry((cell.policy.clone(), cell.uavs, cell.stations))
-        .or_default();
     let mut rows = 0;
     for record in reader.records() {
         let record = record.with_context(|| format!("'{}' has a broken row", path.display()))?;
@@ -430,114 +423,14 @@ fn append_cell(
         ];
         full.extend(record.iter().map(String::from));
         eval.write_record(&full)?;
-        let values = indices
-            .iter()
-            .map(|&i| record[i].parse::<f64>().unwrap_or(f64::NAN))
-            .collect();
-        group.push(values);
         rows += 1;
     }
     Ok(rows)
 }
 
-/// Writes `summary.csv`: per group, the number of episodes and each metric's mean with
-/// its 95% confidence half-width.
-fn write_summary(path: &Path, groups: &Groups) -> anyhow::Result<()> {
-    let mut summary = csv::Writer::from_path(path)
-        .with_context(|| format!("cannot create '{}'", path.display()))?;
-    let mut header = vec![
-        "policy".to_string(),
-        "uavs".into(),
-        "stations".into(),
-        "n".into(),
-    ];
-    for metric in METRICS {
-        header.push(format!("{metric}_mean"));
-        header.push(format!("{metric}_ci95"));
-    }
-    summary.write_record(&header)?;
-    for ((policy, uavs, stations), values) in groups {
-        let mut record = vec![
-            policy.clone(),
-            uavs.to_string(),
-            stations.to_string(),
-            values.len().to_string(),
-        ];
-        for m in 0..METRICS.len() {
-            let column: Vec<f64> = values.iter().map(|row| row[m]).collect();
-            let stats = MeanCi::of(&column);
-            record.push(stats.mean.to_string());
-            record.push(stats.half_width.to_string());
-        }
-        summary.write_record(&record)?;
-    }
-    summary.flush()?;
-    Ok(())
-}
-
-/// A sample mean with the half-width of its 95% confidence interval (Student t).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct MeanCi {
-    /// Sample mean.
-    pub mean: f64,
-    /// Half-width of the two-sided 95% interval; 0 for a single sample.
-    pub half_width: f64,
-}
-
-impl MeanCi {
-    /// Mean and 95% half-width of `values`.
-    pub fn of(values: &[f64]) -> MeanCi {
-        let n = values.len();
-        if n == 0 {
-            return MeanCi {
-                mean: f64::NAN,
-                half_width: f64::NAN,
-            };
-        }
-        let mean = values.iter().sum::<f64>() / n as f64;
-        if n == 1 {
-            return MeanCi {
-                mean,
-                half_width: 0.0,
-            };
-        }
-        let variance = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
-        MeanCi {
-            mean,
-            half_width: t_quantile_975(n - 1) * (variance / n as f64).sqrt(),
-        }
-    }
-}
-
-/// Two-sided 95% Student-t quantile for `df` degrees of freedom.
-fn t_quantile_975(df: usize) -> f64 {
-    const TABLE: [f64; 30] = [
-        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
-        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
-        2.052, 2.048, 2.045, 2.042,
-    ];
-    match df {
-        0 => f64::NAN,
-        1..=30 => TABLE[df - 1],
-        31..=60 => 2.000,
-        61..=120 => 1.980,
-        _ => 1.960,
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn confidence_interval_by_hand() {
-        // values 1, 2, 3: mean 2, sample sd 1, se 1/sqrt(3) = 0.57735, t(2) = 4.303
-        // half-width = 4.303 * 0.57735 = 2.4843.
-        let ci = MeanCi::of(&[1.0, 2.0, 3.0]);
-        assert_eq!(ci.mean, 2.0);
-        assert!((ci.half_width - 2.4843).abs() < 1e-3);
-        assert_eq!(MeanCi::of(&[5.0]).half_width, 0.0);
-    }
 
     #[test]
     fn empty_grids_are_rejected() {

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 
-use crate::eval::MeanCi;
+use crate::eval::{MeanCi, metric_value};
 use crate::plot::{Series, line_chart};
 
 /// Reads `path` into a header and rows of strings.
@@ -165,11 +165,17 @@ const EVAL_AXES: [(&str, &str, &str); 2] = [
 ];
 
 /// The metrics of the eval-grid figures: eval.csv column, title, unit.
-const EVAL_METRICS: [(&str, &str, &str); 4] = [
+const EVAL_METRICS: [(&str, &str, &str); 6] = [
     ("total_reward", "Total reward", "reward per episode"),
     ("telecom_reward", "Telecom reward", "reward per episode"),
     ("collision_rate", "Collision rate", "collided UAVs / UAVs"),
+    (
+        "collision_episode",
+        "Episodes with a collision",
+        "fraction of episodes",
+    ),
     ("steps", "Average steps", "decision steps per episode"),
+    ("uav_steps", "UAV-steps", "UAV decision steps per episode"),
 ];
 
 /// Writes every figure the data in `dir` supports; returns the files written.
@@ -221,7 +227,10 @@ fn plot_eval_grid(dir: &Path, eval: &Path) -> anyhow::Result<Vec<PathBuf>> {
     for (axis, axis_column, axis_label) in EVAL_AXES {
         let x = index(&grid.header, axis_column, eval)?;
         for (metric, label, unit) in EVAL_METRICS {
-            let m = index(&grid.header, metric, eval)?;
+            // A grid written before a metric existed has no column for it.
+            let Some(m) = grid.header.iter().position(|h| h == metric) else {
+                continue;
+            };
             let path = dir.join(format!("{axis}_{metric}.png"));
             line_chart(
                 &path,
@@ -271,7 +280,7 @@ impl EvalGrid {
         let mut groups: BTreeMap<String, BTreeMap<u64, Vec<f64>>> = BTreeMap::new();
         for row in &self.rows {
             let key: u64 = row[x].parse().unwrap_or(0);
-            let value: f64 = row[m].parse().unwrap_or(f64::NAN);
+            let value = metric_value(&row[m]);
             groups
                 .entry(self.series_of(row))
                 .or_default()

@@ -473,3 +473,111 @@ fn a_grid_resumed_under_other_settings_is_refused_and_one_that_grows_is_not() {
         "{grown}"
     );
 }
+
+/// The committed policies of results/paper-horizon were trained on the state of before
+/// the ego's x and the single lane separation: `run` refuses them in one line.
+#[test]
+fn a_policy_trained_on_the_old_state_layout_is_refused_in_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let old = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("results/paper-horizon/curves/u5/ddqn-seed0/policy");
+    let line = user_error(&skylane(&[
+        "run",
+        "--policy",
+        "ddqn",
+        "--checkpoint",
+        old.to_str().unwrap(),
+        "--out",
+        dir.path().join("out").to_str().unwrap(),
+    ]));
+    assert!(
+        line.contains("state layout 1") && line.contains("retrain"),
+        "{line}"
+    );
+}
+
+/// `train.csv` without its wall times, and the checkpoint's state file.
+fn curve_and_weights(out: &std::path::Path) -> (String, Vec<u8>) {
+    let text = std::fs::read_to_string(out.join("train.csv")).unwrap();
+    let curve: Vec<String> = text
+        .lines()
+        .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+        .collect();
+    let state = std::fs::read_dir(out.join("checkpoint"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|e| e == "safetensors"))
+        .unwrap();
+    (curve.join("\n"), std::fs::read(state).unwrap())
+}
+
+#[test]
+fn greedy_evaluations_leave_the_training_unchanged_and_resume_with_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let train = |name: &str, episodes: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        let mut args = vec![
+            "train",
+            "--policy",
+            "ddqn",
+            "--episodes",
+            episodes,
+            "--seed",
+            "1",
+            "--checkpoint-every",
+            "4",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        ok(&skylane(&args));
+        out
+    };
+    let greedy = ["--greedy-every", "4", "--greedy-episodes", "2"];
+    let plain = train("plain", "12", &[]);
+    let with = train("greedy", "12", &greedy);
+    assert_eq!(
+        curve_and_weights(&plain),
+        curve_and_weights(&with),
+        "same training"
+    );
+    let (header, rows) = read_csv(&with.join("greedy.csv"));
+    let after: Vec<&str> = rows
+        .iter()
+        .map(|r| &r[column(&header, "after_episodes")])
+        .collect();
+    assert_eq!(after, ["4", "4", "8", "8", "12", "12"]);
+    let seeds: Vec<&str> = rows.iter().map(|r| &r[column(&header, "seed")]).collect();
+    assert_eq!(
+        &seeds[..2],
+        ["1000001", "1000002"],
+        "held-out seeds, the same each time"
+    );
+
+    let resumed = train("resumed", "8", &greedy);
+    let mut args: Vec<&str> = greedy.to_vec();
+    args.push("--resume");
+    let out = resumed.to_str().unwrap().to_string();
+    ok(&skylane(
+        &[
+            &[
+                "train",
+                "--policy",
+                "ddqn",
+                "--episodes",
+                "12",
+                "--seed",
+                "1",
+            ][..],
+            &["--checkpoint-every", "4", "--out", &out],
+            &args,
+        ]
+        .concat(),
+    ));
+    let greedy_of = |d: &std::path::Path| std::fs::read_to_string(d.join("greedy.csv")).unwrap();
+    assert_eq!(
+        greedy_of(&resumed),
+        greedy_of(&with),
+        "the resumed greedy curve"
+    );
+}

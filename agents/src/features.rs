@@ -6,6 +6,12 @@
 
 use crate::Observation;
 
+/// What the state vectors mean, recorded in every RL checkpoint: 2 since the ego's x is
+/// its place across the network's x extent (0 before) and neighbours are found and
+/// placed along the ego's heading and by altitude (the lane separation had counted twice,
+/// as SUMO's lateral offset and as altitude).
+pub const STATE_LAYOUT: u32 = 2;
+
 /// Neighbours M1 in the state by default.
 pub const DEFAULT_NEIGHBOURS: usize = 4;
 /// Features per state row (x, y, z, v, ψ, n_R, n_H).
@@ -28,8 +34,9 @@ pub fn state_len(neighbours: usize) -> usize {
 
 /// The state of UAV `ego` (index into `observation.uavs`) as a flat `f32` vector.
 ///
-/// The ego row is absolute where it matters (lane as a fraction of the lane count,
-/// altitude, speed); neighbour rows are relative to the ego, nearest first.
+/// The ego row is absolute (x across the network's x extent, lane as a fraction of the
+/// lane count, altitude, speed); neighbour rows are relative to the ego, nearest first,
+/// their offset measured along the ego's heading.
 pub fn state_vector(observation: &Observation, ego: usize, neighbours: usize) -> Vec<f32> {
     let me = &observation.uavs[ego];
     let v_max = observation.speed_range.1.max(1.0);
@@ -37,7 +44,7 @@ pub fn state_vector(observation: &Observation, ego: usize, neighbours: usize) ->
     let heading = |deg: f64| ((deg - 90.0) / 180.0) as f32;
     let mut out = Vec::with_capacity(state_len(neighbours));
     out.extend_from_slice(&[
-        0.0,
+        observation.across_x(me.x) as f32,
         (f64::from(me.lane_index) / lanes) as f32,
         (me.z / ALTITUDE_SCALE_M) as f32,
         (me.speed / v_max) as f32,
@@ -49,7 +56,7 @@ pub fn state_vector(observation: &Observation, ego: usize, neighbours: usize) ->
     for slot in 0..neighbours {
         match nearest.get(slot).map(|&i| &observation.uavs[i]) {
             Some(other) => out.extend_from_slice(&[
-                ((other.x - me.x) / DISTANCE_SCALE_M) as f32,
+                (observation.ahead_m(me, other) / DISTANCE_SCALE_M) as f32,
                 (f64::from(other.lane_index - me.lane_index) / lanes) as f32,
                 ((other.z - me.z) / ALTITUDE_SCALE_M) as f32,
                 ((other.speed - me.speed) / v_max) as f32,
@@ -110,5 +117,36 @@ mod tests {
         assert_eq!(v[ROW_FEATURES + 1], 0.25);
         // The remaining three neighbour rows are absent.
         assert_eq!(v[2 * ROW_FEATURES], ABSENT_DX);
+    }
+
+    #[test]
+    fn the_ego_x_is_its_place_along_the_network() {
+        let along = |x: f64| {
+            let obs = Observation {
+                speed_range: (5.0, 20.0),
+                uavs: vec![uav(0, x, 2)],
+                extent_m: [0.0, -40.0, 3000.0, 0.0],
+                ..Default::default()
+            };
+            state_vector(&obs, 0, DEFAULT_NEIGHBOURS)[0]
+        };
+        assert_eq!([along(0.0), along(1500.0), along(3000.0)], [0.0, 0.5, 1.0]);
+    }
+
+    #[test]
+    fn neighbours_count_the_lane_separation_once() {
+        // Two lanes up at the same x: 50 m up (and SUMO's 16 m to the side, which must not
+        // count), against the same lane 51 m ahead.
+        let mut up = uav(1, 0.0, 4);
+        up.y = 16.0;
+        let obs = Observation {
+            uavs: vec![uav(0, 0.0, 2), uav(2, 51.0, 2), up],
+            ..Default::default()
+        };
+        assert_eq!(
+            obs.nearest(0, 2),
+            [2, 1],
+            "50 m up is nearer than 51 m ahead"
+        );
     }
 }

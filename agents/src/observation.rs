@@ -94,10 +94,14 @@ pub struct Observation {
     pub uavs: Vec<UavObservation>,
     /// HAPS state.
     pub haps: HapsObservation,
+    /// The network's extent `[x_min, y_min, x_max, y_max]` (m).
+    pub extent_m: [f64; 4],
 }
 
 impl Observation {
-    /// Indices of the `m` UAVs nearest to UAV `ego` in 3D, nearest first.
+    /// The indices of the `m` UAVs nearest to UAV `ego`, nearest first: by the distance
+    /// along the ego's heading and in altitude. Lanes are altitudes here, so SUMO's
+    /// lateral offset between lanes is not counted on top of their altitude difference.
     pub fn nearest(&self, ego: usize, m: usize) -> Vec<usize> {
         let me = &self.uavs[ego];
         let mut others: Vec<(f64, usize)> = self
@@ -105,12 +109,26 @@ impl Observation {
             .iter()
             .enumerate()
             .filter(|&(i, _)| i != ego)
-            .map(|(i, u)| {
-                let d2 = (u.x - me.x).powi(2) + (u.y - me.y).powi(2) + (u.z - me.z).powi(2);
-                (d2, i)
-            })
+            .map(|(i, u)| (self.ahead_m(me, u).powi(2) + (u.z - me.z).powi(2), i))
             .collect();
         others.sort_by(|a, b| a.0.total_cmp(&b.0));
         others.into_iter().take(m).map(|(_, i)| i).collect()
+    }
+
+    /// How far `other` is ahead of `me` along `me`'s heading (m; negative behind).
+    pub fn ahead_m(&self, me: &UavObservation, other: &UavObservation) -> f64 {
+        // SUMO's heading: degrees clockwise from north, so the direction is (sin, cos).
+        let (sin, cos) = me.heading_deg.to_radians().sin_cos();
+        (other.x - me.x) * sin + (other.y - me.y) * cos
+    }
+
+    /// Where `x` lies across the network's x extent, in [0, 1] (0 for an unknown extent).
+    pub fn across_x(&self, x: f64) -> f64 {
+        let [x_min, _, x_max, _] = self.extent_m;
+        if x_max > x_min {
+            ((x - x_min) / (x_max - x_min)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
     }
 }

@@ -481,3 +481,29 @@ fn no_uavs_is_not_an_error() {
     let mut e = EnvelopePolicy::new(small_envelope()).unwrap();
     assert!(agents::Policy::decide(&mut e, &empty).unwrap().is_empty());
 }
+
+#[test]
+fn a_checkpoint_of_the_old_state_layout_is_refused_with_the_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut saved = DdqnPolicy::new(small_ddqn()).unwrap();
+    train(&mut saved, 0..2);
+    saved.save_checkpoint(dir.path()).unwrap();
+    // A checkpoint written before the layout was recorded has no `state_layout` key.
+    let path = dir.path().join("rl-manifest.json");
+    let mut manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    assert_eq!(manifest["state_layout"], agents::features::STATE_LAYOUT);
+    manifest.as_object_mut().unwrap().remove("state_layout");
+    std::fs::write(&path, manifest.to_string()).unwrap();
+    let mut fresh = DdqnPolicy::new(small_ddqn()).unwrap();
+    let err = fresh.load_checkpoint(dir.path()).unwrap_err();
+    assert!(
+        matches!(err, RlError::OldStateLayout { found: 1, .. }),
+        "{err:?}"
+    );
+    let text = err.to_string();
+    assert!(
+        text.contains("state layout 1") && text.contains("retrain"),
+        "{text}"
+    );
+}

@@ -297,7 +297,7 @@ fn q_after_truncated_episodes(truncation: Truncation) -> f32 {
 }
 
 #[test]
-fn truncated_transitions_are_terminal_by_default_and_bootstrap_on_request() {
+fn time_limit_transitions_bootstrap_by_default_and_are_terminal_on_request() {
     // Terminal: Q = r = 0.5. Bootstrap: Q = r / (1 − γ) = 1.0.
     let terminal = q_after_truncated_episodes(Truncation::Terminal);
     let bootstrap = q_after_truncated_episodes(Truncation::Bootstrap);
@@ -309,7 +309,48 @@ fn truncated_transitions_are_terminal_by_default_and_bootstrap_on_request() {
         (bootstrap - 1.0).abs() < 0.2,
         "bootstrap: mean Q = {bootstrap}"
     );
-    assert_eq!(DdqnConfig::default().truncation, Truncation::Terminal);
+    assert_eq!(DdqnConfig::default().truncation, Truncation::Bootstrap);
+}
+
+/// Mean Q of each of three UAVs after one-step episodes that UAV 1's collision ends
+/// (reward 0.5 each). The final state shows all three where they started, UAV 1 too, so
+/// only its collision flag can keep its transition from bootstrapping.
+fn q_when_another_uav_collides() -> [f32; 3] {
+    let mut p = DdqnPolicy::new(DdqnConfig {
+        gamma: 0.5,
+        ..fast_config()
+    })
+    .unwrap();
+    let layout = || observation(0, vec![uav(0, 1), uav(1, 1), uav(2, 3)]);
+    for episode in 0..400 {
+        p.begin_episode(episode, episode);
+        let o0 = layout();
+        p.decide(&o0).unwrap();
+        let mut fb = feedback(&o0, vec![0.5; 3], vec![false, true, false], true);
+        fb.final_observation = Some(layout());
+        p.feedback(&o0, &fb).unwrap();
+    }
+    p.set_training(false);
+    let q = p.q_values(&layout()).unwrap();
+    std::array::from_fn(|n| q[n].iter().sum::<f32>() / q[n].len() as f32)
+}
+
+#[test]
+fn another_uavs_collision_bootstraps_and_its_own_collision_is_terminal() {
+    // Bootstrapped: Q = r / (1 − γ) = 1.0; terminal: Q = r = 0.5.
+    let [first, collided, third] = q_when_another_uav_collides();
+    assert!(
+        (first - 1.0).abs() < 0.2,
+        "a bystander bootstraps: mean Q = {first}"
+    );
+    assert!(
+        (third - 1.0).abs() < 0.2,
+        "a bystander bootstraps: mean Q = {third}"
+    );
+    assert!(
+        (collided - 0.5).abs() < 0.15,
+        "its own collision is terminal: mean Q = {collided}"
+    );
 }
 
 /// Steps (of 200, ε = 0.5, no learning) where every one of 8 UAVs acted greedily.
@@ -347,16 +388,20 @@ fn all_greedy_steps(exploration: Exploration) -> usize {
 }
 
 #[test]
-fn per_step_exploration_explores_with_every_uav_or_none() {
+fn swarm_and_per_step_exploration_keep_whole_steps_greedy_at_the_rate_of_one_uav() {
     let per_step = all_greedy_steps(Exploration::PerStep);
     assert!(
         (70..=130).contains(&per_step),
         "per step: {per_step} of 200"
     );
+    // Swarm: each of 8 UAVs explores with 1 − 0.5^(1/8), so a step is all greedy with
+    // p = 0.5, as one UAV's would be.
+    let swarm = all_greedy_steps(Exploration::Swarm);
+    assert!((70..=130).contains(&swarm), "swarm: {swarm} of 200");
     // Each UAV on its own: all 8 greedy at once has p ≈ 0.5^8.
     let per_uav = all_greedy_steps(Exploration::PerUav);
     assert!(per_uav <= 5, "per UAV: {per_uav} of 200");
-    assert_eq!(DdqnConfig::default().exploration, Exploration::PerUav);
+    assert_eq!(DdqnConfig::default().exploration, Exploration::Swarm);
 }
 
 /// The updates taken after each of `steps` one-UAV steps with this cadence.

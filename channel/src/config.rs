@@ -140,6 +140,20 @@ pub struct LosConfig {
     pub full_los_height_m: f64,
 }
 
+/// How r_tran (eq. 14) is put on a scale.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TransportMap {
+    /// Onto [0, 1], from eq. 14's least to its greatest value (our reading of the
+    /// paper's "negative returns are avoided to discourage premature termination": a
+    /// step never costs reward, so ending early only loses what later steps would give,
+    /// as highway-env's `normalize_reward` maps its reward).
+    #[default]
+    UnitInterval,
+    /// Eq. 14 as printed: a collision step is negative.
+    Raw,
+}
+
 /// Reward weights: w = (0.4, 1.0, 0.1, 1.0), η = (1, 1, 0.1) by default.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -158,6 +172,12 @@ pub struct RewardConfig {
     pub eta2: f64,
     /// Cost per enforced handover in r_meta (eq. 13).
     pub eta3: f64,
+    /// The scale of r_tran: onto [0, 1] (default) or eq. 14 as printed (`raw`).
+    pub transport_map: TransportMap,
+    /// Clamp eq. 14's speed term (v − v_min)/(v_max − v_min) to [0, 1], so a UAV slower
+    /// than v_min (braking in a queue) is not scored below zero speed reward; the paper
+    /// defines the term over [v_min, v_max] only.
+    pub clamp_speed_term: bool,
 }
 
 impl Default for ChannelConfig {
@@ -236,6 +256,8 @@ impl Default for RewardConfig {
             eta1: 1.0,
             eta2: 1.0,
             eta3: 0.1,
+            transport_map: TransportMap::UnitInterval,
+            clamp_speed_term: true,
         }
     }
 }
@@ -603,7 +625,9 @@ mod tests {
                 w4: 1.0,
                 eta1: 1.0,
                 eta2: 1.0,
-                eta3: 0.1
+                eta3: 0.1,
+                transport_map: TransportMap::UnitInterval,
+                clamp_speed_term: true,
             }
         );
     }

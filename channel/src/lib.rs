@@ -77,7 +77,7 @@ mod station;
 mod units;
 
 pub use assoc::{HandoverKind, HapsCommand, TelecomAction};
-pub use config::{ChannelConfig, LosConfig, RewardConfig, TbsLayout};
+pub use config::{ChannelConfig, LosConfig, RewardConfig, TbsLayout, TransportMap};
 pub use engine::{HapsState, LinkRow, RadioEngine, RadioStep, UavRadio, UavRadioInput};
 pub use error::ChannelError;
 pub use ids::UavKey;

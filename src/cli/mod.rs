@@ -13,6 +13,7 @@ pub mod probe;
 pub mod run;
 pub mod slurm;
 pub mod summary;
+pub mod summary_cmd;
 pub mod train;
 
 use std::path::PathBuf;
@@ -70,6 +71,11 @@ pub enum Command {
     ///
     /// Example: skylane eval --policies sumo,rule --uavs 5,20 --stations 5,10 --jobs 2
     Eval(eval::EvalArgs),
+    /// Summarise a CSV table: per group of --by columns, each metric's mean and the
+    /// half-width of its 95% Student-t interval, as eval's summary.csv holds them.
+    ///
+    /// Example: skylane summary runs/eval/eval.csv --by policy,uavs_grid --out by-density.csv
+    Summary(summary_cmd::SummaryArgs),
     /// Train a learning policy (see --policy) and write its learning curve, train.csv.
     ///
     /// Checkpoints (weights, optimiser state, replay buffer, RNG state, episode counter)
@@ -115,6 +121,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Coverage(args) => probe::coverage(args),
         Command::Demand(args) => demand::demand(args),
         Command::Eval(args) => eval::eval(args),
+        Command::Summary(args) => summary_cmd::summary(args),
         Command::Train(args) => train::train(args),
         Command::ExportPolicy { from, to } => export_policy(&from, &to),
         Command::Plot { dir } => crate::figures::plot_dir(&dir).map(|files| {

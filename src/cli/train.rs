@@ -11,6 +11,9 @@ use super::args::{LlmArgs, ScenarioArgs, train_policy_help};
 use crate::policies::{self, BuildContext};
 use crate::session::train::{EpisodeDone, TrainPlan, train_from};
 
+/// How far the default greedy seeds lie from the training seeds.
+const GREEDY_SEED_OFFSET: u64 = 1_000_000;
+
 /// Arguments of `skylane train`.
 #[derive(clap::Args, Debug)]
 pub struct TrainArgs {
@@ -39,6 +42,18 @@ pub struct TrainArgs {
     /// Continue from the checkpoint instead of refusing to overwrite it.
     #[arg(long)]
     pub resume: bool,
+    /// Play the greedy policy every this many episodes (0: never) and write its returns
+    /// to OUT/greedy.csv: the learning curve without exploration, on the same held-out
+    /// episodes each time.
+    #[arg(long, default_value_t = 0)]
+    pub greedy_every: u64,
+    /// Greedy episodes per evaluation.
+    #[arg(long, default_value_t = 10)]
+    pub greedy_episodes: u64,
+    /// Seed of the first greedy episode (default: the base seed + 1000000, far from the
+    /// training seeds).
+    #[arg(long)]
+    pub greedy_seed: Option<u64>,
     /// Output directory: train.csv plus the usual traces.
     #[arg(long, default_value = "runs/train")]
     pub out: PathBuf,
@@ -52,9 +67,12 @@ impl TrainArgs {
             .unwrap_or_else(|| self.out.join("checkpoint"))
     }
 
-    /// The training run these flags describe.
-    fn plan(&self) -> TrainPlan {
+    /// The training run these flags describe, from base seed `base`.
+    fn plan(&self, base: u64) -> TrainPlan {
         TrainPlan {
+            greedy_every: self.greedy_every,
+            greedy_episodes: self.greedy_episodes,
+            greedy_seed: self.greedy_seed.unwrap_or(base + GREEDY_SEED_OFFSET),
             episodes: self.episodes,
             seed_cycle: self.seed_cycle,
             checkpoint: self.checkpoint_dir(),
@@ -94,7 +112,8 @@ pub fn train(args: TrainArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     let mut progress = Progress::new(policy.name(), first, args.episodes);
-    train_from(&args.plan(), &resolved, &mut *policy, first, &mut |done| {
+    let plan = args.plan(resolved.scenario.episode.seed);
+    train_from(&plan, &resolved, &mut *policy, first, &mut |done| {
         progress.episode(done)
     })?;
     progress.bar.finish_and_clear();

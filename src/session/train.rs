@@ -8,7 +8,7 @@ use anyhow::Context;
 use serde::Serialize;
 
 use super::{Resolved, Session, SessionOptions};
-use crate::sim::EpisodeRow;
+use crate::sim::{EpisodeRow, EpisodeRunner, NullSink};
 
 /// One training episode (`train.csv`): the learning curve.
 #[derive(Clone, Debug, Serialize)]
@@ -33,6 +33,8 @@ pub struct TrainRow {
     pub collisions: usize,
     /// collided UAVs / UAVs.
     pub collision_rate: f64,
+    /// Whether any UAV collided.
+    pub collision_episode: bool,
     /// Exploration rate after the episode.
     pub epsilon: f64,
     /// Gradient updates so far.
@@ -58,6 +60,14 @@ pub struct TrainPlan {
     pub out: PathBuf,
     /// Also write every raw LLM request and reply to OUT/llm.jsonl.
     pub llm_log: bool,
+    /// Play the greedy policy every this many training episodes (0: never), for
+    /// `greedy.csv`: the curve a convergence test reads, free of exploration.
+    pub greedy_every: u64,
+    /// Greedy episodes per evaluation, on the seeds `greedy_seed`, `greedy_seed` + 1, ...
+    /// (the same held-out episodes every time).
+    pub greedy_episodes: u64,
+    /// Seed of the first greedy episode.
+    pub greedy_seed: u64,
 }
 
 impl TrainPlan {
@@ -81,6 +91,56 @@ pub struct EpisodeDone {
     pub epsilon: f64,
 }
 
+/// One greedy evaluation episode (`greedy.csv`).
+#[derive(Clone, Debug, Serialize)]
+pub struct GreedyRow {
+    /// Policy name.
+    pub policy: String,
+    /// Training episodes done when it was played.
+    pub after_episodes: u64,
+    /// Its index among the evaluation's episodes.
+    pub greedy_episode: u64,
+    /// Its seed.
+    pub seed: u64,
+    /// Sum over steps of the mean over UAVs of r_tran + r_tele.
+    pub total_reward: f64,
+    /// Transport part of the total.
+    pub transport_reward: f64,
+    /// Telecom part of the total.
+    pub telecom_reward: f64,
+    /// Decision steps run.
+    pub steps: u32,
+    /// Whether any UAV collided.
+    pub collision_episode: bool,
+}
+
+/// The files a training run appends to: the curve, and the greedy curve when asked for.
+struct Curves {
+    train: csv::Writer<std::fs::File>,
+    greedy: Option<csv::Writer<std::fs::File>>,
+}
+
+impl Curves {
+    /// Opens `train.csv` (and `greedy.csv`), cut back to `first` episodes when resumed.
+    fn open(plan: &TrainPlan, first: u64) -> anyhow::Result<Curves> {
+        let resumed = first > 0;
+        let train = plan.out.join("train.csv");
+        let greedy = plan.out.join("greedy.csv");
+        if resumed {
+            truncate_curve(&train, "episode", first)?;
+            // An evaluation after `first` episodes belongs to the checkpoint resumed.
+            truncate_curve(&greedy, "after_episodes", first + 1)?;
+        }
+        Ok(Curves {
+            train: crate::trace::open_csv(&train, resumed)?,
+            greedy: match plan.greedy_every {
+                0 => None,
+                _ => Some(crate::trace::open_csv(&greedy, resumed)?),
+            },
+        })
+    }
+}
+
 /// Trains episodes `first..plan.episodes`, appending to the traces and the curve of a
 /// resumed run; `on_episode` hears of each episode once its row and checkpoint are
 /// written.
@@ -91,28 +151,28 @@ pub fn train_from(
     first: u64,
     on_episode: &mut dyn FnMut(EpisodeDone),
 ) -> anyhow::Result<()> {
-    let scenario = &resolved.scenario;
-    let resumed = first > 0;
     let options = SessionOptions {
         out: &plan.out,
         gui: false,
-        append: resumed,
+        append: first > 0,
         llm_log: plan.llm_log,
     };
     let mut session = Session::open(resolved, policy.name(), options)?;
-    let curve_path = plan.out.join("train.csv");
-    if resumed {
-        truncate_curve(&curve_path, first)?;
-    }
-    let mut curve = crate::trace::open_csv(&curve_path, resumed)?;
+    let mut curves = Curves::open(plan, first)?;
     for episode in first..plan.episodes {
-        let seed = plan.seed(scenario.episode.seed, episode);
+        let seed = plan.seed(resolved.scenario.episode.seed, episode);
         let row = session.runner(resolved).run(&mut *policy, episode, seed)?;
         let point = curve_row(policy, episode, seed, &row);
         let epsilon = point.epsilon;
-        curve.serialize(point)?;
-        curve.flush()?;
-        if (episode + 1) % plan.checkpoint_every == 0 || episode + 1 == plan.episodes {
+        curves.train.serialize(point)?;
+        curves.train.flush()?;
+        let done = episode + 1;
+        if let Some(greedy) = curves.greedy.as_mut()
+            && done.is_multiple_of(plan.greedy_every)
+        {
+            evaluate_greedily(plan, resolved, &mut session, policy, done, greedy)?;
+        }
+        if done.is_multiple_of(plan.checkpoint_every) || done == plan.episodes {
             policy.save_checkpoint(&plan.checkpoint).with_context(|| {
                 format!("cannot save checkpoint '{}'", plan.checkpoint.display())
             })?;
@@ -123,6 +183,45 @@ pub fn train_from(
             epsilon,
         });
     }
+    Ok(())
+}
+
+/// Plays the greedy policy on the plan's held-out seeds, writing nothing but its rows of
+/// `greedy.csv`: no traces, no transitions, no draws from the learner's RNG, so the
+/// training that goes on is the one that would have gone on without it.
+fn evaluate_greedily(
+    plan: &TrainPlan,
+    resolved: &Resolved,
+    session: &mut Session,
+    policy: &mut dyn Trainable,
+    after_episodes: u64,
+    out: &mut csv::Writer<std::fs::File>,
+) -> anyhow::Result<()> {
+    policy.set_training(false);
+    for k in 0..plan.greedy_episodes {
+        let seed = plan.greedy_seed + k;
+        let row = EpisodeRunner::new(
+            &resolved.scenario,
+            &resolved.traffic,
+            &mut *session.sim,
+            &mut session.radio,
+            &mut NullSink,
+        )
+        .run(&mut *policy, k, seed)?;
+        out.serialize(GreedyRow {
+            policy: policy.name().to_string(),
+            after_episodes,
+            greedy_episode: k,
+            seed,
+            total_reward: row.total_reward,
+            transport_reward: row.transport_reward,
+            telecom_reward: row.telecom_reward,
+            steps: row.steps,
+            collision_episode: row.collision_episode,
+        })?;
+    }
+    out.flush()?;
+    policy.set_training(true);
     Ok(())
 }
 
@@ -140,6 +239,7 @@ fn curve_row(policy: &dyn Trainable, episode: u64, seed: u64, row: &EpisodeRow) 
         steps: row.steps,
         collisions: row.collisions,
         collision_rate: row.collision_rate,
+        collision_episode: row.collision_episode,
         epsilon: stats.epsilon,
         updates: stats.updates,
         transitions: stats.transitions,
@@ -147,25 +247,25 @@ fn curve_row(policy: &dyn Trainable, episode: u64, seed: u64, row: &EpisodeRow) 
     }
 }
 
-/// Keeps the rows of train.csv whose episode is below `episodes`, so a resumed run
-/// continues the curve exactly where its checkpoint left it.
-fn truncate_curve(path: &Path, episodes: u64) -> anyhow::Result<()> {
+/// Keeps the rows of a curve whose `column` is below `below`, so a resumed run continues
+/// the curve exactly where its checkpoint left it.
+fn truncate_curve(path: &Path, column: &str, below: u64) -> anyhow::Result<()> {
     if !path.is_file() {
         return Ok(());
     }
     let mut reader = csv::Reader::from_path(path)
         .with_context(|| format!("cannot read '{}'", path.display()))?;
     let header = reader.headers()?.clone();
-    let column = header
+    let at = header
         .iter()
-        .position(|h| h == "episode")
-        .with_context(|| format!("'{}' has no episode column", path.display()))?;
+        .position(|h| h == column)
+        .with_context(|| format!("'{}' has no {column} column", path.display()))?;
     let mut kept = Vec::new();
     for record in reader.records() {
         // A row cut by a kill is dropped with everything after it.
         let Ok(record) = record else { break };
-        match record[column].parse::<u64>() {
-            Ok(episode) if episode < episodes => kept.push(record),
+        match record[at].parse::<u64>() {
+            Ok(value) if value < below => kept.push(record),
             _ => break,
         }
     }

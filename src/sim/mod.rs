@@ -72,6 +72,8 @@ pub struct Episode {
     stats: EpisodeStats,
     /// The safety shield's state and this step's verdicts.
     shield: shield::Shield,
+    /// The network's extent `[x_min, y_min, x_max, y_max]` (m), for the observations.
+    extent_m: [f64; 4],
 }
 
 impl Episode {
@@ -238,6 +240,7 @@ impl<'a> EpisodeRunner<'a> {
             sim_time,
             stats: EpisodeStats::new(index, seed, policy.name(), scenario.shield.mode, reset_s),
             shield: shield::Shield::default(),
+            extent_m: self.sim.net_boundary()?,
         })
     }
 
@@ -340,6 +343,7 @@ impl<'a> EpisodeRunner<'a> {
                 saturated: ep.haps.saturated,
                 attached: ep.haps.attached.clone(),
             },
+            extent_m: ep.extent_m,
         }))
     }
 

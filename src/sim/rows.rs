@@ -131,6 +131,8 @@ pub struct EpisodeRow {
     pub uavs: usize,
     /// Decision steps run.
     pub steps: u32,
+    /// UAV-steps: one per UAV per decision step it took part in (steps.csv's rows).
+    pub uav_steps: u32,
     /// Why the episode ended: step_limit, collision, all_collided or no_uavs.
     pub end_reason: EndReason,
     /// Sum over steps of the mean over UAVs of r_tran + r_tele.
@@ -147,8 +149,12 @@ pub struct EpisodeRow {
     pub collisions: usize,
     /// UAVs that collided.
     pub collided_uavs: usize,
-    /// collided_uavs / uavs.
+    /// collided_uavs / uavs: per UAV, so under `end_on_collision = "any"` one pairwise
+    /// crash scores 2 / UAVs whatever the density.
     pub collision_rate: f64,
+    /// Whether any UAV collided: its mean over episodes is the episode-level collision
+    /// rate, the fraction of episodes with a collision.
+    pub collision_episode: bool,
     /// Lane changes requested inside the road (LANE_LEFT/LANE_RIGHT that had a lane to
     /// go to); with the controlled UAVs' lane-change safety off, SUMO carries each out.
     pub lane_changes: u32,

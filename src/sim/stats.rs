@@ -57,6 +57,7 @@ impl EpisodeStats {
                 policy: policy.to_string(),
                 uavs: 0,
                 steps: 0,
+                uav_steps: 0,
                 end_reason: EndReason::StepLimit,
                 total_reward: 0.0,
                 transport_reward: 0.0,
@@ -66,6 +67,7 @@ impl EpisodeStats {
                 collisions: 0,
                 collided_uavs: 0,
                 collision_rate: 0.0,
+                collision_episode: false,
                 lane_changes: 0,
                 invalid_actions: 0,
                 horizontal_handovers: 0,
@@ -138,6 +140,8 @@ impl EpisodeStats {
         row.collisions = swarm.collisions();
         row.collided_uavs = swarm.collided_total();
         row.collision_rate = swarm.collided_total() as f64 / swarm.len().max(1) as f64;
+        row.collision_episode = swarm.collisions() > 0;
+        row.uav_steps = self.speed_count as u32;
         row.lane_changes = swarm.lane_change_requests();
         row.shield_override_rate = f64::from(row.shield_overrides) / self.speed_count.max(1) as f64;
         self.llm_latencies_ms.sort_by(f64::total_cmp);

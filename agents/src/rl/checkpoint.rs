@@ -110,6 +110,10 @@ pub(crate) struct Manifest {
     pub adam_step: u64,
     pub rng: RngState,
     pub replay: ReplayMeta,
+    /// What the state vectors mean ([`crate::features::STATE_LAYOUT`]); absent (0) in
+    /// checkpoints written before the layout was recorded, which fed layout 1.
+    #[serde(default)]
+    pub state_layout: u32,
     /// Set on a copy made by [`copy_without_replay`]: its replay ring is empty, so it
     /// serves evaluation but would restart training's replay from nothing. Absent (false)
     /// in every full checkpoint, which keeps their manifests as they were.
@@ -141,6 +145,7 @@ impl Manifest {
         Manifest {
             format: FORMAT.to_string(),
             version: VERSION,
+            state_layout: crate::features::STATE_LAYOUT,
             policy: policy.to_string(),
             state_len,
             action_count,

@@ -34,16 +34,18 @@ impl ActionSpace {
 }
 
 /// What a transition cut short by the end of an episode (the step limit, or another
-/// UAV's collision under `end_on_collision = "any"`) stores as its successor.
+/// UAV's collision under `end_on_collision = "any"`) stores as its successor. A UAV's own
+/// collision (or arrival) is terminal either way.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Truncation {
-    /// Nothing: the transition is terminal (no bootstrap), as the checkpoints and results
-    /// made before this option were trained.
-    #[default]
+    /// Nothing: the transition is terminal (no bootstrap), as the results made on the
+    /// old traffic were trained. The state holds no time feature, so this teaches the net
+    /// that the world can end at any step.
     Terminal,
     /// The UAV's state after the last step: the target bootstraps from it, as for any
     /// other step (the time-limit correction of Pardo et al., 2018; what SB3 does).
+    #[default]
     Bootstrap,
 }
 
@@ -52,8 +54,15 @@ pub enum Truncation {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Exploration {
-    /// Each UAV explores on its own draw, as the results made before this option were.
+    /// ε is the chance that a step holds a random action at all: each of the N UAVs of
+    /// the step explores on its own draw with 1 − (1 − ε)^(1/N). With ε per UAV (`per_uav`),
+    /// 40 UAVs at ε = 0.05 put a random action into 87% of the steps and the first
+    /// collision ends the episode, so dense training measures exploration crashes; here a
+    /// step explores as often at 40 UAVs as at 1, about one random action at a time.
     #[default]
+    Swarm,
+    /// Each UAV explores on its own draw with ε, as the results made on the old traffic
+    /// were trained.
     PerUav,
     /// One draw per step: with probability ε every UAV acts at random, otherwise every
     /// UAV acts greedily. Late in training whole episodes are then played greedily, so
@@ -151,10 +160,10 @@ impl Default for DdqnConfig {
             epsilon_start: 1.0,
             epsilon_end: 0.05,
             epsilon_decay_steps: 6_000,
-            exploration: Exploration::PerUav,
+            exploration: Exploration::Swarm,
             huber_delta: 1.0,
             max_grad_norm: 10.0,
-            truncation: Truncation::Terminal,
+            truncation: Truncation::Bootstrap,
             next_action_by: NextActionBy::Online,
             reward_weights: [1.0, 1.0],
             action_space: ActionSpace::Joint,

@@ -6,9 +6,10 @@
 //! step t only appears with `decide(o_{t+1})`. So `feedback` parks each UAV's
 //! (s_t, a_t, r_t) under its key, and the next `decide` completes it with the same key's
 //! state in o_{t+1}. A UAV that collided, or whose key is missing from o_{t+1} (it left
-//! the highway or was removed), ends its transition as terminal. The episode's last step
-//! is terminal too by default (`truncation = "terminal"`); with `"bootstrap"` it is
-//! completed from `StepFeedback::final_observation`, the state after the last step.
+//! the highway or was removed), ends its transition as terminal. A transition the
+//! episode's end cut short (the step limit, or another UAV's collision) is completed by
+//! default (`truncation = "bootstrap"`) from `StepFeedback::final_observation`, the state
+//! after the last step; with `"terminal"` it is stored as terminal.
 
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
@@ -160,6 +161,10 @@ impl Core {
             (false, _) => vec![false; rows],
             (true, Exploration::PerUav) => {
                 (0..rows).map(|_| self.rng.random::<f64>() < eps).collect()
+            }
+            (true, Exploration::Swarm) => {
+                let each = 1.0 - (1.0 - eps).powf(1.0 / rows.max(1) as f64);
+                (0..rows).map(|_| self.rng.random::<f64>() < each).collect()
             }
             (true, Exploration::PerStep) => vec![self.rng.random::<f64>() < eps; rows],
         };
@@ -449,6 +454,15 @@ impl Core {
     fn check_identity(&self, dir: &Path, policy: &str, m: &Manifest) -> Result<(), RlError> {
         if m.policy != policy {
             return Err(mismatch(dir, "policy", policy.into(), m.policy.clone()));
+        }
+        // A layout-1 checkpoint written before the field existed reads as 0.
+        let found = m.state_layout.max(1);
+        if found != crate::features::STATE_LAYOUT {
+            return Err(RlError::OldStateLayout {
+                path: dir.to_path_buf(),
+                found,
+                expected: crate::features::STATE_LAYOUT,
+            });
         }
         let encoder = m
             .config

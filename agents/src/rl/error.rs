@@ -38,6 +38,18 @@ pub enum RlError {
         /// What is wrong with it.
         reason: String,
     },
+    /// The checkpoint's network was trained on state vectors that meant something else.
+    #[error(
+        "checkpoint in {path} was trained on state layout {found}, before the ego's x entered the state and the lane separation was counted once; this skylane feeds layout {expected}: retrain the policy"
+    )]
+    OldStateLayout {
+        /// The checkpoint directory.
+        path: PathBuf,
+        /// The layout it was trained on.
+        found: u32,
+        /// The layout this build feeds.
+        expected: u32,
+    },
     /// The checkpoint is intact but was written for another policy or network shape.
     #[error(
         "checkpoint in {path} does not fit this policy: {what} is {found} there, {expected} here"
