@@ -116,7 +116,7 @@ fn run_case(policy: &str, extra: &[&str]) {
 /// Runs `policy` at `sizes` on drawn demand and checks its traces against the golden
 /// case `name`-u<N>.
 fn run_case_named(name: &str, policy: &str, sizes: &[(usize, &str, &str)], extra: &[&str]) {
-    run_sized(name, policy, sizes, extra, |uavs| {
+    run_sized(name, policy, sizes, extra, &[], |uavs| {
         vec!["--uavs".to_string(), uavs.to_string()]
     });
 }
@@ -127,6 +127,7 @@ fn run_sized(
     policy: &str,
     sizes: &[(usize, &str, &str)],
     extra: &[&str],
+    ignored: &[&str],
     demand: impl Fn(usize) -> Vec<String>,
 ) {
     let dir = tempfile::tempdir().unwrap();
@@ -147,18 +148,32 @@ fn run_sized(
         args.extend(demand.iter().map(String::as_str));
         args.extend_from_slice(extra);
         ok(&skylane(&args));
-        check_against_golden(&format!("{name}-u{uavs}"), &out, &TRACES);
+        check_against_golden_without(&format!("{name}-u{uavs}"), &out, &TRACES, ignored);
     }
 }
 
+/// The columns episodes.csv gained after the `parade-*` files were recorded.
+const LATER_COLUMNS: [&str; 2] = ["collision_episode", "uav_steps"];
+
 /// A demand file of a user's flies exactly as it always did: these traces were recorded
-/// before demand was drawn per episode, on the fixed departures every seed flew then.
+/// before demand was drawn per episode, on the fixed departures every seed flew then,
+/// and under eq. 14 as printed, which `transport_map = "raw"` still gives.
 #[test]
 fn a_demand_file_flies_as_before_drawn_demand() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = scenario_copy(
+        dir.path(),
+        &[
+            ("transport_map = \"unit_interval\"", "transport_map = \"raw\""),
+            ("clamp_speed_term = true", "clamp_speed_term = false"),
+        ],
+    );
+    let scenario = scenario.display().to_string();
     for policy in ["sumo", "random", "rule", "rule-meta"] {
         let name = format!("parade-{policy}");
-        run_sized(&name, policy, &SIZES, &[], |uavs| {
-            vec!["--demand".to_string(), parade(uavs)]
+        run_sized(&name, policy, &SIZES, &[], &LATER_COLUMNS, |uavs| {
+            let demand = ["--demand".to_string(), parade(uavs)];
+            [demand, ["--scenario".to_string(), scenario.clone()]].concat()
         });
     }
 }
