@@ -10,7 +10,7 @@ import pytest
 DEFAULTS = dict(
     uavs=[5], stations=[10], train_stations=10, seeds=1, methods=["rule", "ddqn"],
     shields=["none", "ttc"], train_shielded=["ddqn"], max_episodes=30, min_episodes=20,
-    check_every=10, tolerance=0.02, eval_episodes=4, layout_seed=42, llm_base_url=None,
+    check_every=10, tolerance=0.02, greedy_every=None, greedy_episodes=10, eval_episodes=4, layout_seed=42, llm_base_url=None,
     llm_model=None, llm_episodes=2, bundled_llm=False, check=False, argv=[],
 )
 

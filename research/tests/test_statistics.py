@@ -54,17 +54,28 @@ def curve(epsilons, rewards) -> list[dict]:
     return [{"epsilon": e, "total_reward": str(r)} for e, r in zip(epsilons, rewards)]
 
 
-def test_a_curve_converges_when_its_last_two_windows_agree_within_the_tolerance(make_args):
-    rows = curve(["0.05"] * 4, [10, 10, 10.1, 10.1])  # windows of 2: means 10 and 10.1
-    assert converged(rows, make_args(check_every=2, min_episodes=4, tolerance=0.02))
-    assert not converged(rows, make_args(check_every=2, min_episodes=4, tolerance=0.005))
+def greedy(evaluations) -> list[dict]:
+    """greedy.csv rows: (training episodes done, greedy return) pairs."""
+    return [{"after_episodes": str(a), "total_reward": str(r)} for a, r in evaluations]
+
+
+def test_a_run_converges_when_its_greedy_returns_of_two_windows_agree(make_args):
+    rows = curve(["0.05"] * 4, [3, 1, 2, 0])  # exploration crashes: the test ignores them
+    evaluations = greedy([(1, 10), (2, 10), (3, 10.1), (4, 10.1)])  # windows: 10 and 10.1
+    assert converged(rows, evaluations, make_args(check_every=2, min_episodes=4, tolerance=0.02))
+    assert not converged(rows, evaluations,
+                         make_args(check_every=2, min_episodes=4, tolerance=0.005))
 
 
 def test_no_convergence_before_min_episodes_nor_while_exploration_decays(make_args):
     rows = curve(["0.05"] * 4, [10, 10, 10, 10])
-    assert not converged(rows, make_args(check_every=2, min_episodes=5, tolerance=0.02))
+    flat = greedy([(2, 10), (4, 10)])
+    assert not converged(rows, flat, make_args(check_every=2, min_episodes=5, tolerance=0.02))
     decaying = curve(["0.5", "0.4", "0.3", "0.2"], [10, 10, 10, 10])
-    assert not converged(decaying, make_args(check_every=2, min_episodes=4, tolerance=0.02))
+    assert not converged(decaying, flat,
+                         make_args(check_every=2, min_episodes=4, tolerance=0.02))
+    assert not converged(rows, [], make_args(check_every=2, min_episodes=4, tolerance=0.02)), \
+        "no greedy evaluation, no convergence"
 
 
 EVAL_COLUMNS = ["policy", "shield", "uavs_grid", "stations", "episode", "total_reward",

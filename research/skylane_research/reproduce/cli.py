@@ -38,6 +38,9 @@ def check_choices(args) -> None:
             raise Failure(f"{option}: unknown {', '.join(unknown)}; known: {', '.join(known)}{hint}")
     if not (args.scenario / "scenario.toml").is_file():
         raise Failure(f"--scenario '{args.scenario}' is not a scenario directory (no scenario.toml)")
+    if args.greedy_every and args.check_every % args.greedy_every:
+        raise Failure(f"--greedy-every {args.greedy_every} must divide --check-every "
+                      f"{args.check_every}, so every window ends on an evaluation")
 
 
 def check_shared(work: Path) -> None:

@@ -150,6 +150,11 @@ def add_training_options(p: argparse.ArgumentParser) -> None:
                    help="training chunk, convergence window and checkpoint interval")
     p.add_argument("--tolerance", type=non_negative_float, default=0.02,
                    help="relative change between windows that counts as converged")
+    p.add_argument("--greedy-every", type=at_least(1), default=None,
+                   help="training episodes between greedy evaluations, which the "
+                   "convergence test reads (default: a fifth of --check-every); must divide it")
+    p.add_argument("--greedy-episodes", type=at_least(1), default=10,
+                   help="held-out episodes per greedy evaluation")
     p.add_argument("--calibration-episodes", type=at_least(1), default=40,
                    help="training episodes timed per learner and density (past the replay warm-up)")
 

@@ -9,7 +9,8 @@ from .process import run
 
 def publish_run(args, uavs: int, seed_index: int, learner: str, trained: str) -> None:
     """Copies a finished run into OUT as soon as it finishes, so that a --work lost later
-    loses none of it (--reuse-out): its curve without the wall times, its status.json, and
+    loses none of it (--reuse-out): its curve without the wall times, its greedy curve, its
+    status.json, and
     its policy, the checkpoint without the replay buffer (`skylane export-policy`; about
     125 KB where the full checkpoint takes 16 MB at 40 UAVs)."""
     src = train_dir(args, uavs, seed_index, learner, trained)
@@ -21,6 +22,8 @@ def publish_run(args, uavs: int, seed_index: int, learner: str, trained: str) ->
             row["policy"] = src.name
     header = [c for c in read_csv_header(src / "train.csv") if c not in TIMING_COLUMNS]
     write_csv(dst / "train.csv", rows, header)
+    if (src / "greedy.csv").is_file():  # the convergence test's curve
+        shutil.copy(src / "greedy.csv", dst / "greedy.csv")
     shutil.copy(src / "status.json", dst / "status.json")
     if (src / "checkpoint" / "rl-manifest.json").is_file():
         shutil.rmtree(dst / POLICY_DIR, ignore_errors=True)  # its state file stays -000000

@@ -53,6 +53,8 @@ def restore_run(args, uavs: int, seed_index: int, learner: str,
     shutil.rmtree(dst, ignore_errors=True)  # an unfinished start of it; OUT's is finished
     dst.mkdir(parents=True)
     shutil.copy(src / "train.csv", dst / "train.csv")
+    if (src / "greedy.csv").is_file():
+        shutil.copy(src / "greedy.csv", dst / "greedy.csv")
     shutil.copy(src / "status.json", dst / "status.json")
     (dst / "settings.json").write_text(json.dumps(run_settings(args), sort_keys=True))
     if not (src / POLICY_DIR / "rl-manifest.json").is_file():

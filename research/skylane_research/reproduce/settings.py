@@ -12,7 +12,14 @@ def run_settings(args) -> dict:
     --max-episodes, which may grow), recorded when a run starts and when it stops."""
     return {"min_episodes": args.min_episodes, "check_every": args.check_every,
             "tolerance": args.tolerance, "layout_seed": args.layout_seed,
-            "train_stations": args.train_stations}
+            "train_stations": args.train_stations, "greedy_every": greedy_every(args),
+            "greedy_episodes": args.greedy_episodes}
+
+
+def greedy_every(args) -> int:
+    """Training episodes between greedy evaluations: --greedy-every, else a fifth of
+    --check-every (at least 1)."""
+    return args.greedy_every or max(args.check_every // 5, 1)
 
 
 def check_settings(args, out: Path) -> None:

@@ -18,15 +18,25 @@ SUMMARY_METRICS = ("total_reward", "transport_reward", "telecom_reward", "collis
                    "steps", "total_reward_per_uav_step")
 
 
-def converged(rows: list[dict], args) -> bool:
-    """The stated convergence test (--help) on a learning curve."""
+def converged(rows: list[dict], greedy: list[dict], args) -> bool:
+    """The stated convergence test (--help) on a learning curve `rows` (train.csv) and its
+    greedy evaluations `greedy` (greedy.csv), both cut to the episodes trained: the mean
+    greedy return of the last --check-every episodes' evaluations against the window
+    before, once exploration stopped decaying. Greedy returns, as exploration crashes
+    would otherwise decide it in dense traffic."""
     w = args.check_every
-    if len(rows) < max(args.min_episodes, 2 * w):
+    done = len(rows)
+    if done < max(args.min_episodes, 2 * w):
         return False
     if rows[-1]["epsilon"] != rows[-w]["epsilon"]:
         return False  # exploration still decaying
-    before = statistics.fmean(float(r["total_reward"]) for r in rows[-2 * w : -w])
-    last = statistics.fmean(float(r["total_reward"]) for r in rows[-w:])
+    def window(low: int, high: int) -> list[float]:
+        return [float(r["total_reward"]) for r in greedy
+                if low < int(r["after_episodes"]) <= high]
+    last, before = window(done - w, done), window(done - 2 * w, done - w)
+    if not (last and before):
+        return False
+    last, before = statistics.fmean(last), statistics.fmean(before)
     return abs(last - before) <= args.tolerance * abs(before)
 
 

@@ -15,7 +15,7 @@ from ..options import layout_flags
 from ..process import CHILDREN, run
 from ..publish import publish_run
 from ..scenario import demand_flags
-from ..settings import check_settings, run_settings
+from ..settings import check_settings, greedy_every, run_settings
 from ..statistics import converged
 
 
@@ -52,14 +52,25 @@ def train_chunks(args, out: Path, uavs: int, seed_index: int, learner: str,
         # The checkpoint, not train.csv, says how far the run got: rows written after the
         # last checkpoint are replayed (and the file truncated) by `train --resume`.
         done = checkpointed_episodes(out / "checkpoint")
-        rows = read_csv(out / "train.csv")[:done] if done else []
-        if done >= args.max_episodes or (done % args.check_every == 0 and converged(rows, args)):
+        rows, greedy = curves_to(out, done)
+        if done >= args.max_episodes or (done % args.check_every == 0
+                                         and converged(rows, greedy, args)):
             return True
         cmd = chunk_command(args, out, done, uavs, seed_index, learner, trained)
         if not done:
             start_run(args, out)
         run(cmd, stopping=args.stopping)
         args.clock.lap()
+
+
+def curves_to(out: Path, done: int) -> tuple[list[dict], list[dict]]:
+    """train.csv's and greedy.csv's rows up to `done` checkpointed episodes."""
+    if not done:
+        return [], []
+    greedy_path = out / "greedy.csv"
+    greedy = read_csv(greedy_path) if greedy_path.is_file() else []
+    return (read_csv(out / "train.csv")[:done],
+            [r for r in greedy if int(r["after_episodes"]) <= done])
 
 
 def chunk_command(args, out: Path, done: int, uavs: int, seed_index: int, learner: str,
@@ -71,6 +82,7 @@ def chunk_command(args, out: Path, done: int, uavs: int, seed_index: int, learne
            "--seed", train_seed(seed_index), "--scenario", args.scenario,
            *demand_flags(args, uavs),
            "--stations", args.train_stations, "--checkpoint-every", args.check_every,
+           "--greedy-every", greedy_every(args), "--greedy-episodes", args.greedy_episodes,
            "--checkpoint", out / "checkpoint", "--out", out, *layout_flags(args)]
     if trained != "none":
         cmd += ["--shield", trained]
@@ -91,8 +103,8 @@ def start_run(args, out: Path) -> None:
 def finish_run(args, out: Path, uavs: int, seed_index: int, learner: str,
                trained: str) -> dict:
     """Marks a run done with its status.json and copies it into OUT."""
-    rows = read_csv(out / "train.csv")
-    result = {"episodes": len(rows), "converged": converged(rows, args),
+    rows, greedy = curves_to(out, checkpointed_episodes(out / "checkpoint"))
+    result = {"episodes": len(rows), "converged": converged(rows, greedy, args),
               "settings": run_settings(args)}
     (out / "status.json").write_text(json.dumps(result, indent=1, sort_keys=True))
     publish_run(args, uavs, seed_index, learner, trained)
