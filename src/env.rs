@@ -242,6 +242,11 @@ impl Env {
         self.encoder.dim()
     }
 
+    /// Each observation feature's range (low, high), from the encoder.
+    pub fn observation_bounds(&self) -> Vec<(f32, f32)> {
+        self.encoder.bounds()
+    }
+
     /// The resolved scenario.
     pub fn scenario(&self) -> &crate::scenario::Scenario {
         &self.resolved.scenario

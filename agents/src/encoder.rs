@@ -25,7 +25,14 @@ pub trait StateEncoder: Send {
     /// The state of UAV `ego` (index into `observation.uavs`). Swarm-level encoders
     /// (`haps-summary`) describe the whole swarm and ignore `ego`.
     fn encode(&self, observation: &Observation, ego: usize) -> Vec<f32>;
+    /// Each feature's range (low, high), finite: every vector `encode` returns lies
+    /// within it (what a Gymnasium `Box` space states).
+    fn bounds(&self) -> Vec<(f32, f32)>;
 }
+
+/// Counts an encoder reports (stations in range, UAVs served) are capped here, so their
+/// range is finite.
+pub const COUNT_CAP: f32 = 256.0;
 
 /// Parameters an encoder may read; each encoder's docs say which ones it uses.
 #[derive(Clone, Debug, PartialEq)]
@@ -116,6 +123,10 @@ impl StateEncoder for RlEncoder {
     fn encode(&self, observation: &Observation, ego: usize) -> Vec<f32> {
         features::state_vector(observation, ego, self.neighbours)
     }
+
+    fn bounds(&self) -> Vec<(f32, f32)> {
+        features::state_bounds(self.neighbours)
+    }
 }
 
 /// A UAV agent's raw view: itself and its nearest neighbours, and its telecom counters.
@@ -141,11 +152,11 @@ pub struct Grid {
 }
 
 impl Grid {
-    /// The flattened matrix, then gbs_cnt and haps_cnt.
+    /// The flattened matrix, then gbs_cnt and haps_cnt (capped at [`COUNT_CAP`]).
     pub fn to_vector(&self) -> Vec<f32> {
         let mut v: Vec<f32> = self.rows.iter().flatten().map(|&x| x as f32).collect();
-        v.push(self.gbs_cnt as f32);
-        v.push(self.haps_cnt as f32);
+        v.push((self.gbs_cnt as f32).min(COUNT_CAP));
+        v.push((self.haps_cnt as f32).min(COUNT_CAP));
         v
     }
 }
@@ -232,6 +243,14 @@ impl StateEncoder for GridEncoder {
     fn encode(&self, observation: &Observation, ego: usize) -> Vec<f32> {
         self.grid(&self.view(observation, ego)).to_vector()
     }
+
+    /// Grid entries in [-levels, levels]; the two counts in [0, [`COUNT_CAP`]].
+    fn bounds(&self) -> Vec<(f32, f32)> {
+        let level = self.params.levels as f32;
+        let mut out = vec![(-level, level); (1 + self.params.neighbours) * 4];
+        out.extend([(0.0, COUNT_CAP); 2]);
+        out
+    }
 }
 
 /// `haps-summary`: the HAPS load whatever the number of UAVs, for the meta-controller.
@@ -282,15 +301,29 @@ impl StateEncoder for HapsSummaryEncoder {
             .map(|r| r.rate_mbps)
             .fold(f64::NAN, f64::max);
         let ratio = |rate: f64| if rate.is_nan() { 0.0 } else { rate / c };
-        [
+        let values = [
             haps.load_mbps / c,
             attached.count() as f64,
             offloaded.count() as f64,
             ratio(min_attached),
             ratio(max_offloaded),
+        ];
+        values
+            .iter()
+            .zip(self.bounds())
+            .map(|(&x, (low, high))| (x as f32).clamp(low, high))
+            .collect()
+    }
+
+    /// Load and rates per capacity C in [0, 100]; the two counts in [0, [`COUNT_CAP`]].
+    fn bounds(&self) -> Vec<(f32, f32)> {
+        vec![
+            (0.0, 100.0),
+            (0.0, COUNT_CAP),
+            (0.0, COUNT_CAP),
+            (0.0, 100.0),
+            (0.0, 100.0),
         ]
-        .map(|x| x as f32)
-        .to_vec()
     }
 }
 

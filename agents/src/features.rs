@@ -11,6 +11,7 @@ use crate::Observation;
 /// placed along the ego's heading and by altitude (the lane separation had counted twice,
 /// as SUMO's lateral offset and as altitude).
 pub const STATE_LAYOUT: u32 = 2;
+// Layout 2 also clamps every feature to [`state_bounds`].
 
 /// Neighbours M1 in the state by default.
 pub const DEFAULT_NEIGHBOURS: usize = 4;
@@ -27,9 +28,51 @@ const LEADER_GAP_SCALE_M: f64 = 200.0;
 /// A missing neighbour is encoded as a UAV this far ahead (in distance scales).
 const ABSENT_DX: f32 = 2.0;
 
+/// The range of each feature of the ego row (x, y, z, v, ψ, n_R, n_H), as
+/// (low, high): x across the network's x extent; y the lane over the lane count; z per
+/// 100 m, up to 1 km; v over v_max, up to twice it; ψ as (heading − 90°) / 180°; n_R per
+/// 10 stations, up to 256 stations; n_H a HAPS channel or none.
+const EGO_ROW_BOUNDS: [(f32, f32); ROW_FEATURES] = [
+    (0.0, 1.0),
+    (0.0, 1.0),
+    (0.0, 10.0),
+    (0.0, 2.0),
+    (-0.5, 1.5),
+    (0.0, 25.6),
+    (0.0, 1.0),
+];
+
+/// A neighbour row's ranges: the offset ahead along the ego's heading per 100 m, within
+/// 200 m (further is as far as "none"); the lane difference over the ego's lane count;
+/// the altitude difference per 100 m; the speed difference over v_max; then as the ego's.
+const NEIGHBOUR_ROW_BOUNDS: [(f32, f32); ROW_FEATURES] = [
+    (-ABSENT_DX, ABSENT_DX),
+    (-2.0, 2.0),
+    (-10.0, 10.0),
+    (-2.0, 2.0),
+    (-0.5, 1.5),
+    (0.0, 25.6),
+    (0.0, 1.0),
+];
+
+/// The ego extras' ranges: WR over the HAPS capacity, up to 10 capacities; the target
+/// speed over v_max, up to twice it; the leader gap over the 200 m look-ahead.
+const EXTRA_BOUNDS: [(f32, f32); EGO_EXTRAS] = [(0.0, 10.0), (0.0, 2.0), (0.0, 1.0)];
+
 /// Length of [`state_vector`] for `neighbours` neighbours.
 pub fn state_len(neighbours: usize) -> usize {
     (1 + neighbours) * ROW_FEATURES + EGO_EXTRAS
+}
+
+/// Each feature's range (low, high) for `neighbours` neighbours: every value
+/// [`state_vector`] returns lies within it, clamped there when the world goes further.
+pub fn state_bounds(neighbours: usize) -> Vec<(f32, f32)> {
+    let mut out = EGO_ROW_BOUNDS.to_vec();
+    for _ in 0..neighbours {
+        out.extend_from_slice(&NEIGHBOUR_ROW_BOUNDS);
+    }
+    out.extend_from_slice(&EXTRA_BOUNDS);
+    out
 }
 
 /// The state of UAV `ego` (index into `observation.uavs`) as a flat `f32` vector.
@@ -71,8 +114,11 @@ pub fn state_vector(observation: &Observation, ego: usize, neighbours: usize) ->
     out.extend_from_slice(&[
         (me.radio.wr_mbps / capacity) as f32,
         (me.target_speed / v_max) as f32,
-        (me.leader_gap_m.unwrap_or(LEADER_GAP_SCALE_M) / LEADER_GAP_SCALE_M).min(1.0) as f32,
+        (me.leader_gap_m.unwrap_or(LEADER_GAP_SCALE_M) / LEADER_GAP_SCALE_M) as f32,
     ]);
+    for (value, (low, high)) in out.iter_mut().zip(state_bounds(neighbours)) {
+        *value = value.clamp(low, high);
+    }
     out
 }
 
@@ -117,6 +163,30 @@ mod tests {
         assert_eq!(v[ROW_FEATURES + 1], 0.25);
         // The remaining three neighbour rows are absent.
         assert_eq!(v[2 * ROW_FEATURES], ABSENT_DX);
+    }
+
+    #[test]
+    fn every_feature_stays_within_its_bounds() {
+        let mut far = uav(1, 5000.0, 4);
+        far.speed = 90.0;
+        far.radio.n_r = 400;
+        let obs = Observation {
+            speed_range: (5.0, 20.0),
+            uavs: vec![uav(0, -50.0, 0), far],
+            extent_m: [0.0, -40.0, 3000.0, 0.0],
+            ..Default::default()
+        };
+        let v = state_vector(&obs, 0, DEFAULT_NEIGHBOURS);
+        let bounds = state_bounds(DEFAULT_NEIGHBOURS);
+        assert_eq!(bounds.len(), v.len());
+        for (n, (value, (low, high))) in v.iter().zip(bounds).enumerate() {
+            assert!(
+                low <= *value && *value <= high,
+                "feature {n}: {value} not in [{low}, {high}]"
+            );
+        }
+        // 5 km ahead reads as far as an absent neighbour.
+        assert_eq!(v[ROW_FEATURES], ABSENT_DX);
     }
 
     #[test]

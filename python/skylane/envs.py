@@ -117,7 +117,8 @@ class _EngineEnv:
                 options[path] = str(options[path])
         scenario = str(arguments["scenario"] or default_scenario())
         self._engine = Engine(scenario, **options, **_environment_fallbacks())
-        self._box = spaces.Box(-np.inf, np.inf, shape=(self._engine.observation_size,), dtype=np.float32)
+        low, high = (np.array(side, dtype=np.float32) for side in zip(*self._engine.observation_bounds))
+        self._box = spaces.Box(low, high, dtype=np.float32)
 
     def __reduce__(self):
         return (_rebuild, (type(self), self._arguments))

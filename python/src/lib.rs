@@ -108,6 +108,12 @@ impl Engine {
         self.env.observation_size()
     }
 
+    /// Each observation feature's `(low, high)` range.
+    #[getter]
+    fn observation_bounds(&self) -> Vec<(f32, f32)> {
+        self.env.observation_bounds()
+    }
+
     /// Decision steps per episode.
     #[getter]
     fn max_steps(&self) -> u32 {
