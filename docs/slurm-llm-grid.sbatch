@@ -5,7 +5,7 @@
 #SBATCH --job-name=skylane-eval
 #SBATCH --array=0-7%2
 #SBATCH --output=/shared/skylane/llm-grid/slurm/%A_%a.log
-#SBATCH --chdir=/work/wt-slurm
+#SBATCH --chdir=/work/main
 #SBATCH --export=ALL
 #SBATCH --partition=gpu
 #SBATCH --time=2-00:00:00
@@ -15,20 +15,20 @@
 #SBATCH --account=uav-lab
 set -euo pipefail
 
-skylane=/root/.cache/skylane/target-slurm/release/skylane
+skylane=/root/.cache/skylane/target/release/skylane
 out=/shared/skylane/llm-grid
 common=(run --scenario /shared/skylane/llm-grid/scenario.toml --episodes 200)
 
 # The cell of this task: its directory under $out/cells and its own run arguments.
 case "$SLURM_ARRAY_TASK_ID" in
-    0) cell=llm-llm-u5-s10-seed0; args=(--policy llm-llm --demand /work/wt-slurm/sumo-scenarios/aerial-highway/uavs-5.rou.xml --stations 10 --seed 42) ;;
-    1) cell=llm-llm-u5-s20-seed0; args=(--policy llm-llm --demand /work/wt-slurm/sumo-scenarios/aerial-highway/uavs-5.rou.xml --stations 20 --seed 42) ;;
-    2) cell=llm-llm-u40-s10-seed0; args=(--policy llm-llm --demand /work/wt-slurm/sumo-scenarios/aerial-highway/uavs-40.rou.xml --stations 10 --seed 42) ;;
-    3) cell=llm-llm-u40-s20-seed0; args=(--policy llm-llm --demand /work/wt-slurm/sumo-scenarios/aerial-highway/uavs-40.rou.xml --stations 20 --seed 42) ;;
-    4) cell=llm-rulemeta-u5-s10-seed0; args=(--policy llm-rulemeta --demand /work/wt-slurm/sumo-scenarios/aerial-highway/uavs-5.rou.xml --stations 10 --seed 42) ;;
-    5) cell=llm-rulemeta-u5-s20-seed0; args=(--policy llm-rulemeta --demand /work/wt-slurm/sumo-scenarios/aerial-highway/uavs-5.rou.xml --stations 20 --seed 42) ;;
-    6) cell=llm-rulemeta-u40-s10-seed0; args=(--policy llm-rulemeta --demand /work/wt-slurm/sumo-scenarios/aerial-highway/uavs-40.rou.xml --stations 10 --seed 42) ;;
-    7) cell=llm-rulemeta-u40-s20-seed0; args=(--policy llm-rulemeta --demand /work/wt-slurm/sumo-scenarios/aerial-highway/uavs-40.rou.xml --stations 20 --seed 42) ;;
+    0) cell=llm-llm-u5-s10-seed0; args=(--policy llm-llm --uavs 5 --stations 10 --seed 42) ;;
+    1) cell=llm-llm-u5-s20-seed0; args=(--policy llm-llm --uavs 5 --stations 20 --seed 42) ;;
+    2) cell=llm-llm-u40-s10-seed0; args=(--policy llm-llm --uavs 40 --stations 10 --seed 42) ;;
+    3) cell=llm-llm-u40-s20-seed0; args=(--policy llm-llm --uavs 40 --stations 20 --seed 42) ;;
+    4) cell=llm-rulemeta-u5-s10-seed0; args=(--policy llm-rulemeta --uavs 5 --stations 10 --seed 42) ;;
+    5) cell=llm-rulemeta-u5-s20-seed0; args=(--policy llm-rulemeta --uavs 5 --stations 20 --seed 42) ;;
+    6) cell=llm-rulemeta-u40-s10-seed0; args=(--policy llm-rulemeta --uavs 40 --stations 10 --seed 42) ;;
+    7) cell=llm-rulemeta-u40-s20-seed0; args=(--policy llm-rulemeta --uavs 40 --stations 20 --seed 42) ;;
     *) echo "task $SLURM_ARRAY_TASK_ID is not a cell of this grid" >&2; exit 2 ;;
 esac
 
@@ -55,7 +55,7 @@ trap 'exit 130' INT
 
 # This task's own LLM server, on a free port of its node; finish() stops it whatever
 # ends the task. The model is read from a filesystem every node shares.
-llm_server=/work/wt-slurm/scripts/llm-server.sh
+llm_server=/work/main/scripts/llm-server.sh
 export SKYLANE_LLM_MODEL_PATH=/shared/models/SmolLM2-135M-Instruct.Q4_1.gguf
 export SKYLANE_LLM_RUN_DIR="$out/slurm/llm-${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID}"
 export SKYLANE_LLM_THREADS="${SLURM_CPUS_PER_TASK:-${SKYLANE_LLM_THREADS:-2}}"
