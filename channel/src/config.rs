@@ -44,7 +44,12 @@ pub struct ChannelConfig {
     pub eta_nlos_db: f64,
     /// Shortest 3D distance used in any link budget, so co-located nodes stay finite.
     pub min_distance_m: f64,
-    /// A TBS is a candidate while its received power is at least this, in dBm.
+    /// A TBS is a candidate while its received power is at least this, in dBm: the
+    /// paper's P_min. Its P_max (-80 dBm, "the received signal power is constrained
+    /// within [P_min, P_max]") is not applied: under the paper's own link budget 93% of
+    /// the links and every UAV's best one lie above it (median best -49.6 dBm;
+    /// `python -m skylane_research.tools.received_power`), so a clamp would make every
+    /// station in range equal and the SINR the same for all.
     pub candidate_threshold_dbm: f64,
     /// TR 36.777 UMa-AV LoS probability coefficients (eq. 6).
     pub los: LosConfig,
