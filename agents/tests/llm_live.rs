@@ -47,7 +47,7 @@ fn grid(i: usize) -> Grid {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn uav_decisions_from_the_real_server_parse_or_are_counted() {
+async fn every_uav_decision_from_the_real_server_is_parsed() {
     let cfg = live_config();
     let builder = UavPromptBuilder::load(
         &PromptConfig::default(),
@@ -86,9 +86,10 @@ async fn uav_decisions_from_the_real_server_parse_or_are_counted() {
     for r in &results {
         eprintln!("{:?} in {:?}", r.outcome, r.latency);
     }
-    // Schema-constrained output must never be rejected; only transport trouble may fall back.
-    assert_eq!(summary.fallback_kinds.get("rejected"), None, "{summary:?}");
-    assert_eq!(summary.fallback_kinds.get("garbled"), None, "{summary:?}");
+    // Schema-constrained output must never be rejected, and with minutes to answer the
+    // bundled server answers all five: every decision is a parsed one.
+    let parsed = results.iter().filter(|r| r.outcome.is_ok()).count();
+    assert_eq!(parsed, 5, "{summary:?}");
     assert!(summary.mean_prompt_tokens > 100.0, "{summary:?}");
 }
 
@@ -146,16 +147,25 @@ async fn meta_decision_from_the_real_server_names_only_eligible_uavs() {
     let client = LlmClient::new(cfg).unwrap();
     let d = client.decide_meta(prompt, &view.eligibility()).await;
     eprintln!("{:?} in {:?}", d.outcome, d.latency);
-    assert!(
-        !matches!(d.outcome, Err(agents::llm::FallbackReason::Rejected(_))),
-        "{:?} / {:?}",
-        d.outcome,
-        d.reply
-    );
+    let action = d
+        .outcome
+        .as_ref()
+        .unwrap_or_else(|why| panic!("the server's reply was not parsed: {why:?} / {:?}", d.reply));
+    // UAVs 1-4 are on the HAPS, UAV 5 is offloaded: only those may be named.
+    match action {
+        agents::llm::MetaAction::Offload(ids) => {
+            assert!(
+                !ids.is_empty() && ids.iter().all(|id| (1..=4).contains(id)),
+                "{ids:?}"
+            )
+        }
+        agents::llm::MetaAction::Recall(ids) => assert_eq!(ids.iter().collect::<Vec<_>>(), [&5]),
+        agents::llm::MetaAction::Idle => {}
+    }
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn free_form_reply_is_parsed_or_counted() {
+async fn a_free_form_reply_arrives_and_is_parsed_or_rejected_as_unparsable() {
     let cfg = live_config();
     let cfg = LlmConfig {
         structured_output: false,
@@ -174,11 +184,17 @@ async fn free_form_reply_is_parsed_or_counted() {
     let client = LlmClient::new(cfg).unwrap();
     let results = client.decide_uavs(vec![prompt], &[]).await;
     assert_eq!(results.len(), 1);
-    // A 135M model rarely follows the tag format; either outcome is fine, silence is not.
-    eprintln!(
-        "{:?} / {:?}",
-        results[0].outcome,
-        results[0].reply.as_ref().map(|r| &r.content)
+    // A 135M model rarely follows the tag format: the reply must arrive, and it is either
+    // parsed or rejected by the parser, never lost to transport trouble.
+    let reply = results[0].reply.as_ref().map(|r| &r.content);
+    eprintln!("{:?} / {reply:?}", results[0].outcome);
+    assert!(reply.is_some(), "no reply: {:?}", results[0].outcome);
+    assert!(
+        matches!(
+            &results[0].outcome,
+            Ok(_) | Err(agents::llm::FallbackReason::Rejected(_))
+        ),
+        "{:?}",
+        results[0].outcome
     );
-    assert!(results[0].reply.is_some() || results[0].fell_back());
 }
