@@ -64,18 +64,28 @@ fn serve(behaviour: Misbehaviour) -> String {
     format!("http://127.0.0.1:{port}/v1")
 }
 
-/// Runs a 3-step llm-llm episode against `url`; returns decisions.csv and episodes.csv.
+/// Runs an llm-llm episode of `steps` steps against `url`, each request given `timeout`
+/// seconds; returns decisions.csv and episodes.csv.
 fn run_against(
     url: &str,
     dir: &std::path::Path,
     steps: u32,
+    timeout: &str,
 ) -> (
     Vec<String>,
     Vec<csv::StringRecord>,
     Vec<String>,
     Vec<csv::StringRecord>,
 ) {
-    let scenario = scenario_copy(dir, &[("steps = 30", &format!("steps = {steps}"))]);
+    // The batch deadline follows the timeout, so a busy server's replies are waited for.
+    let lenient = format!("time_gap_s = 2.0\n\n[agents.llm.client]\nbatch_deadline_s = {timeout}");
+    let scenario = scenario_copy(
+        dir,
+        &[
+            ("steps = 30", &format!("steps = {steps}")),
+            ("time_gap_s = 2.0", &lenient),
+        ],
+    );
     let out = dir.join("out");
     ok(&skylane(&[
         "run",
@@ -86,7 +96,7 @@ fn run_against(
         "--llm-base-url",
         url,
         "--llm-timeout",
-        "1",
+        timeout,
         "--out",
         out.to_str().unwrap(),
     ]));
@@ -113,7 +123,7 @@ fn every_fault_completes_the_run_and_counts_every_fallback() {
     ];
     for (name, url) in cases {
         let dir = tempfile::tempdir().unwrap();
-        let (dh, decisions, eh, episodes) = run_against(&url, dir.path(), 3);
+        let (dh, decisions, eh, episodes) = run_against(&url, dir.path(), 3, "1");
         // 5 UAVs x 3 steps, plus the meta-controller at step 0 (every 5 steps).
         assert_eq!(decisions.len(), 16, "{name}: one row per decision");
         let fell_back = column(&dh, "fell_back");
@@ -147,17 +157,27 @@ fn base_url(url: &str) -> String {
     format!("{url}/v1")
 }
 
+/// Of the 11 decisions of the real-server run, at least this many must be parsed: the
+/// bundled server answers every one within 120 s on this machine; one is allowed to time
+/// out on a loaded one.
+const MIN_PARSED: usize = 10;
+
 #[test]
-fn real_local_server_decisions_are_parsed_or_counted() {
+fn real_local_server_decisions_are_parsed() {
     let url = std::env::var("SKYLANE_LLM_URL").expect(
         "SKYLANE_LLM_URL is not set: this test needs the real local llama-server; run it through \
          scripts/test.sh, or `scripts/llm-server.sh with cargo test --test llm`",
     );
     let dir = tempfile::tempdir().unwrap();
-    let (dh, decisions, eh, episodes) = run_against(&base_url(&url), dir.path(), 2);
+    let (dh, decisions, eh, episodes) = run_against(&base_url(&url), dir.path(), 2, "120");
     assert_eq!(decisions.len(), 11, "5 UAVs x 2 steps + 1 meta decision");
     let fell_back = column(&dh, "fell_back");
     let fallbacks = decisions.iter().filter(|r| &r[fell_back] == "true").count();
+    assert!(
+        decisions.len() - fallbacks >= MIN_PARSED,
+        "only {} of 11 decisions parsed (at least {MIN_PARSED} must be)",
+        decisions.len() - fallbacks
+    );
     assert_eq!(
         episodes[0][column(&eh, "llm_fallbacks")]
             .parse::<usize>()
