@@ -40,10 +40,25 @@ fn observation(step: u32, uavs: u32, env: &mut ChaCha8Rng) -> Observation {
     }
 }
 
+/// How a step's transport reward comes about: noise, or a function of the action taken.
+type Reward = dyn Fn(JointAction, &mut ChaCha8Rng) -> f64;
+
+/// Noise, the same whatever a UAV does: what the timing runs learn from.
+fn noise(_: JointAction, env: &mut ChaCha8Rng) -> f64 {
+    env.random_range(-0.5..0.5)
+}
+
 /// Seconds spent in `steps` decide+feedback steps of 30-step episodes.
 fn run(p: &mut dyn Trainable, uavs: u32, steps: u32) -> f64 {
+    run_rewarded(p, uavs, steps, &noise).0
+}
+
+/// [`run`] with the transport reward `reward` gives; also returns the mean of those
+/// rewards over every UAV-step.
+fn run_rewarded(p: &mut dyn Trainable, uavs: u32, steps: u32, reward: &Reward) -> (f64, f64) {
     let mut env = ChaCha8Rng::seed_from_u64(1);
     let start = Instant::now();
+    let (mut sum, mut count) = (0.0, 0usize);
     for t in 0..steps {
         if t % 30 == 0 {
             p.begin_episode(u64::from(t / 30), 0);
@@ -52,7 +67,9 @@ fn run(p: &mut dyn Trainable, uavs: u32, steps: u32) -> f64 {
         let actions = p.decide(&o).unwrap();
         let n = actions.len();
         assert_eq!(n, o.uavs.len(), "one action per UAV");
-        let transport: Vec<f64> = (0..n).map(|_| env.random_range(-0.5..0.5)).collect();
+        let transport: Vec<f64> = actions.iter().map(|&a| reward(a, &mut env)).collect();
+        sum += transport.iter().sum::<f64>();
+        count += n;
         let telecom: Vec<f64> = (0..n).map(|_| env.random_range(0.0..0.5)).collect();
         let fb = StepFeedback {
             uavs: o
@@ -72,7 +89,7 @@ fn run(p: &mut dyn Trainable, uavs: u32, steps: u32) -> f64 {
         };
         p.feedback(&o, &fb).unwrap();
     }
-    start.elapsed().as_secs_f64()
+    (start.elapsed().as_secs_f64(), sum / count.max(1) as f64)
 }
 
 /// Per-update time: learning run minus an identical run whose warmup is never reached.
@@ -101,26 +118,48 @@ fn per_update(
     (per_update_ms, per_step_ms, t_eval / 300.0 * 1e3, updates)
 }
 
+/// The action the learning check rewards: FASTER with t1, index 9 of 15.
+const REWARDED: usize = 9;
+
+/// 1 for [`REWARDED`], 0 for the 14 others.
+fn one_action_pays(action: JointAction, _: &mut ChaCha8Rng) -> f64 {
+    f64::from(u8::from(action == JointAction::from_index(REWARDED)))
+}
+
 #[test]
-fn benched_loop_learns_and_keeps_shapes() {
+fn benched_loop_learns_the_rewarded_action_and_keeps_shapes() {
     let mut p = DdqnPolicy::new(DdqnConfig {
         warmup: 64,
         batch_size: 32,
         hidden: vec![16],
+        epsilon_decay_steps: 200,
         ..Default::default()
     })
     .unwrap();
-    let seconds = run(&mut p, 5, 60);
+    let (seconds, _) = run_rewarded(&mut p, 5, 390, &one_action_pays);
     assert!(seconds.is_finite() && seconds > 0.0, "{seconds}");
     let stats = p.stats();
     assert_eq!(
         stats.transitions,
-        5 * 60,
-        "every UAV's step is a transition"
+        5 * 390,
+        "every UAV step of the 13 whole episodes is a transition"
     );
     assert!(
         stats.updates > 0 && stats.last_loss.is_some_and(f64::is_finite),
         "{stats:?}"
+    );
+    // Greedy on fresh states of a fixed seed, after the updates: the learned policy earns
+    // well above random's 1/15 = 0.067 (measured: 1.00 here).
+    p.set_training(false);
+    let (_, greedy) = run_rewarded(&mut p, 5, 60, &one_action_pays);
+    eprintln!(
+        "greedy reward {greedy:.3} after {} updates (random: 0.067)",
+        stats.updates
+    );
+    assert!(
+        greedy > 0.5,
+        "greedy reward {greedy:.3} after {} updates",
+        stats.updates
     );
     let o = observation(0, 5, &mut ChaCha8Rng::seed_from_u64(2));
     let q = p.q_values(&o).unwrap();
