@@ -10,6 +10,8 @@ from skylane_research.checkout import ROOT
 from skylane_research.reproduce import cli
 from skylane_research.reproduce.console import Failure
 from skylane_research.reproduce.readme import check_readme, excerpt, first_difference
+from skylane_research.reproduce.sections import TITLE
+from skylane_research.reproduce.statistics import SUMMARY_METRICS
 
 # A grid without learners: its README needs OUT's summary.csv and eval.csv only.
 RULE_ONLY = ["--methods", "rule", "--train-shielded", "", "--uavs", "5", "--stations", "10",
@@ -26,14 +28,16 @@ def write_rows(path, rows: list[dict]) -> None:
 
 @pytest.fixture
 def out(tmp_path):
-    """An OUT of the rule-only grid: one summary row and one eval row."""
+    """An OUT of the rule-only grid: one row in each summary, as `skylane summary` writes
+    them, and one eval row."""
     out = tmp_path / "out"
     out.mkdir()
     summary = {"policy": "rule", "trained_shield": "none", "shield": "none", "uavs": "5",
-               "episodes": "1"}
-    for m in ("total_reward", "transport_reward", "telecom_reward", "collision_rate", "steps"):
-        summary |= {m: "2.0000", f"{m}_ci95": "nan"}
+               "n": "1"}
+    for m in SUMMARY_METRICS:
+        summary |= {f"{m}_mean": "2", f"{m}_ci95": "0"}
     write_rows(out / "summary.csv", [summary])
+    write_rows(out / "summary-stations.csv", [{**summary, "stations": "10"}])
     write_rows(out / "eval.csv", [{"policy": "rule", "shield": "none", "trained_shield": "none",
                                    "uavs_grid": "5", "stations": "10", "train_seed": "0",
                                    "total_reward": "2", "collision_rate": "0"}])
@@ -49,13 +53,15 @@ def test_the_readme_is_rebuilt_from_outs_files_and_then_checks(out):
     assert readme_stage(out) == 0
     text = (out / "README.md").read_text()
     lines = text.splitlines()
-    assert lines[0] == "# Reproduction of the seed paper's Figs. 2-3 (issue 14)"
+    assert lines[0] == TITLE == ("# Reproduction of the seed paper's Figs. 2-3 (training curves "
+                                 "and the density sweep)")
     assert lines[2].startswith("Made by `scripts/reproduce-paper.sh --methods rule "
                                "--train-shielded '' --uavs 5 --stations 10 --seeds 1 "
                                "--shields none`; ")
     assert ("| U-shape of total reward against density (rule) | falls from 5 to 20 UAVs, rises "
-            "after (Fig. 3a) | 5: 2.00 ± nan | not checked: needs 3 densities or more, one "
-            "above 20 in --uavs |") in lines
+            "after (Fig. 3a) | 5: 2.00 ± 0.00 | not testable as stated: needs 3 densities or "
+            "more, one above 20, in --uavs |") in lines
+    assert "| claim | paper | ours (95% CI) | verdict |" in lines
     assert "The LLM stage did not run (`--stages` left it out)." in lines
     assert readme_stage(out, "--check") == 0
     assert (out / "README.md").read_text() == text
@@ -118,12 +124,41 @@ def committed_reproductions() -> list:
                   if p.read_text().startswith("# Reproduction of the seed paper's Figs. 2-3"))
 
 
+# What NOTES.md says of results an older report made, on the traffic before drawn demand:
+# their summary.csv predates `skylane summary`, so this report cannot rebuild their README.
+OLDER_REPORT = "**Made on the old traffic.**"
+
+
+def made_by_an_older_report(name: str) -> bool:
+    """Whether results/<name>/NOTES.md marks it as an older report's, on the old traffic."""
+    notes = ROOT / "results" / name / "NOTES.md"
+    return notes.is_file() and OLDER_REPORT in notes.read_text()
+
+
+def test_the_committed_reproductions_are_found():
+    assert {"paper", "paper-fig2", "paper-horizon"} <= set(committed_reproductions())
+
+
 @pytest.mark.parametrize("name", committed_reproductions())
-def test_every_committed_reproduction_is_what_its_files_say(name, monkeypatch):
+def test_a_committed_reproduction_is_what_its_files_say_or_is_refused_as_an_older_reports(
+        name, monkeypatch):
     # As the Rust test does: the README's own command, from the checkout's root.
     monkeypatch.chdir(ROOT)
     monkeypatch.delenv("SKYLANE_BIN", raising=False)
     text = (ROOT / "results" / name / "README.md").read_text()
     line = next(l for l in text.splitlines() if l.startswith("Made by `"))
-    argv = shlex.split(line.split("`")[1])[1:]
-    assert cli.main([*argv, "--stages", "readme", "--check"]) == 0
+    argv = [*shlex.split(line.split("`")[1])[1:], "--stages", "readme", "--check"]
+    if made_by_an_older_report(name):
+        # Checked no further: only that this report refuses it in one line, not silently,
+        # and that its rerun (which drops the note) will be checked in full.
+        with pytest.raises(Failure, match=r"summary.csv was written by an older report"):
+            cli.main(argv)
+        return
+    assert cli.main(argv) == 0
+
+
+def test_a_summary_an_older_report_wrote_is_refused_in_one_line(out):
+    write_rows(out / "summary.csv", [{"policy": "rule", "episodes": "1", "total_reward": "2"}])
+    with pytest.raises(Failure, match=r"summary.csv was written by an older report \(no n or "
+                                      r"collision_episode_mean column"):
+        readme_stage(out)

@@ -2,40 +2,64 @@
 small enough to check by hand."""
 
 import csv
+import json
 import math
+import sys
 
 import pytest
 
-from skylane_research.ci import mean_ci, t975, welch_ci
+from skylane_research.ci import incomplete_beta, mean_ci, t975, t_cdf, welch_ci
 from skylane_research.reproduce.console import Failure
 from skylane_research.reproduce.statistics import converged, merge_eval, summarise
 
 
-def test_t_quantiles_come_from_the_table_up_to_30_degrees_then_the_normal():
-    assert t975(1) == 12.706
-    assert t975(4) == 2.776
-    assert t975(2.9) == 4.303  # fractional degrees round down
-    assert t975(0.5) == 12.706  # and never below one
-    assert t975(30) == 2.042
-    assert t975(31) == 1.96
+@pytest.mark.parametrize("df, published", [(1, 12.7062), (2, 4.3027), (4, 2.7764),
+                                             (30, 2.0423), (39, 2.0227), (60, 2.0003),
+                                             (200, 1.9719)])
+def test_t_quantiles_are_the_published_ones(df, published):
+    assert t975(df) == pytest.approx(published, abs=1e-4)
+
+
+def test_t_quantiles_match_their_closed_forms_for_one_and_two_degrees():
+    # df 1 is Cauchy: tan(0.475 pi). df 2: (2p - 1) / sqrt(2 p (1 - p)) at p = 0.975.
+    assert t975(1) == pytest.approx(math.tan(0.475 * math.pi), rel=1e-12)
+    assert t975(2) == pytest.approx(0.95 / math.sqrt(2 * 0.975 * 0.025), rel=1e-12)
+
+
+def test_fractional_degrees_lie_between_their_neighbours_and_invert_the_cdf():
+    # Welch's df 50/17 = 2.94: between t(3) = 3.1824 and t(2) = 4.3027, not rounded down.
+    t = t975(50 / 17)
+    assert t975(3) < t < t975(2)
+    assert t_cdf(t, 50 / 17) == pytest.approx(0.975, abs=1e-12)
+    assert t975(10 ** 7) == pytest.approx(1.959964, abs=1e-6)  # the normal quantile
+    assert math.isnan(t975(0)) and math.isnan(t975(math.nan))
+
+
+def test_the_incomplete_beta_at_hand_computed_points():
+    # I_x(1, 1) = x; I_x(2, 1) = x^2; I_0.5(a, a) = 0.5 by symmetry.
+    assert incomplete_beta(1, 1, 0.3) == pytest.approx(0.3, abs=1e-14)
+    assert incomplete_beta(2, 1, 0.6) == pytest.approx(0.36, abs=1e-14)
+    assert incomplete_beta(7.5, 7.5, 0.5) == pytest.approx(0.5, abs=1e-14)
+    assert (incomplete_beta(3, 2, 0), incomplete_beta(3, 2, 1)) == (0.0, 1.0)
 
 
 def test_mean_ci_of_one_to_five():
-    # mean 3, sample sd sqrt(2.5) = 1.58114; half = 2.776 * 1.58114 / sqrt(5) = 1.96293.
+    # mean 3, sample sd sqrt(2.5); half = t(4) 2.776445 * sqrt(2.5) / sqrt(5) = 1.963243.
     mean, half = mean_ci([1, 2, 3, 4, 5])
     assert mean == 3
-    assert half == pytest.approx(1.962928, abs=1e-6)
+    assert half == pytest.approx(1.963243, abs=1e-6)
 
 
-def test_mean_ci_beyond_30_degrees_uses_1_96():
-    # 20 zeros and 20 ones: sd sqrt(10 / 39) = 0.506370; half = 1.96 * 0.506370 / sqrt(40).
+def test_mean_ci_beyond_30_degrees_is_still_student_t():
+    # 20 zeros and 20 ones: sd sqrt(10 / 39) = 0.506370; half = t(39) 2.022691 * 0.506370
+    # / sqrt(40) = 0.161945 (the normal 1.96 gave 0.156926).
     mean, half = mean_ci([0.0] * 20 + [1.0] * 20)
     assert mean == 0.5
-    assert half == pytest.approx(0.156926, abs=1e-6)
+    assert half == pytest.approx(0.161945, abs=1e-6)
 
 
 def test_mean_ci_drops_nan_and_has_no_interval_for_one_value():
-    assert mean_ci([2.0, math.nan, 4.0]) == (3.0, pytest.approx(12.706))
+    assert mean_ci([2.0, math.nan, 4.0]) == (3.0, pytest.approx(12.7062, abs=1e-4))
     mean, half = mean_ci([7.0])
     assert mean == 7.0 and math.isnan(half)
     assert all(math.isnan(x) for x in mean_ci([]))
@@ -43,10 +67,10 @@ def test_mean_ci_drops_nan_and_has_no_interval_for_one_value():
 
 def test_welch_ci_of_two_small_samples():
     # Means 2 and 6; variances of the means 1/3 and 4/3, so se = sqrt(5/3) = 1.290994;
-    # df = (5/3)^2 / ((1/3)^2/2 + (4/3)^2/2) = 50/17 = 2.94, rounded down to 2: t = 4.303.
+    # df = (5/3)^2 / ((1/3)^2/2 + (4/3)^2/2) = 50/17 = 2.94, t(2.94) = 3.218759.
     diff, half = welch_ci([1, 2, 3], [4, 6, 8])
     assert diff == -4
-    assert half == pytest.approx(5.555149, abs=1e-6)
+    assert half == pytest.approx(3.218759 * 1.290994, abs=1e-5)
 
 
 def curve(epsilons, rewards) -> list[dict]:
@@ -120,21 +144,27 @@ def test_merge_eval_names_the_first_cell_not_evaluated(make_args):
         merge_eval(args)
 
 
-def test_summarise_gives_mean_and_ci_per_method_shield_and_density(make_args):
-    args = make_args()
-    rows = [{**eval_row("rule", total, 30), "trained_shield": "none",
-             "total_reward_per_uav_step": str(total / 30)} for total in (1, 3)]
-    rows.append({**eval_row("ddqn", 6, 30, shield="ttc"), "trained_shield": "ttc",
-                 "total_reward_per_uav_step": "0.2"})
-    summary = summarise(args, rows)
-    # Sorted by (policy, trained shield, shield, density): ddqn before rule.
-    assert [(s["policy"], s["episodes"]) for s in summary] == [("ddqn", 1), ("rule", 2)]
-    rule = summary[1]
-    # Rewards 1 and 3: mean 2, sd sqrt(2), half = 12.706 * sqrt(2) / sqrt(2) = 12.706.
-    assert (rule["total_reward"], rule["total_reward_ci95"]) == ("2.0000", "12.7060")
-    assert (rule["steps"], rule["steps_ci95"]) == ("30.0000", "0.0000")
-    assert summary[0]["total_reward_ci95"] == "nan"  # one episode has no interval
-    lines = (args.out / "summary.csv").read_text().splitlines()
-    assert lines[0].startswith("policy,trained_shield,shield,uavs,episodes,total_reward,"
-                               "total_reward_ci95,transport_reward,")
-    assert lines[2].startswith("rule,none,none,5,2,2.0000,12.7060,1.0000,0.0000,")
+def recording_binary(tmp_path):
+    """A stand-in for the skylane binary that appends each command line it gets to
+    calls.jsonl, so a test sees what the driver asks of it."""
+    calls = tmp_path / "calls.jsonl"
+    binary = tmp_path / "skylane"
+    binary.write_text(f"#!{sys.executable}\nimport json, sys\n"
+                      f"open({str(calls)!r}, 'a').write(json.dumps(sys.argv[1:]) + '\\n')\n")
+    binary.chmod(0o755)
+    return binary, calls
+
+
+def test_summarise_asks_skylane_summary_for_both_summaries(make_args, tmp_path):
+    binary, calls = recording_binary(tmp_path)
+    args = make_args(bin=binary)
+    summarise(args)
+    metrics = ("total_reward,transport_reward,telecom_reward,collision_rate,collision_episode,"
+               "steps,uav_steps,total_reward_per_uav_step")
+    by = "policy,trained_shield,shield,uavs_grid=uavs"
+    eval_csv = str(args.out / "eval.csv")
+    assert [json.loads(line) for line in calls.read_text().splitlines()] == [
+        ["summary", eval_csv, "--by", by, "--metrics", metrics,
+         "--out", str(args.out / "summary.csv")],
+        ["summary", eval_csv, "--by", by + ",stations", "--metrics", metrics,
+         "--out", str(args.out / "summary-stations.csv")]]

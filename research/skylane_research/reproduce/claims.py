@@ -1,556 +1,366 @@
-"""results/paper/README.md: one row per claim of the seed paper, ours beside it.
+"""The claims table of OUT/README.md: one row per claim of the seed paper, each with the
+paper's number, ours with its 95% CI, and a verdict (one of VERDICTS, then its reason).
 
-Rendered by the driver's readme step (the report stage's last, or `--stages readme`
-alone) from the files beside the README and nothing else: summary.csv, eval.csv,
-curves/*/status.json and train.csv, sb3/, llm/eval.csv and llm/fallbacks.csv. So
-`--stages readme --check` can prove a committed README is what its files say.
+Fig. 2's claims read the published training runs (curves/); Fig. 3's read
+summary-stations.csv at the trained station count (`--train-stations`), where the
+learners were trained, and llm/eval.csv for the LLM agents.
 """
 
 from __future__ import annotations
 
-import json
-import shlex
+import math
 import statistics
 
 from ..ci import mean_ci
-from .csvfiles import read_csv
-from .layout import episodes_per_seed, run_name, sb3_dir, training_runs
-from .methods import LEARNERS
+from .layout import learners
+from .results import (PAPER_COLLISION_LINE, curves, fmt, greedy_plateau,
+                      plateau, series, unshielded)
 
+VERDICTS = ("holds", "does not hold", "not testable as stated", "ambiguous")
 PAPER_DDQN_PLATEAU = 23.0
 PAPER_ENVELOPE_PLATEAU = 20.0
-PAPER_COLLISION_LINE = 0.08
+PAPER_LOW_DENSITY_LINE = 0.12
+# The densities Fig. 3's text names: low up to 20 UAVs, the telecom drop beyond 25, the
+# collision rise beyond 30.
+LOW_DENSITY, TELECOM_DENSITY, HIGH_DENSITY = 20, 25, 30
+# Why the LLM claims need a server: the bundled CPU model only shows the path runs.
+NO_LLM_ROWS = ("no llm-llm rows at the paper's setting here (the llm stage on a GPU server, "
+               "--llm-base-url, at the trained station count)")
+SCALE = ("its absolute value depends on the reward scale, our reading of the paper's "
+         "normalisation (see *Reward scale*)")
 
 
-def fmt(mean: float, half: float | None = None, digits: int = 2) -> str:
-    """A mean, and its CI half-width when given, as the tables print them."""
-    if half is None:
-        return f"{mean:.{digits}f}"
-    return f"{mean:.{digits}f} ± {half:.{digits}f}"
+def verdict(kind: str, reason: str) -> str:
+    """A verdict cell: one of VERDICTS, then why."""
+    if kind not in VERDICTS:
+        raise ValueError(f"not a verdict: {kind}")
+    return f"{kind}: {reason}"
 
 
-def cell(summary: list[dict], policy: str, shield: str, uavs: int, trained: str) -> dict | None:
-    """summary.csv's row of one method, shield, density and training shield, if any."""
-    for row in summary:
-        if (row["policy"], row["shield"], int(row["uavs"]), row["trained_shield"]) == (
-                policy, shield, uavs, trained):
-            return row
-    return None
+def compare(a: float, ah: float, b: float, bh: float) -> str:
+    """'above' or 'below' when a's 95% CI clears b's, 'overlap' when they overlap, and
+    'no interval' when either has none (NaN: one seed)."""
+    if math.isnan(ah) or math.isnan(bh):
+        return "no interval"
+    if a - ah > b + bh:
+        return "above"
+    if a + ah < b - bh:
+        return "below"
+    return "overlap"
 
 
-def metric(summary, policy, shield, uavs, name, trained="none") -> tuple[float, float]:
-    """A summary.csv value and its CI; `trained` is the shield the learner trained under."""
-    row = cell(summary, policy, shield, uavs, trained)
-    if row is None:
-        return float("nan"), float("nan")
-    return float(row[name]), float(row[f"{name}_ci95"])
+def against_line(values: list[tuple[int, float, float]], line: float) -> tuple[str, str]:
+    """Whether every (density, mean, CI) lies below `line`: (verdict kind, reason)."""
+    above = [(u, m, h) for u, m, h in values if m - h >= line]
+    if above:
+        u, m, h = above[0]
+        return "does not hold", f"{fmt(m, h, 3)} at {u} UAVs is at or above {line}"
+    if all(m + h < line for _, m, h in values):
+        return "holds", f"every density's CI is below {line}"
+    return "ambiguous", f"a CI reaches {line}"
 
 
-def trained_learners(args) -> list[str]:
-    """The methods of --methods that train."""
-    return [m for m in args.methods if m in LEARNERS]
-
-
-def curves(args, learner: str, uavs: int) -> list[tuple[dict, list[dict]]]:
-    """(status.json, train.csv rows) of each seed's published run of `learner`."""
-    out = []
-    for seed_index in range(args.seeds):
-        d = args.out / "curves" / f"u{uavs}" / f"{learner}-seed{seed_index}"
-        out.append((json.loads((d / "status.json").read_text()), read_csv(d / "train.csv")))
-    return out
-
-
-def last_window(args, rows: list[dict], column: str) -> float:
-    """A training curve's mean over its last --check-every episodes."""
-    return statistics.fmean(float(r[column]) for r in rows[-args.check_every:])
-
-
-def plateau(args, learner: str, uavs: int, column: str = "total_reward") -> tuple[float, float]:
-    """Mean over the last --check-every training episodes, mean and CI over seeds."""
-    return mean_ci([last_window(args, rows, column) for _, rows in curves(args, learner, uavs)])
-
-
-def training_table(args) -> list[str]:
-    """Each training run's stop and its last window: with ε at its floor, a random action
-    among many UAVs ends episodes early, so beside the greedy scores this shows how far
-    exploration holds a curve under the policy it trains."""
-    lines = ["| run | UAVs | seed | episodes | total reward | steps |",
-             "|---|---|---|---|---|---|"]
-    for learner, trained in training_runs(args):
-        name = run_name(learner, trained)
-        for u in sorted(args.uavs):
-            for k, (status, rows) in enumerate(curves(args, name, u)):
-                stop = f"{status['episodes']}" + ("" if status["converged"] else " (not converged)")
-                lines.append(f"| {name} | {u} | {k} | {stop} | "
-                             f"{fmt(last_window(args, rows, 'total_reward'))} | "
-                             f"{fmt(last_window(args, rows, 'steps'), digits=1)} |")
-    return lines
-
-
-def series(summary, policy, shield, name, uavs_grid) -> str:
-    """One measure of one method at each density, as `density: mean ± CI` pairs."""
-    return ", ".join(
-        f"{u}: {fmt(*metric(summary, policy, shield, u, name), digits=3 if 'rate' in name else 2)}"
-        for u in uavs_grid
-    )
-
-
-def u_shaped(summary, policy, name, uavs_grid) -> bool:
-    """Lowest at an interior density, with both ends above it by more than the CIs
-    (`u_shape_rows` leaves the claim unchecked on a grid that stops at 20 UAVs, the paper's
-    minimum, as such a grid cannot show the rise)."""
-    values = [metric(summary, policy, "none", u, name) for u in uavs_grid]
-    low = min(range(len(values)), key=lambda i: values[i][0])
-    if low in (0, len(values) - 1):
-        return False
-    m, h = values[low]
-    return all(values[i][0] - values[i][1] > m + h for i in (0, len(values) - 1))
-
-
-def unchecked(needs: str) -> str:
-    """The verdict of a claim about density that this run's --uavs cannot test."""
-    return f"not checked: needs {needs} in --uavs"
-
-
-def claim_rows(args, summary: list[dict]) -> list[tuple[str, str, str, str]]:
-    """(claim, paper, ours, holds) for every claim of the paper these results can speak to."""
-    grid = sorted(args.uavs)
-    learners = trained_learners(args)
-    return [*convergence_rows(args, learners, grid[0]),
-            *ddqn_plateau_rows(args, learners, grid[0]),
-            *envelope_rows(args, learners, grid[0]),
-            *u_shape_rows(args, summary, grid),
-            *collision_rows(summary, learners, grid),
-            *telecom_rows(summary, learners, grid),
-            *steps_rows(args, summary, grid),
-            *episode_length_rows(args, learners, grid[0])]
+def claim_rows(args, at_trained: list[dict] | None, llm: list[dict]) -> list[tuple]:
+    """(claim, paper, ours, verdict) for every claim of the paper, in its order; the Fig. 3
+    rows at the trained station count (`at_trained`: None when the grid lacks it)."""
+    grid, trained = sorted(args.uavs), learners(args)
+    fig2 = [*convergence_rows(args, trained, grid[0]), *plateau_rows(args, trained, grid[0]),
+            llm_training_row(), *episode_length_rows(args, trained, grid[0])]
+    if at_trained is None:
+        return [*fig2, ("Fig. 3's claims (the density sweep)", "Fig. 3a-d", "-", verdict(
+            "not testable as stated", f"--stations {args.stations} lacks the trained count "
+            f"{args.train_stations}, where Fig. 3 is judged"))]
+    return [*fig2, *u_shape_rows(args, at_trained, grid), llm_best_row(args, at_trained, llm),
+            telecom_row(args, at_trained, grid),
+            *collision_rows(at_trained, trained, grid),
+            dual_llm_collision_row(args, llm), *steps_rows(args, at_trained, grid)]
 
 
 def convergence_rows(args, learners: list[str], first: int) -> list[tuple]:
     """Each learner converging near 10⁴ episodes, an order of magnitude after the dual LLM."""
     rows = []
     for learner in learners:
-        statuses = [s for s, _ in curves(args, learner, first)]
         eps = ", ".join(f"{s['episodes']}{'' if s['converged'] else ' (not converged)'}"
-                        for s in statuses)
-        slower = all(s["converged"] and s["episodes"] >= 5_000 for s in statuses)
+                        for s, _ in curves(args, learner, first))
         rows.append((
             f"{learner} converges about an order of magnitude later than the dual LLM "
-            f"(1.5×10³ episodes), i.e. near 10⁴",
-            "≈10⁴ episodes (Fig. 2a)",
-            f"{eps} episodes at {first} UAVs (convergence test, {args.seeds} seeds)",
-            "yes" if slower else "no: ours converge (or stop) sooner",
+            "(1.5×10³ episodes), i.e. near 10⁴", "≈10⁴ episodes (Fig. 2a)",
+            f"{eps} episodes at {first} UAVs ({args.seeds} seeds)",
+            verdict("not testable as stated", "the episodes to converge depend on our ε "
+                    "schedule and convergence test (greedy returns, window "
+                    f"{args.check_every}, tolerance {args.tolerance}), which the paper does "
+                    "not give"),
         ))
     return rows
 
 
-def ddqn_plateau_rows(args, learners: list[str], first: int) -> list[tuple]:
-    """DDQN's training plateau beside the paper's 23."""
-    if "ddqn" not in learners:
-        return []
-    m, h = plateau(args, "ddqn", first)
-    return [("DDQN saturates near 23", f"{PAPER_DDQN_PLATEAU:.0f}",
-             f"{fmt(m, h)} (last {args.check_every} training episodes, {first} UAVs)",
-             "scale differs (see *Reward scale*)")]
+def plateau_text(args, run: str, first: int) -> str:
+    """A learner's greedy plateau with its ε-greedy training window beside."""
+    return (f"greedy {fmt(*greedy_plateau(args, run, first))}, ε-greedy training "
+            f"{fmt(*plateau(args, run, first))} (last {args.check_every} episodes at {first} "
+            f"UAVs, over {args.seeds} seeds)")
 
 
-def envelope_rows(args, learners: list[str], first: int) -> list[tuple]:
-    """Envelope's plateau under DDQN's, when both learners ran."""
-    if set(learners) != {"ddqn", "envelope"}:
-        return []
-    d, dh = plateau(args, "ddqn", first)
-    e, eh = plateau(args, "envelope", first)
-    return [("Envelope plateaus below 20, under DDQN", "< 20, below DDQN's 23",
-             f"envelope {fmt(e, eh)} vs ddqn {fmt(d, dh)}",
-             "yes" if e + eh < d - dh else ("no" if e - eh > d + dh else "within the CIs"))]
+def plateau_rows(args, learners: list[str], first: int) -> list[tuple]:
+    """DDQN near 23 and Envelope below 20 (scale-bound), and Envelope below DDQN."""
+    rows = []
+    if "ddqn" in learners:
+        rows.append(("DDQN saturates near 23", f"{PAPER_DDQN_PLATEAU:.0f} (Fig. 2a)",
+                     plateau_text(args, "ddqn", first), verdict("ambiguous", SCALE)))
+    if "envelope" in learners:
+        rows.append(("Envelope plateaus below 20", f"< {PAPER_ENVELOPE_PLATEAU:.0f} (Fig. 2a)",
+                     plateau_text(args, "envelope", first), verdict("ambiguous", SCALE)))
+    if {"ddqn", "envelope"} <= set(learners):
+        rows.append(envelope_below_ddqn_row(args, first))
+    return rows
+
+
+def envelope_below_ddqn_row(args, first: int) -> tuple:
+    """Envelope's greedy plateau below DDQN's, by non-overlapping CIs over seeds."""
+    (e, eh), (d, dh) = greedy_plateau(args, "envelope", first), greedy_plateau(args, "ddqn", first)
+    both = f"Envelope's {fmt(e, eh)} against DDQN's {fmt(d, dh)}"
+    kind, reason = {"below": ("holds", f"{both}, CIs apart"),
+                    "above": ("does not hold", f"{both}: above it, CIs apart"),
+                    "overlap": ("ambiguous", f"within the CIs ({both})"),
+                    "no interval": ("ambiguous", f"one seed gives no CI ({both})")}[
+        compare(e, eh, d, dh)]
+    return ("Envelope plateaus below DDQN", "below DDQN's 23 (Fig. 2a)",
+            f"greedy {fmt(e, eh)} against {fmt(d, dh)} (last {args.check_every} episodes at "
+            f"{first} UAVs)", verdict(kind, reason))
+
+
+def llm_training_row() -> tuple:
+    """The dual LLM agent's Fig. 2 lead, which no run of the driver can show."""
+    return ("the dual LLM agent converges fastest and leads DDQN in transport and telecom",
+            "within 1.5×10³ episodes, peak 30; ~25% more transport, 2-3 more telecom "
+            "(Fig. 2a-c)", "-", verdict(
+                "not testable as stated", "the driver trains no LLM agent (they are prompted; "
+                "their experience memory is not grown here), so they have no learning curve"))
+
+
+def episode_length_rows(args, learners: list[str], first: int) -> list[tuple]:
+    """Each learner's episodes lengthening from its first training window to its last."""
+    rows, w = [], args.check_every
+    for learner in learners:
+        runs = [r for _, r in curves(args, learner, first)]
+        e, eh = mean_ci([statistics.fmean(float(x["steps"]) for x in r[:w]) for r in runs])
+        l, lh = mean_ci([statistics.fmean(float(x["steps"]) for x in r[-w:]) for r in runs])
+        kind, reason = {"above": ("holds", "the last window's CI is above the first's"),
+                        "below": ("does not hold", "the last window's CI is below the first's"),
+                        "overlap": ("ambiguous", "within the CIs"),
+                        "no interval": ("ambiguous", "one seed gives no CI")}[
+            compare(l, lh, e, eh)]
+        rows.append((f"episode length rises during training ({learner})", "rises (Fig. 2d)",
+                     f"first {w} episodes {fmt(e, eh)}, last {w} {fmt(l, lh)} at {first} UAVs",
+                     verdict(kind, reason)))
+    return rows
+
+
+def u_shaped(summary, policy: str, name: str, grid: list[int]) -> bool:
+    """Lowest at an interior density, with both ends above it by more than the CIs."""
+    values = [unshielded(summary, policy, u, name) for u in grid]
+    low = min(range(len(values)), key=lambda i: values[i][0])
+    if low in (0, len(values) - 1):
+        return False
+    return all(compare(*values[i], *values[low]) == "above" for i in (0, len(values) - 1))
 
 
 def u_shape_rows(args, summary: list[dict], grid: list[int]) -> list[tuple]:
     """Each method's total reward falling to 20 UAVs and rising after (Fig. 3a)."""
     rows = []
     for policy in args.methods:
-        shaped = u_shaped(summary, policy, "total_reward", grid)
+        if len(grid) < 3 or grid[-1] <= LOW_DENSITY:
+            kind = "not testable as stated"
+            reason = "needs 3 densities or more, one above 20, in --uavs"
+        else:
+            shaped = "is" if u_shaped(summary, policy, "total_reward", grid) else "is not"
+            kind, reason = "ambiguous", (
+                "Fig. 3a is captioned 'Transportation Cost' while the text says the reward "
+                f"falls and rises again; our total reward {shaped} U-shaped at "
+                f"{args.train_stations} stations (lowest at an inner density, both ends "
+                "above it, CIs apart)")
         rows.append((f"U-shape of total reward against density ({policy})",
                      "falls from 5 to 20 UAVs, rises after (Fig. 3a)",
-                     series(summary, policy, "none", "total_reward", grid),
-                     unchecked("3 densities or more, one above 20") if len(grid) < 3
-                     or grid[-1] <= 20 else "yes" if shaped else "no"))
+                     series(summary, policy, "total_reward", grid), verdict(kind, reason)))
     return rows
+
+
+def paper_llm_rows(args, llm: list[dict], policy: str) -> dict[int, list[dict]]:
+    """llm/eval.csv's rows of `policy` per density at the trained station count, when they
+    ran on a server (--llm-base-url), not the bundled CPU model's smoke cell."""
+    by: dict[int, list[dict]] = {}
+    if not args.llm_base_url:
+        return by
+    for r in llm:
+        if (r["policy"] == policy and int(r["stations"]) == args.train_stations
+                and r.get("shield", "none") == "none"):
+            by.setdefault(int(r["uavs_grid"]), []).append(r)
+    return dict(sorted(by.items()))
+
+
+def llm_best_row(args, summary: list[dict], llm: list[dict]) -> tuple:
+    """The dual LLM agent's total reward above every other method's at each density."""
+    claim = ("the dual LLM agent yields the highest total reward at every density, about "
+             "16.3% above the strongest baseline")
+    ours = paper_llm_rows(args, llm, "llm-llm")
+    if not ours:
+        return claim, "+16.3% (Fig. 3a)", "-", verdict("not testable as stated", NO_LLM_ROWS)
+    others = {u: rivals(args, summary, llm, u) for u in ours}
+    return claim, "+16.3% (Fig. 3a)", *llm_best_verdict(ours, others)
+
+
+def rivals(args, summary: list[dict], llm: list[dict], uavs: int) -> list[tuple]:
+    """(method, mean, CI) of the total reward of every other method evaluated at `uavs`:
+    the grid's, and the other LLM methods' where they ran on the server."""
+    out = [(p, *unshielded(summary, p, uavs, "total_reward")) for p in args.methods]
+    for policy in ("llm-ddqn", "llm-rulemeta", "rule-llmmeta"):
+        rows = paper_llm_rows(args, llm, policy).get(uavs, [])
+        if rows:
+            out.append((policy, *mean_ci([float(r["total_reward"]) for r in rows])))
+    return [r for r in out if not math.isnan(r[1])]
+
+
+def llm_best_verdict(ours: dict[int, list[dict]], others: dict[int, list[tuple]]) -> tuple:
+    """(ours, verdict) of `llm_best_row`: the strongest other method per density."""
+    cells, gains, kinds = [], [], []
+    for u, rows in ours.items():
+        m, h = mean_ci([float(r["total_reward"]) for r in rows])
+        best, bm, bh = max(others[u], key=lambda o: o[1])
+        gains.append(m / bm - 1)
+        cells.append(f"{u}: {fmt(m, h)} against {best}'s {fmt(bm, bh)}")
+        kinds.append((compare(m, h, bm, bh), u, best))
+    gain = (f"{100 * statistics.fmean(gains):+.1f}% on average over the strongest, a ratio "
+            "the reward scale moves too")
+    below = [(u, b) for k, u, b in kinds if k == "below"]
+    if below:
+        kind, reason = "does not hold", f"{below[0][1]} is above it at {below[0][0]} UAVs"
+    elif all(k == "above" for k, _, _ in kinds):
+        kind, reason = "holds", "highest at every density, CIs apart"
+    else:
+        kind, reason = "ambiguous", "within the CIs of the strongest other method"
+    return "; ".join(cells), verdict(kind, f"{reason}; {gain}")
+
+
+def relative_drop(base: tuple[float, float], at: tuple[float, float]) -> tuple[float, float]:
+    """1 - at/base and its 95% half-width (delta method, the two samples independent)."""
+    (b, bh), (a, ah) = base, at
+    if not b:
+        return math.nan, math.nan
+    ratio = a / b
+    half = abs(ratio) * math.hypot(ah / a if a else 0.0, bh / b)
+    return 1 - ratio, half
+
+
+def telecom_drops(args, summary, grid) -> dict[str, dict[int, tuple[float, float]]]:
+    """Each method's relative drop of telecom reward from 20 UAVs to each density above 25."""
+    return {p: {u: relative_drop(unshielded(summary, p, LOW_DENSITY, "telecom_reward"),
+                                 unshielded(summary, p, u, "telecom_reward"))
+                for u in grid if u > TELECOM_DENSITY}
+            for p in args.methods}
+
+
+def telecom_row(args, summary: list[dict], grid: list[int]) -> tuple:
+    """DDQN's telecom reward dropping beyond 25 UAVs more than every other method's."""
+    claim = "DDQN suffers significantly when the UAVs exceed 25 (telecom reward)"
+    paper = "drops beyond 25 UAVs (Fig. 3b)"
+    if not ("ddqn" in args.methods and len(args.methods) > 1 and LOW_DENSITY in grid
+            and any(u > TELECOM_DENSITY for u in grid)):
+        return claim, paper, "-", verdict("not testable as stated", "needs ddqn and another "
+                                          "method, and 20 UAVs and a density above 25 in --uavs")
+    drops = telecom_drops(args, summary, grid)
+    ours = "drop from 20 UAVs: " + "; ".join(
+        f"{p} " + ", ".join(f"{u}: {fmt(100 * d, 100 * h, 1)}%" for u, (d, h) in by.items())
+        for p, by in drops.items())
+    return claim, paper, ours, telecom_verdict(drops)
+
+
+def telecom_verdict(drops: dict[str, dict[int, tuple[float, float]]]) -> str:
+    """`telecom_row`'s verdict: DDQN's drop the largest at every density above 25, and
+    clear of zero by its CI."""
+    ddqn = drops["ddqn"]
+    for u, (d, _) in ddqn.items():
+        # The other method that drops most at u: the one to name where DDQN's is not larger.
+        p, (o, _) = max(((p, by[u]) for p, by in drops.items() if p != "ddqn"),
+                        key=lambda pd: pd[1][0])
+        if o >= d:
+            return verdict("does not hold", f"{p}'s telecom reward drops as much or more "
+                           f"({100 * o:.1f}% against DDQN's {100 * d:.1f}% at {u} UAVs)")
+    if all(d - h > 0 for d, h in ddqn.values()):
+        return verdict("holds", "DDQN's drop is larger than every other method's at every "
+                       "density above 25, and its CI is clear of 0")
+    return verdict("ambiguous", "DDQN's drop is the largest, but its CI reaches 0")
+
+
+def collision_text(summary, policy: str, grid: list[int]) -> str:
+    """A learner's episode-level collision rate per density, the per-UAV rate beside."""
+    return (f"episodes with a collision {series(summary, policy, 'collision_episode', grid)}; "
+            f"per UAV {series(summary, policy, 'collision_rate', grid)}")
 
 
 def collision_rows(summary: list[dict], learners: list[str], grid: list[int]) -> list[tuple]:
-    """Each learner's collision rate low up to 20 UAVs and sharply higher above 30."""
-    low = [u for u in grid if u <= 20]
-    high = [u for u in grid if u > 30]
+    """Each learner's episode-level collision rate below 0.12 up to 20 UAVs, and rising
+    sharply above 30 (Fig. 3c). Episode-level, as an episode ends at its first collision:
+    the per-UAV rate cannot pass about 2/M."""
     rows = []
     for policy in learners:
-        lows = [metric(summary, policy, "none", u, "collision_rate")[0] for u in low]
-        highs = [metric(summary, policy, "none", u, "collision_rate")[0] for u in high]
-        # "Sharply": every density above 30 at more than twice the worst low-density rate.
-        holds = bool(lows and highs) and max(lows) < 0.12 and min(highs) > 2 * max(lows)
-        rows.append((f"collision rate below 0.12 at low density (M ≤ 20), rising sharply "
-                     f"(to over twice that) at M > 30 ({policy})",
-                     "< 0.12, then up (Fig. 3c); dual LLM < 0.08",
-                     series(summary, policy, "none", "collision_rate", grid),
-                     unchecked("densities both at most 20 and above 30") if not (lows and highs)
-                     else "yes" if holds else "no"))
+        ours = collision_text(summary, policy, grid)
+        rows += [(f"collision rate below 0.12 at low density, M ≤ 20 ({policy})",
+                  "< 0.12 (Fig. 3c)", ours, low_collision_verdict(summary, policy, grid)),
+                 (f"collision rate rises sharply at M > 30, i.e. every density above 30 at "
+                  f"more than twice the highest rate at M ≤ 20 ({policy})",
+                  "sharp rise (Fig. 3c)", ours, sharp_rise_verdict(summary, policy, grid))]
     return rows
 
 
-def telecom_rows(summary: list[dict], learners: list[str], grid: list[int]) -> list[tuple]:
-    """DDQN's telecom reward dropping beyond 25 UAVs, on a grid with 20 and more than 25."""
-    if not ("ddqn" in learners and 20 in grid and any(u > 25 for u in grid)):
-        return []
-    base, bh = metric(summary, "ddqn", "none", 20, "telecom_reward")
-    beyond = [metric(summary, "ddqn", "none", u, "telecom_reward") for u in grid if u > 25]
-    holds = all(m + h < base - bh for m, h in beyond)
-    return [("DDQN's telecom reward drops beyond 25 UAVs", "drops (Fig. 3b)",
-             series(summary, "ddqn", "none", "telecom_reward", grid),
-             "yes" if holds else "no")]
+def episode_rates(summary, policy: str, densities: list[int]) -> list[tuple[int, float, float]]:
+    """(density, mean, CI) of a method's episode-level collision rate."""
+    return [(u, *unshielded(summary, policy, u, "collision_episode")) for u in densities]
+
+
+def low_collision_verdict(summary, policy: str, grid: list[int]) -> str:
+    """Every density up to 20 UAVs below 0.12 by its CI."""
+    low = [u for u in grid if u <= LOW_DENSITY]
+    if not low:
+        return verdict("not testable as stated", "needs a density of at most 20 in --uavs")
+    return verdict(*against_line(episode_rates(summary, policy, low), PAPER_LOW_DENSITY_LINE))
+
+
+def sharp_rise_verdict(summary, policy: str, grid: list[int]) -> str:
+    """Every density above 30 more than twice the highest rate up to 20, CIs apart."""
+    low = episode_rates(summary, policy, [u for u in grid if u <= LOW_DENSITY])
+    high = episode_rates(summary, policy, [u for u in grid if u > HIGH_DENSITY])
+    if not (low and high):
+        return verdict("not testable as stated",
+                       "needs densities both at most 20 and above 30 in --uavs")
+    lu, lm, lh = max(low, key=lambda v: v[1])
+    twice = f"twice {fmt(lm, lh, 3)} at {lu} UAVs"
+    for u, m, h in high:
+        if m + h <= 2 * (lm - lh):
+            return verdict("does not hold", f"{fmt(m, h, 3)} at {u} UAVs is not above {twice}")
+    if all(m - h > 2 * (lm + lh) for _, m, h in high):
+        return verdict("holds", f"every density above 30 is above {twice}, CIs apart")
+    return verdict("ambiguous", f"within the CIs of {twice}")
+
+
+def dual_llm_collision_row(args, llm: list[dict]) -> tuple:
+    """The dual LLM agent's episode-level collision rate below 0.08 at every density."""
+    claim, paper = "the dual LLM agent keeps the collision rate below 0.08", "< 0.08 (Fig. 3c)"
+    ours = paper_llm_rows(args, llm, "llm-llm")
+    if not ours:
+        return claim, paper, "-", verdict("not testable as stated", NO_LLM_ROWS)
+    rates = [(u, *mean_ci([1.0 if r["collision_episode"] == "true" else 0.0 for r in rows]))
+             for u, rows in ours.items()]
+    text = "episodes with a collision " + ", ".join(f"{u}: {fmt(m, h, 3)}" for u, m, h in rates)
+    return claim, paper, text, verdict(*against_line(rates, PAPER_COLLISION_LINE))
 
 
 def steps_rows(args, summary: list[dict], grid: list[int]) -> list[tuple]:
-    """Each method's average episode length rising with density (Fig. 3d)."""
-    rows = []
-    for policy in args.methods:
-        steps = [metric(summary, policy, "none", u, "steps")[0] for u in grid]
-        rising = all(b > a for a, b in zip(steps, steps[1:]))
-        rows.append((f"average steps grow nearly linearly with density ({policy})",
-                     "rise with M (Fig. 3d)",
-                     series(summary, policy, "none", "steps", grid),
-                     unchecked("2 densities or more") if len(grid) < 2 else "yes" if rising
-                     else "no: episodes are capped at 30 steps and end at the first collision"))
-    return rows
+    """Each method's steps and UAV-steps per episode against density (Fig. 3d)."""
+    return [(f"average steps grow nearly linearly with density ({policy})",
+             "rise with M (Fig. 3d)",
+             f"steps {series(summary, policy, 'steps', grid)}; UAV-steps "
+             f"{series(summary, policy, 'uav_steps', grid)}",
+             verdict("not testable as stated", "episodes are capped at 30 steps and end at "
+                     "the first collision, so their steps cannot grow with M"))
+            for policy in args.methods]
 
-
-def episode_length_rows(args, learners: list[str], first: int) -> list[tuple]:
-    """Each learner's episodes lengthening from its first training window to its last."""
-    rows = []
-    w = args.check_every
-    for learner in learners:
-        early, late = [], []
-        for _, r in curves(args, learner, first):
-            early.append(statistics.fmean(float(x["steps"]) for x in r[:w]))
-            late.append(statistics.fmean(float(x["steps"]) for x in r[-w:]))
-        e, eh = mean_ci(early)
-        l, lh = mean_ci(late)
-        rows.append((f"episode length rises during training ({learner})", "rises (Fig. 2d)",
-                     f"first {w} episodes {fmt(e, eh)}, last {w} {fmt(l, lh)} at {first} UAVs",
-                     "yes" if l > e else "no"))
-    return rows
-
-
-def shield_table(args, summary) -> list[str]:
-    """Per density: each learner's collision rate and total reward without the shield,
-    with it at evaluation, and (for --train-shielded) trained and evaluated with it."""
-    variants = [("no shield", "none", "none"), ("shield at eval", "none", "ttc")]
-    lines = []
-    for learner in trained_learners(args):
-        runs = variants + ([("trained and evaluated with shield", "ttc", "ttc")]
-                           if learner in args.train_shielded else [])
-        lines += ["", f"**{learner}**", "",
-                  "| UAVs | " + " | ".join(f"collision rate, {v[0]} | total reward, {v[0]}"
-                                          for v in runs) + " | paper's line |",
-                  "|" + "---|" * (2 + 2 * len(runs))]
-        for u in sorted(args.uavs):
-            cells = []
-            for _, trained, shield in runs:
-                cells.append(fmt(*metric(summary, learner, shield, u, "collision_rate", trained), digits=3))
-                cells.append(fmt(*metric(summary, learner, shield, u, "total_reward", trained)))
-            lines.append(f"| {u} | " + " | ".join(cells) + f" | {PAPER_COLLISION_LINE} |")
-    return lines
-
-
-def seed_table(args, rows: list[dict]) -> list[str]:
-    """Each trained learner's greedy total reward per training seed, without the shield:
-    one poor final checkpoint shows here, where the pooled mean hides it."""
-    lines = ["| learner | UAVs | " + " | ".join(f"seed {k}" for k in range(args.seeds)) + " |",
-             "|---|---|" + "---|" * args.seeds]
-    for learner in trained_learners(args):
-        for u in sorted(args.uavs):
-            cells = []
-            for k in range(args.seeds):
-                values = [float(r["total_reward"]) for r in greedy_rows(rows, learner, u, k)]
-                cells.append(fmt(*mean_ci(values)) if values else "-")
-            lines.append(f"| {learner} | {u} | " + " | ".join(cells) + " |")
-    return lines
-
-
-def greedy_rows(rows: list[dict], learner: str, uavs: int, seed_index: int,
-                stations: int | None = None) -> list[dict]:
-    """One trained seed's unshielded eval rows at one density, at one station count or
-    (None) at every one."""
-    return [r for r in rows
-            if r["policy"] == learner and r["shield"] == "none" and r["trained_shield"] == "none"
-            and int(r["uavs_grid"]) == uavs and r["train_seed"] == str(seed_index)
-            and (stations is None or int(r["stations"]) == stations)]
-
-
-def greedy_means(rows: list[dict], learner: str, uavs: int, seed_index: int,
-                 stations: int) -> tuple[float, float] | None:
-    """One trained seed's unshielded mean total reward and collision rate at one station
-    count, or None when the grid has no such cell."""
-    got = greedy_rows(rows, learner, uavs, seed_index, stations)
-    if not got:
-        return None
-    return (statistics.fmean(float(r["total_reward"]) for r in got),
-            statistics.fmean(float(r["collision_rate"]) for r in got))
-
-
-def station_table(args, rows: list[dict]) -> list[str]:
-    """Each trained seed's greedy reward and collision rate per station count: a learner
-    trained on --train-stations stations meets the other counts only at evaluation, and a
-    seed that fails there fails in nearly every episode, which the pooled means average away."""
-    header = [f"{s} stations" + (" (trained)" if s == args.train_stations else "")
-              for s in args.stations]
-    lines = ["| learner | UAVs | seed | " + " | ".join(header) + " |",
-             "|---|---|---|" + "---|" * len(args.stations)]
-    for learner in trained_learners(args):
-        for u in sorted(args.uavs):
-            for k in range(args.seeds):
-                means = [greedy_means(rows, learner, u, k, s) for s in args.stations]
-                cells = ["-" if m is None else f"{fmt(m[0])} ({fmt(m[1], digits=3)})"
-                         for m in means]
-                lines.append(f"| {learner} | {u} | {k} | " + " | ".join(cells) + " |")
-    return lines
-
-
-def worst_collision_rates(args, rows: list[dict]) -> tuple[dict[int, float], float | None]:
-    """The highest mean collision rate of any trained seed at the training station count,
-    per density, and at the other counts over every density (None on a grid without any)."""
-    trained: dict[int, float] = {}
-    other = None
-    for learner in trained_learners(args):
-        for u in args.uavs:
-            for k in range(args.seeds):
-                for s in args.stations:
-                    means = greedy_means(rows, learner, u, k, s)
-                    if means is None:
-                        continue
-                    if s == args.train_stations:
-                        trained[u] = max(trained.get(u, 0.0), means[1])
-                    else:
-                        other = means[1] if other is None else max(other, means[1])
-    return trained, other
-
-
-def worst_rates_line(at_trained: dict[int, float], elsewhere: float | None) -> str:
-    """The sentence naming `worst_collision_rates`' rates."""
-    per_density = ", ".join(f"{fmt(rate, digits=3)} at {u} UAVs" for u, rate in at_trained.items())
-    line = f"The highest collision rate of any seed at the trained count is {per_density or '-'}"
-    if elsewhere is None:
-        return line + "."
-    return line + f"; at the other counts it is {fmt(elsewhere, digits=3)}."
-
-
-def fallback_reasons(args, policy: str, uavs: int) -> str:
-    """Why the cell's LLM decisions fell back, from OUT/llm/fallbacks.csv."""
-    path = args.out / "llm" / "fallbacks.csv"
-    if not path.is_file():
-        return "not recorded (no llm/fallbacks.csv)"
-    rows = read_csv(path)
-    counts = [(r["reason"], r["decisions"]) for r in rows
-              if r["policy"] == policy and int(r["uavs"]) == uavs]
-    return ", ".join(f"{n} {reason}" for reason, n in counts) or "-"
-
-
-def llm_lines(args, llm: list[dict]) -> list[str]:
-    """The LLM methods' section: one table row per method and density, or why there is none."""
-    if not llm:
-        return ["The LLM stage did not run (`--stages` left it out)."]
-    by: dict[tuple, list[dict]] = {}
-    for r in llm:
-        by.setdefault((r["policy"], int(r["uavs_grid"])), []).append(r)
-    lines = []
-    if not args.llm_base_url:
-        lines.append("**Not the paper's setting.** Without `--llm-base-url` the LLM methods ran "
-                     "2 episodes each at 5 UAVs and 10 stations on the bundled SmolLM2-135M CPU "
-                     "model, which answers nearly every state alike; these rows only show the path runs.")
-    lines += ["", "| method | UAVs | episodes | total reward | collision rate | LLM decisions "
-              "| fallbacks | their reasons (decisions.csv) |", "|---|---|---|---|---|---|---|---|"]
-    lines += [llm_row(args, policy, u, rows) for (policy, u), rows in sorted(by.items())]
-    return lines
-
-
-def llm_row(args, policy: str, uavs: int, rows: list[dict]) -> str:
-    """The LLM table's row of one method at one density, from its llm/eval.csv rows."""
-    m, h = mean_ci([float(r["total_reward"]) for r in rows])
-    c, ch = mean_ci([float(r["collision_rate"]) for r in rows])
-    dec = sum(int(r.get("llm_decisions") or 0) for r in rows)
-    fb = sum(int(r.get("llm_fallbacks") or 0) for r in rows)
-    return (f"| {policy} | {uavs} | {len(rows)} | {fmt(m, h)} | {fmt(c, ch, 3)} | {dec} | {fb} "
-            f"| {fallback_reasons(args, policy, uavs)} |")
-
-
-def sb3_lines(args) -> list[str]:
-    """Our DDQN against SB3's DQN, seed by seed, on the same budgets."""
-    seeds = [k for k in range(args.seeds) if (sb3_dir(args, k) / "summary.json").is_file()]
-    if not seeds:
-        return ["The SB3 stage did not run (`--stages` left it out)."]
-    w = args.check_every
-    lines = [
-        f"Stable-Baselines3's DQN trained through `skylane.parallel_env` (the UAVs share one "
-        f"network, as ours do) at {sorted(args.uavs)[0]} UAVs on each training seed's budget "
-        "(the transitions our DDQN used), with DdqnConfig's hyper-parameters "
-        "(`scripts/sb3_crosscheck.py` maps each one; SB3's DQN is not double). Figure: "
-        "`sb3/curves/learning_total.png` (mean of the seeds, 95% CI over seeds).",
-        "",
-        f"| seed | transitions | ours, last {w} training episodes | SB3, last {w} training episodes "
-        "| ours, greedy on 100 held-out seeds | SB3, greedy on the same seeds | ours / SB3 |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    ours_all, theirs_all = [], []
-    for k in seeds:
-        line, ours, theirs = sb3_row(args, k)
-        lines.append(line)
-        ours_all.append(ours)
-        theirs_all.append(theirs)
-    o, oh = mean_ci(ours_all)
-    t, th = mean_ci(theirs_all)
-    lines += ["", f"Held out, over the seeds: ours {fmt(o, oh)}, SB3 {fmt(t, th)}. "
-              f"Our DDQN reaches at least SB3's reward: **{sb3_verdict(o, oh, t, th, len(seeds))}**."]
-    return lines
-
-
-def sb3_row(args, k: int) -> tuple[str, float, float]:
-    """Seed k's row of the SB3 table, with its held-out means, ours and SB3's."""
-    d = sb3_dir(args, k)
-    w = args.check_every
-    summary = json.loads((d / "summary.json").read_text())
-    finals = {name: mean_ci([float(r["total_reward"]) for r in read_csv(path)[-w:]])
-              for name, path in (("sb3", d / "train.csv"), ("ours", d / "ddqn" / "train.csv"))}
-    ours, theirs = summary["heldout_mean_ours"], summary["heldout_mean_sb3"]
-    line = (f"| {k} | {summary['transitions']} | {fmt(*finals['ours'])} | {fmt(*finals['sb3'])} "
-            f"| {ours:.2f} | {theirs:.2f} | {ours / theirs:.3f} |")
-    return line, ours, theirs
-
-
-def sb3_verdict(o: float, oh: float, t: float, th: float, seeds: int) -> str:
-    """Whether our held-out mean `o` (CI `oh`) reaches SB3's `t` (CI `th`) over `seeds`."""
-    if o >= t:
-        return "yes"
-    if seeds == 1:
-        return "no, on the one seed run"
-    return "no" if o + oh < t - th else "not resolved at this many seeds"
-
-
-def layout_line(args) -> str:
-    """How the stations were laid out, for the README's grid list."""
-    if args.layout_seed == "run":
-        return ("each run's `--seed` lays its own out (`--layout-seed run`), so every learner "
-                "is evaluated over deployments it never trained on.")
-    return (f"one deployment per station count, laid out from seed {args.layout_seed} "
-            "(`--layout-seed`) for every training and evaluation run; the seeds vary the "
-            "traffic, fading and exploration, not the stations.")
-
-
-def render(args, summary: list[dict], rows: list[dict], llm: list[dict]) -> str:
-    """OUT/README.md's text from summary.csv's, eval.csv's and llm/eval.csv's rows."""
-    lines = [*header_lines(args), *notes_lines(args), *claims_section(args, summary),
-             *training_section(args),
-             *shield_section(args, summary), *seed_section(args, rows),
-             *station_section(args, rows), *reward_scale_section(),
-             *llm_section(args, llm), *sb3_section(args), *wall_time_section()]
-    return "\n".join(lines) + "\n"
-
-
-def notes_lines(args) -> list[str]:
-    """OUT/NOTES.md verbatim, when there is one: what a reader must know before trusting
-    the numbers below (the traffic they were made on, a machine's calibration, ...)."""
-    path = args.out / "NOTES.md"
-    if not path.is_file():
-        return []
-    return [*path.read_text().rstrip("\n").split("\n"), ""]
-
-
-def header_lines(args) -> list[str]:
-    """The README's title, the command that made it, and the grid and training it ran."""
-    first = sorted(args.uavs)[0]
-    return [
-        "# Reproduction of the seed paper's Figs. 2-3 (issue 14)",
-        "",
-        "Made by `" + shlex.join(["scripts/reproduce-paper.sh", *args.argv]) + "`; every number below "
-        "comes from the files beside this README. Fig. 2 is `curves/u%d/learning_*.png` "
-        "(mean of %d seeds, 95%% CI over seeds); Fig. 3 is `fig3/uavs_*.png` and "
-        "`fig3/stations_*.png` (mean, 95%% CI over episodes), with the shielded variants "
-        "in `fig3-shield/`. `summary.csv` pools stations, seeds and episodes per method, "
-        "shield and density." % (first, args.seeds),
-        "",
-        f"- **Grid:** UAVs {args.uavs}, stations {args.stations}, methods {args.methods}, "
-        f"shields {args.shields}; {episodes_per_seed(args)} episodes per cell and seed, "
-        f"{args.seeds} training seeds ({episodes_per_seed(args) * args.seeds} per method, density and station count).",
-        f"- **Training:** each learner at each density on {args.train_stations} stations, up to "
-        f"{args.max_episodes} episodes, stopped by the convergence test (`scripts/reproduce-paper.sh --help`: "
-        f"window {args.check_every}, tolerance {args.tolerance}, at least {args.min_episodes} episodes).",
-        "- **Stations:** " + layout_line(args),
-        "",
-    ]
-
-
-def claims_section(args, summary: list[dict]) -> list[str]:
-    """The table of the paper's claims."""
-    return ["## The paper's claims", "", "| claim | paper | ours | holds |", "|---|---|---|---|",
-            *(f"| {c} | {p} | {o} | {h} |" for c, p, o, h in claim_rows(args, summary))]
-
-
-def training_section(args) -> list[str]:
-    """Where each training run stopped."""
-    return ["", "## The training runs", "",
-            f"Where each run stopped, and its mean total reward and steps over its last "
-            f"{args.check_every} training episodes (ε at its floor), from `curves/`.", "",
-            *training_table(args)]
-
-
-def shield_section(args, summary: list[dict]) -> list[str]:
-    """The learners with and without the shield."""
-    return ["", "## The trained learners with and without the shield", "",
-            "Collision rate (collided UAVs / UAVs) and total reward, mean ± 95% CI, beside "
-            "the paper's 0.08 line for its dual LLM agent.",
-            *shield_table(args, summary)]
-
-
-def seed_section(args, rows: list[dict]) -> list[str]:
-    """The learners' greedy reward per training seed."""
-    return ["", "## The trained learners per training seed", "",
-            "Total reward without the shield, mean ± 95% CI over each seed's evaluation "
-            "episodes (all station counts), from `eval.csv`.", "",
-            *seed_table(args, rows)]
-
-
-def station_section(args, rows: list[dict]) -> list[str]:
-    """The learners per seed and station count, with the worst collision rates."""
-    at_trained, elsewhere = worst_collision_rates(args, rows)
-    return ["", "## The trained learners per seed and station count", "",
-            "Total reward (collision rate), without the shield, mean over each seed's "
-            f"evaluation episodes, from `eval.csv`. Every learner trained on "
-            f"{args.train_stations} stations; the other counts are new to it. "
-            + worst_rates_line(at_trained, elsewhere), "",
-            *station_table(args, rows)]
-
-
-def reward_scale_section() -> list[str]:
-    """Why our reward's scale cannot be compared with the paper's."""
-    return ["", "## Reward scale", "",
-            "Our total reward sums, over an episode's steps, the mean reward over its UAVs "
-            "(`src/sim/stats.rs`); `total_reward_per_uav_step` in `eval.csv` and `summary.csv` "
-            "divides it by the episode's steps. The paper does not say how its totals (dual "
-            "LLM about 30, DDQN about 23, Envelope under 20) are scaled, so their absolute "
-            "values cannot be compared with ours; the fair comparisons are the rankings, "
-            "ratios and trends, which the table above checks.", ""]
-
-
-def llm_section(args, llm: list[dict]) -> list[str]:
-    """The LLM methods' section."""
-    return ["## LLM methods", "", *llm_lines(args, llm), ""]
-
-
-def sb3_section(args) -> list[str]:
-    """The SB3 cross-check's section."""
-    return ["## Cross-check against Stable-Baselines3", "", *sb3_lines(args), ""]
-
-
-def wall_time_section() -> list[str]:
-    """What timings.json holds."""
-    return ["## Wall time", "", "`timings.json`: seconds per stage on this machine, summed over "
-            "every (resumed) invocation, and the training done before a kill up to its last "
-            "finished chunk.", ""]

@@ -8,7 +8,8 @@ from ..checkout import ROOT
 from .methods import LEARNERS, README_STAGE, STAGES
 
 # What --help prints above the options, as the driver has always printed it.
-DESCRIPTION = """Reproduces the seed paper's Figs. 2-3 (issue 14); run through scripts/reproduce-paper.sh.
+DESCRIPTION = """Reproduces the seed paper's Figs. 2-3 (its training curves and its sweep over UAV
+density) and judges its claims; run through scripts/reproduce-paper.sh.
 
 Stages, each resumable (a rerun skips what is done and ends with the same files):
   calibrate  times a few training episodes and eval episodes per density, then prints
@@ -22,8 +23,9 @@ Stages, each resumable (a rerun skips what is done and ends with the same files)
              episodes per method on the bundled CPU model (not the paper's setting);
   sb3        Stable-Baselines3's DQN on each seed's DDQN budget at the lowest density
              (installs PyTorch and SB3 into .venv; scripts/sb3_crosscheck.py);
-  report     merges the grids, draws Figs. 2-3 (95% CIs) with `skylane plot`, and writes
-             results/paper/README.md with one row per claim of the paper.
+  report     merges the grids, summarises them with `skylane summary`, draws Figs. 2-3
+             (95% CIs; Fig. 3 at --train-stations) with `skylane plot`, and writes
+             results/paper/README.md with one row and a verdict per claim of the paper.
 Outside the default stages, `--stages readme` rebuilds OUT/README.md from the files in OUT
 alone (no --work, no binary), and with --check compares instead of writing, so a
 committed README can be proved to be what its files say.
@@ -34,9 +36,9 @@ first refilled from OUT, and the stages compute only what OUT lacks.
 
 The convergence test: at a check point e (a multiple of --check-every, at least
 --min-episodes), with exploration at its floor (epsilon unchanged over the last
---check-every episodes), the mean total reward of the last
---check-every episodes differs from that of the --check-every before by at most
---tolerance (relative).
+--check-every episodes), the mean greedy return of the evaluations (every --greedy-every
+episodes, --greedy-episodes held-out seeds each) within the last --check-every episodes
+differs from that of the --check-every before by at most --tolerance (relative).
 """
 
 

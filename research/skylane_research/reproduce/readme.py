@@ -3,14 +3,15 @@ readme`), or, with --check, compared line by line with what those files say."""
 
 from pathlib import Path
 
-from . import claims
 from .console import Failure, log
-from .csvfiles import read_csv
+from .csvfiles import read_csv, read_csv_header
 from .methods import README_STAGE
+from .sections import render
+from .statistics import SUMMARY, SUMMARY_STATIONS
 
 
 def readme(args) -> None:
-    """OUT/README.md from OUT's summary.csv, eval.csv, curves/, sb3/ and llm/ alone, or,
+    """OUT/README.md from OUT's summaries, eval.csv, curves/, sb3/ and llm/ alone, or,
     with --check, a one-line failure at its first line that differs from them."""
     text = readme_text(args)
     path = args.out / "README.md"
@@ -23,18 +24,30 @@ def readme(args) -> None:
 
 def readme_text(args) -> str:
     """What OUT/README.md says, from OUT's files; a one-line failure when one is missing."""
-    for name in ("summary.csv", "eval.csv"):
+    if (args.out / SUMMARY).is_file():  # before naming the file an older report lacks
+        check_summary_columns(args.out / SUMMARY)
+    for name in (SUMMARY, SUMMARY_STATIONS, "eval.csv"):
         if not (args.out / name).is_file():
             raise Failure(f"{args.out} has no {name}; the report stage writes it")
     llm_path = args.out / "llm" / "eval.csv"
     try:
-        return claims.render(args, read_csv(args.out / "summary.csv"),
-                             read_csv(args.out / "eval.csv"),
-                             read_csv(llm_path) if llm_path.is_file() else [])
+        return render(args, read_csv(args.out / SUMMARY_STATIONS),
+                      read_csv(args.out / "eval.csv"),
+                      read_csv(llm_path) if llm_path.is_file() else [])
     except FileNotFoundError as e:
         raise Failure(f"{args.out} has no {Path(e.filename).relative_to(args.out)}, which "
                       "these options need; give the options that made it (its README's "
                       "'Made by' line)") from None
+
+
+def check_summary_columns(path: Path) -> None:
+    """A one-line failure for a summary.csv an older report wrote (its means under the
+    metrics' bare names, no `n`), which this report's README cannot be built from."""
+    header = read_csv_header(path)
+    if "n" not in header or "collision_episode_mean" not in header:
+        raise Failure(f"{path} was written by an older report (no n or "
+                      "collision_episode_mean column, as `skylane summary` writes them); "
+                      "rerun --stages report to rebuild it")
 
 
 def excerpt(line: str, at: int, before: int = 20, after: int = 60) -> str:

@@ -1,21 +1,24 @@
 """The numbers the driver computes from skylane's CSV files: the convergence test on a
 learning curve, OUT/eval.csv merged from the grids, and OUT/summary.csv's means and 95%
-CIs."""
+CIs (by `skylane summary`)."""
 
 import statistics
 from collections.abc import Iterator
 from pathlib import Path
 
-from ..ci import mean_ci
 from .console import Failure
 from .csvfiles import TIMING_COLUMNS, read_csv, read_csv_header, write_csv
 from .layout import eval_cells, eval_dir
+from .process import run
 
 # The columns `merge_eval` adds to skylane eval's, which a restored cell leaves out again.
 MERGED_COLUMNS = ("train_seed", "trained_shield", "total_reward_per_uav_step")
 # summary.csv's measures, each with its mean and CI half-width.
 SUMMARY_METRICS = ("total_reward", "transport_reward", "telecom_reward", "collision_rate",
-                   "steps", "total_reward_per_uav_step")
+                   "collision_episode", "steps", "uav_steps", "total_reward_per_uav_step")
+# The summaries' files and their grouping (column=header renames eval.csv's density).
+SUMMARY, SUMMARY_STATIONS = "summary.csv", "summary-stations.csv"
+SUMMARY_BY = ["policy", "trained_shield", "shield", "uavs_grid=uavs"]
 
 
 def converged(rows: list[dict], greedy: list[dict], args) -> bool:
@@ -71,27 +74,10 @@ def evaluated_cells(args) -> Iterator[tuple[Path, str, int]]:
                 yield path, trained, seed_index
 
 
-def summarise(args, rows: list[dict]) -> list[dict]:
-    """Mean and 95% CI per method, shield and density, over stations, seeds and episodes."""
-    groups: dict[tuple, list[dict]] = {}
-    for row in rows:
-        key = (row["policy"], row["trained_shield"], row["shield"], int(row["uavs_grid"]))
-        groups.setdefault(key, []).append(row)
-    out = [summary_line(key, group) for key, group in sorted(groups.items())]
-    columns = ["policy", "trained_shield", "shield", "uavs", "episodes"]
-    for m in SUMMARY_METRICS:
-        columns += [m, f"{m}_ci95"]
-    write_csv(args.out / "summary.csv", out, columns)
-    return out
-
-
-def summary_line(key: tuple, group: list[dict]) -> dict:
-    """summary.csv's row of one (policy, trained shield, shield, density) group."""
-    policy, trained, shield, uavs = key
-    line = {"policy": policy, "trained_shield": trained, "shield": shield, "uavs": uavs,
-            "episodes": len(group)}
-    for m in SUMMARY_METRICS:
-        mean, half = mean_ci([float(r[m]) for r in group])
-        line[m] = f"{mean:.4f}"
-        line[f"{m}_ci95"] = f"{half:.4f}"
-    return line
+def summarise(args) -> None:
+    """OUT/summary.csv (per method, shield and density, over stations, seeds and episodes)
+    and OUT/summary-stations.csv (per station count too) from OUT/eval.csv, by `skylane
+    summary`: one implementation of the means and 95% CIs for the grid and the report."""
+    for name, by in ((SUMMARY, SUMMARY_BY), (SUMMARY_STATIONS, [*SUMMARY_BY, "stations"])):
+        run([args.bin, "summary", args.out / "eval.csv", "--by", ",".join(by),
+             "--metrics", ",".join(SUMMARY_METRICS), "--out", args.out / name])
