@@ -7,9 +7,9 @@
 use crate::Observation;
 
 /// What the state vectors mean, recorded in every RL checkpoint: 2 since the ego's x is
-/// its place across the network's x extent (0 before) and neighbours are found and
-/// placed along the ego's heading and by altitude (the lane separation had counted twice,
-/// as SUMO's lateral offset and as altitude).
+/// its place across the network's x extent (0 before), neighbours are found and placed
+/// along the ego's heading and by altitude (the lane separation had counted twice, as
+/// SUMO's lateral offset and as altitude), and the leader's relative speed is a feature.
 pub const STATE_LAYOUT: u32 = 2;
 // Layout 2 also clamps every feature to [`state_bounds`].
 
@@ -17,8 +17,9 @@ pub const STATE_LAYOUT: u32 = 2;
 pub const DEFAULT_NEIGHBOURS: usize = 4;
 /// Features per state row (x, y, z, v, ψ, n_R, n_H).
 pub const ROW_FEATURES: usize = 7;
-/// Ego-only features after the rows: WR / C, target speed / v_max, leader gap / look-ahead.
-pub const EGO_EXTRAS: usize = 3;
+/// Ego-only features after the rows: WR / C, target speed / v_max, leader gap /
+/// look-ahead, and the leader's speed minus the ego's over v_max.
+pub const EGO_EXTRAS: usize = 4;
 
 /// Normalisation scales, in the spirit of the paper's bounds [100, 100, 20, 20].
 const DISTANCE_SCALE_M: f64 = 100.0;
@@ -56,8 +57,9 @@ const NEIGHBOUR_ROW_BOUNDS: [(f32, f32); ROW_FEATURES] = [
 ];
 
 /// The ego extras' ranges: WR over the HAPS capacity, up to 10 capacities; the target
-/// speed over v_max, up to twice it; the leader gap over the 200 m look-ahead.
-const EXTRA_BOUNDS: [(f32, f32); EGO_EXTRAS] = [(0.0, 10.0), (0.0, 2.0), (0.0, 1.0)];
+/// speed over v_max, up to twice it; the leader gap over the 200 m look-ahead; the
+/// leader's speed minus the ego's over v_max (0 without a leader).
+const EXTRA_BOUNDS: [(f32, f32); EGO_EXTRAS] = [(0.0, 10.0), (0.0, 2.0), (0.0, 1.0), (-2.0, 2.0)];
 
 /// Length of [`state_vector`] for `neighbours` neighbours.
 pub fn state_len(neighbours: usize) -> usize {
@@ -115,6 +117,9 @@ pub fn state_vector(observation: &Observation, ego: usize, neighbours: usize) ->
         (me.radio.wr_mbps / capacity) as f32,
         (me.target_speed / v_max) as f32,
         (me.leader_gap_m.unwrap_or(LEADER_GAP_SCALE_M) / LEADER_GAP_SCALE_M) as f32,
+        // Whether the gap closes: the leader need not be among the nearest neighbours
+        // when UAVs fly beside the ego in other lanes.
+        (me.leader_speed.map_or(0.0, |v| v - me.speed) / v_max) as f32,
     ]);
     for (value, (low, high)) in out.iter_mut().zip(state_bounds(neighbours)) {
         *value = value.clamp(low, high);

@@ -28,6 +28,9 @@ pub struct DrawParams {
     pub min_depart_speed_mps: f64,
     /// A vehicle's length (m): the larger of the two vTypes'.
     pub length_m: f64,
+    /// The comfortable deceleration (m/s²) departures are made safe for: the smaller of
+    /// the two vTypes'.
+    pub decel_mps2: f64,
 }
 
 /// One vehicle's departure.
@@ -72,7 +75,28 @@ pub fn draw(
         placement.background = background;
     }
     placed.sort_by(|a, b| a.along_m.total_cmp(&b.along_m).then(a.lane.cmp(&b.lane)));
+    slow_to_safe_departures(&mut placed, params);
     Ok(placed)
+}
+
+/// Lowers each departure speed that could not brake, at the comfortable deceleration,
+/// to the speed of the vehicle ahead in its lane within their gap (v² − v_ahead² ≤
+/// 2·b·gap): without it some pairs start in a crash no policy can avoid, and a
+/// collision in the first step ends the episode for everyone. Front to back, so each
+/// vehicle is checked against its leader's final speed.
+fn slow_to_safe_departures(placed: &mut [Placement], params: &DrawParams) {
+    for n in (0..placed.len()).rev() {
+        let me = &placed[n];
+        let ahead = placed[n + 1..]
+            .iter()
+            .filter(|other| other.route == me.route && other.lane == me.lane)
+            .min_by(|a, b| a.along_m.total_cmp(&b.along_m));
+        let Some(ahead) = ahead else { continue };
+        let gap = (ahead.along_m - me.along_m - params.length_m).max(0.0);
+        let safe = (ahead.depart_speed_mps.powi(2) + 2.0 * params.decel_mps2 * gap).sqrt();
+        let floor = (safe * 100.0).floor() / 100.0;
+        placed[n].depart_speed_mps = placed[n].depart_speed_mps.min(floor);
+    }
 }
 
 /// One vehicle clear of those `placed`, by rejection sampling.

@@ -185,6 +185,7 @@ impl Generator {
                 .uav_vtype
                 .length_m
                 .max(demand.background_vtype.length_m),
+            decel_mps2: demand.uav_vtype.decel.min(demand.background_vtype.decel),
         }
     }
 
