@@ -164,7 +164,10 @@ fn a_demand_file_flies_as_before_drawn_demand() {
     let scenario = scenario_copy(
         dir.path(),
         &[
-            ("transport_map = \"unit_interval\"", "transport_map = \"raw\""),
+            (
+                "transport_map = \"unit_interval\"",
+                "transport_map = \"raw\"",
+            ),
             ("clamp_speed_term = true", "clamp_speed_term = false"),
         ],
     );
