@@ -34,11 +34,13 @@ fn driver_command() -> Command {
     command
 }
 
-/// The driver at a scale that runs in seconds: one density, one seed, rule and ddqn.
+/// The driver at a scale that runs in seconds: one density, one seed, rule and ddqn,
+/// evaluated at the trained station count (10, where Fig. 3 and the claims are judged)
+/// and at one it never trained on.
 fn driver(out: &Path, work: &Path) -> Command {
     let mut command = driver_command();
     command
-        .args(["--uavs", "5", "--stations", "5", "--seeds", "1"])
+        .args(["--uavs", "5", "--stations", "5,10", "--seeds", "1"])
         .args(["--methods", "rule,ddqn", "--shields", "none,ttc"])
         .args([
             "--max-episodes",
@@ -150,6 +152,7 @@ fn reproduce_paper_resumes_to_the_same_files_after_a_kill() {
     let (a, b) = (files(&out_a), files(&out_b));
     assert!(a.contains_key(Path::new("README.md")) && a.contains_key(Path::new("eval.csv")));
     assert!(a.keys().any(|p| p.ends_with("learning_total.png")));
+    assert_report_files(&out_a);
     assert_eq!(
         a.keys().collect::<Vec<_>>(),
         b.keys().collect::<Vec<_>>(),
@@ -161,6 +164,109 @@ fn reproduce_paper_resumes_to_the_same_files_after_a_kill() {
             "{} differs after the kill and rerun",
             path.display()
         );
+    }
+}
+
+/// What the report writes beside the curves: both summaries as `skylane summary` writes
+/// them, Fig. 3 at the trained station count from the evaluation and from the last
+/// training episodes, every station count, and a README whose claims carry verdicts.
+fn assert_report_files(out: &Path) {
+    for (name, by) in [
+        ("summary.csv", "policy,trained_shield,shield,uavs,n,"),
+        (
+            "summary-stations.csv",
+            "policy,trained_shield,shield,uavs,stations,n,",
+        ),
+    ] {
+        let (header, rows) = common::read_csv(&out.join(name));
+        assert!(header.join(",").starts_with(by), "{name}: {header:?}");
+        for metric in ["total_reward", "collision_episode", "uav_steps"] {
+            for suffix in ["_mean", "_ci95"] {
+                let column = format!("{metric}{suffix}");
+                assert!(header.contains(&column), "{name} has no {column}");
+            }
+        }
+        assert!(!rows.is_empty(), "{name} is empty");
+    }
+    for figure in [
+        "fig3/uavs_collision_episode.png",
+        "fig3-shield/uavs_total_reward.png",
+        "fig3-training/uavs_total_reward.png",
+        "fig3-stations/stations_total_reward.png",
+    ] {
+        assert!(out.join(figure).is_file(), "no {figure}");
+    }
+    let readme = std::fs::read_to_string(out.join("README.md")).expect("README");
+    assert!(
+        readme.contains("| claim | paper | ours (95% CI) | verdict |"),
+        "{readme}"
+    );
+    assert!(
+        readme.contains("| 10 stations (trained) |"),
+        "no transfer table: {readme}"
+    );
+}
+
+/// `skylane summary` and the Python side's `mean_ci` give one data set one interval: the
+/// same mean and exact Student-t half-width, from 2 values (t at 1 degree of freedom) to
+/// 201 (where the old Python table used the normal 1.96).
+#[test]
+fn skylane_summary_and_the_python_mean_ci_agree() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let input = tmp.path().join("in.csv");
+    let mut text = String::from("n,value\n");
+    for n in [2_usize, 3, 31, 61, 201] {
+        for i in 0..n {
+            // Spread without a pattern the two sides could both get wrong alike.
+            text.push_str(&format!("{n},{}\n", ((i * 7919) % 113) as f64 / 7.0));
+        }
+    }
+    std::fs::write(&input, &text).expect("writable");
+    let output = tmp.path().join("out.csv");
+    let summary = Command::new(env!("CARGO_BIN_EXE_skylane"))
+        .arg("summary")
+        .arg(&input)
+        .args(["--by", "n", "--metrics", "value", "--out"])
+        .arg(&output)
+        .output()
+        .expect("skylane runs");
+    assert!(summary.status.success(), "{summary:?}");
+    let script = "import csv, sys; from skylane_research.ci import mean_ci\n\
+                  rows = list(csv.DictReader(open(sys.argv[1])))\n\
+                  for n in sorted({int(r['n']) for r in rows}):\n    \
+                  print(n, *mean_ci([float(r['value']) for r in rows if int(r['n']) == n]))";
+    let python = research_python()
+        .args(["-c", script])
+        .arg(&input)
+        .output()
+        .expect("python runs");
+    assert!(python.status.success(), "{python:?}");
+    let theirs = String::from_utf8(python.stdout).expect("utf-8");
+    let (header, rows) = common::read_csv(&output);
+    let (mean, half) = (
+        common::column(&header, "value_mean"),
+        common::column(&header, "value_ci95"),
+    );
+    let lines: Vec<&str> = theirs.lines().collect();
+    assert_eq!(lines.len(), rows.len(), "{theirs}");
+    for (row, line) in rows.iter().zip(lines) {
+        let python: Vec<f64> = line
+            .split(' ')
+            .map(|x| x.parse().expect("a number"))
+            .collect();
+        assert_eq!(
+            row[0].parse::<f64>().unwrap(),
+            python[0],
+            "groups in another order"
+        );
+        for (rust, py) in [(&row[mean], python[1]), (&row[half], python[2])] {
+            let rust: f64 = rust.parse().expect("a number");
+            assert!(
+                (rust - py).abs() <= 1e-9 * py.abs().max(1.0),
+                "n {}: skylane summary {rust}, python {py}",
+                python[0]
+            );
+        }
     }
 }
 
@@ -567,7 +673,7 @@ fn the_llm_stage_prices_each_cell_then_runs_every_llm_method_on_the_given_scenar
     let scenario = common::scenario_copy(tmp.path(), &[("steps = 30", "steps = 2")]);
     let work = tmp.path().join("work");
     let output = driver(&tmp.path().join("out"), &work)
-        .args(["--stages", "llm", "--llm-base-url", &url])
+        .args(["--stages", "llm", "--llm-base-url", &url, "--stations", "5"])
         .args(["--llm-episodes", "1", "--llm-train-episodes", "1"])
         .arg("--scenario")
         .arg(&scenario)
@@ -685,8 +791,23 @@ fn committed_reproductions() -> Vec<PathBuf> {
     found
 }
 
+/// What a committed reproduction's NOTES.md says when an older report made it, on the
+/// traffic before drawn demand: its summary.csv predates `skylane summary`, so this
+/// report cannot rebuild its README. Its rerun drops the note and is then checked in full.
+const OLDER_REPORT: &str = "**Made on the old traffic.**";
+
+/// Whether the results beside `readme` are marked as an older report's (see [`OLDER_REPORT`]).
+fn made_by_an_older_report(readme: &Path) -> bool {
+    std::fs::read_to_string(readme.with_file_name("NOTES.md"))
+        .is_ok_and(|notes| notes.contains(OLDER_REPORT))
+}
+
+/// Each committed reproduction either is what its files say (`--stages readme --check`
+/// passes), or is marked in its NOTES.md as an older report's: then this checks nothing of
+/// it but that the check refuses it in one line, as made by an older report, instead of
+/// passing or failing on a line of its README.
 #[test]
-fn every_committed_paper_readme_is_what_the_files_beside_it_say() {
+fn every_committed_paper_readme_is_what_its_files_say_or_is_refused_as_an_older_reports() {
     let readmes = committed_reproductions();
     for name in ["paper", "paper-fig2", "paper-horizon"] {
         let expected = root().join("results").join(name).join("README.md");
@@ -698,11 +819,18 @@ fn every_committed_paper_readme_is_what_the_files_beside_it_say() {
     }
     for readme in readmes {
         let output = readme_stage(&made_by(&readme), None, &["--check"]);
-        assert!(
-            output.status.success(),
-            "{}",
-            String::from_utf8_lossy(&output.stderr)
-        );
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        if made_by_an_older_report(&readme) {
+            assert!(!output.status.success(), "{}: {stderr}", readme.display());
+            assert_eq!(stderr.trim().lines().count(), 1, "not one line: {stderr}");
+            assert!(
+                stderr.contains("summary.csv was written by an older report"),
+                "{}: {stderr}",
+                readme.display()
+            );
+        } else {
+            assert!(output.status.success(), "{}: {stderr}", readme.display());
+        }
     }
 }
 
@@ -710,13 +838,7 @@ fn every_committed_paper_readme_is_what_the_files_beside_it_say() {
 fn a_readme_edited_by_hand_is_named_at_its_first_differing_line_and_rebuilt() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let out = tmp.path().join("out");
-    let copied = Command::new("cp")
-        .arg("-r")
-        .arg(root().join("results/paper-fig2"))
-        .arg(&out)
-        .status()
-        .expect("cp runs");
-    assert!(copied.success());
+    finish(driver(&out, &tmp.path().join("work")).args(["--stages", "train,eval,report"]));
     let args = made_by(&out.join("README.md"));
     let rebuilt = readme_stage(&args, Some(&out), &[]);
     assert!(rebuilt.status.success(), "{rebuilt:?}");
@@ -726,7 +848,10 @@ fn a_readme_edited_by_hand_is_named_at_its_first_differing_line_and_rebuilt() {
         .enumerate()
         .find(|(_, l)| l.starts_with("| ddqn | 5 | 0 |"))
         .expect("the training table's first DDQN row");
-    let edited = text.replacen(line, &line.replacen("| 1500 |", "| 10000 |", 1), 1);
+    // Its episodes, the fourth cell, made 10000.
+    let mut cells: Vec<&str> = line.split(" | ").collect();
+    cells[3] = "10000";
+    let edited = text.replacen(line, &cells.join(" | "), 1);
     std::fs::write(out.join("README.md"), &edited).expect("writable");
 
     let checked = readme_stage(&args, Some(&out), &["--check"]);
