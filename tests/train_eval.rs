@@ -581,3 +581,90 @@ fn greedy_evaluations_leave_the_training_unchanged_and_resume_with_it() {
         "the resumed greedy curve"
     );
 }
+
+/// The PNG's width and height, from its IHDR chunk.
+fn png_size(path: &std::path::Path) -> (u32, u32) {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG", "{} is not a PNG", path.display());
+    let word = |at: usize| u32::from_be_bytes(bytes[at..at + 4].try_into().unwrap());
+    (word(16), word(20))
+}
+
+#[test]
+fn plot_writes_the_figures_of_a_small_grid_and_its_learning_curve() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("grid");
+    ok(&skylane(&[
+        "eval",
+        "--policies",
+        "rule,random",
+        "--uavs",
+        "5,10",
+        "--stations",
+        "5,10",
+        "--episodes",
+        "1",
+        "--seeds",
+        "1",
+        "--jobs",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    // A training run beside the grid's cells: plot draws its learning curve too.
+    let train = out.join("ddqn");
+    ok(&skylane(&[
+        "train",
+        "--policy",
+        "ddqn",
+        "--episodes",
+        "2",
+        "--out",
+        train.to_str().unwrap(),
+    ]));
+    let stdout = ok(&skylane(&["plot", out.to_str().unwrap()]));
+    let mut expected: Vec<String> = ["total", "transport", "telecom", "steps"]
+        .iter()
+        .map(|panel| format!("learning_{panel}.png"))
+        .collect();
+    for axis in ["uavs", "stations"] {
+        for metric in [
+            "total_reward",
+            "telecom_reward",
+            "collision_rate",
+            "collision_episode",
+            "steps",
+            "uav_steps",
+        ] {
+            expected.push(format!("{axis}_{metric}.png"));
+        }
+    }
+    for name in &expected {
+        let path = out.join(name);
+        assert!(
+            stdout.contains(&path.display().to_string()),
+            "{name} not reported: {stdout}"
+        );
+        let (width, height) = png_size(&path);
+        // The legend and subtitle add height below and above the 560 px plot area.
+        assert!(width == 1000 && height > 600, "{name}: {width} x {height}");
+    }
+    assert_eq!(stdout.lines().count(), expected.len(), "{stdout}");
+}
+
+#[test]
+fn count_axes_are_labelled_with_whole_numbers() {
+    use skylane::plot::{Scale, Ticks};
+    assert_eq!(
+        Ticks::at(&[5.0, 10.0, 20.0, 30.0, 40.0], Scale::Count).labels(),
+        ["5", "10", "20", "30", "40"]
+    );
+    let episodes = Ticks::over(0.0, 299.0, Scale::Count);
+    assert_eq!(episodes.labels(), ["0", "50", "100", "150", "200", "250"]);
+    assert!(
+        Ticks::over(1.0, 4.0, Scale::Count)
+            .labels()
+            .iter()
+            .all(|l| !l.contains('.'))
+    );
+}
