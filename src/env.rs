@@ -588,6 +588,25 @@ fn state_info(
     }
 }
 
+/// The joint-action index `value` for agent `id`: one of the 15 joint actions, else an
+/// error naming both. Callers that hold a wider or untyped value (the Python envs) check
+/// it here, so every boundary refuses actions in the same words.
+pub fn action_index(id: &str, value: i128) -> anyhow::Result<usize> {
+    match usize::try_from(value) {
+        Ok(index) if index < JointAction::COUNT => Ok(index),
+        _ => Err(bad_action(id, &value.to_string(), "is out of range")),
+    }
+}
+
+/// The error for an action `shown` (as the caller wrote it) for agent `id` that is not a
+/// joint action, and `why`.
+pub fn bad_action(id: &str, shown: &str, why: &str) -> anyhow::Error {
+    anyhow::anyhow!(
+        "action {shown} for agent '{id}' {why}: an action is an integer from 0 to {}",
+        JointAction::COUNT - 1
+    )
+}
+
 /// The policy the env's loop runs: the caller's actions for the UAVs it drives, a built-in
 /// policy for the rest and for the HAPS.
 struct Driver {
@@ -644,12 +663,7 @@ impl Driver {
     ) -> anyhow::Result<()> {
         self.external.clear();
         for (id, &index) in actions {
-            if index >= JointAction::COUNT {
-                bail!(
-                    "action {index} for '{id}' is out of range (0..{})",
-                    JointAction::COUNT
-                );
-            }
+            let index = action_index(id, i128::try_from(index).unwrap_or(i128::MAX))?;
             let Some(seen) = observation.uavs.iter().find(|uav| &uav.id == id) else {
                 bail!("'{id}' is not a flying agent this step");
             };

@@ -3,9 +3,12 @@
 Observations are float32 vectors from a named state encoder (``rl`` by default: the
 features the DDQN baseline sees). Actions are ``Discrete(15)`` joint actions, index
 ``transport * 3 + telecom`` with transport in (LANE_LEFT, IDLE, LANE_RIGHT, FASTER,
-SLOWER) and telecom in (t1, t2, t3): see ``skylane.ACTIONS``. A UAV's reward is the seed
-paper's r_tran + r_tele (eqs. 14-15) with the scenario's weights; ``infos`` carry each
-term, the serving station and its kind, SINR, rate, weighted rate and handover.
+SLOWER) and telecom in (t1, t2, t3): see ``skylane.ACTIONS``. An action is a Python int
+or a numpy integer from 0 to 14; anything else (a bool, a float such as 2.5, a string, -1,
+15) is refused with a one-line ``skylane.SkylaneError`` naming the agent and the value,
+and the episode stays where it was. A UAV's reward is the seed paper's r_tran + r_tele
+(eqs. 14-15) with the scenario's weights; ``infos`` carry each term, the serving station
+and its kind, SINR, rate, weighted rate and handover.
 """
 
 from __future__ import annotations
@@ -198,7 +201,8 @@ class SkylaneParallelEnv(_EngineEnv, ParallelEnv):
         return observations, infos
 
     def step(self, actions: dict[str, Any]):
-        agents, done, episode = self._engine.step({agent: int(action) for agent, action in actions.items()})
+        # The engine checks each action (int() here would turn 2.5 into 2 and True into 1).
+        agents, done, episode = self._engine.step(dict(actions))
         observations, rewards, terminations, truncations, infos = {}, {}, {}, {}, {}
         for agent in _answers(agents):
             observations[agent.id] = _observation(agent.observation)
@@ -250,7 +254,7 @@ class SkylaneEgoEnv(_EngineEnv, gymnasium.Env):
         return self._last_observation, _info(ego.info)
 
     def step(self, action):
-        agents, _done, episode = self._engine.step({self.ego: int(action)})
+        agents, _done, episode = self._engine.step({self.ego: action})
         ego = self._ego_of(agents)
         self._last_observation = _observation(ego.observation)
         info = _info(ego.info)

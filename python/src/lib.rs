@@ -6,9 +6,9 @@
 use std::collections::HashMap;
 use std::path::PathBuf;
 
-use pyo3::exceptions::PyRuntimeError;
+use pyo3::exceptions::{PyOverflowError, PyRuntimeError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyDict, PyList};
+use pyo3::types::{PyBool, PyBytes, PyDict, PyList};
 use pyo3::{create_exception, intern};
 use skylane::env::{AgentInfo, AgentStep, Env, EnvConfig, EnvMode, EnvStep, MetaKind};
 
@@ -133,8 +133,9 @@ impl Engine {
     fn step<'py>(
         &mut self,
         py: Python<'py>,
-        actions: HashMap<String, usize>,
+        actions: &Bound<'py, PyDict>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let actions = action_indices(actions)?;
         let answer = self.env.step(&actions).map_err(to_py)?;
         answer_to_py(py, &answer)
     }
@@ -154,6 +155,68 @@ impl Engine {
     fn close(&mut self) -> PyResult<()> {
         self.env.close().map_err(to_py)
     }
+}
+
+/// `{agent: action}` as the engine takes it, every action checked by [`action_index`].
+fn action_indices(actions: &Bound<'_, PyDict>) -> PyResult<HashMap<String, usize>> {
+    let mut indices = HashMap::with_capacity(actions.len());
+    for (agent, action) in actions.iter() {
+        let Ok(id) = agent.extract::<String>() else {
+            return Err(SkylaneError::new_err(format!(
+                "agent {} is not an agent id (a str like 'uav0')",
+                shown(&agent)
+            )));
+        };
+        let index = action_index(&id, &action)?;
+        indices.insert(id, index);
+    }
+    Ok(indices)
+}
+
+/// The joint-action index `action` stands for, for agent `id`: a Python int or numpy
+/// integer in 0..15. A bool (True is not an action, though Python counts it as 1), a float
+/// (2.5 would be truncated to 2), a string or anything else is a one-line `SkylaneError`
+/// naming the agent and the value.
+fn action_index(id: &str, action: &Bound<'_, PyAny>) -> PyResult<usize> {
+    let refuse = |why: &str| {
+        SkylaneError::new_err(skylane::env::bad_action(id, &shown(action), why).to_string())
+    };
+    if is_bool(action) {
+        return Err(refuse("is a bool, not an action index"));
+    }
+    // Extracting an integer goes through `__index__`, Python's mark of an integer: int
+    // and numpy's integer scalars have it, float and str do not.
+    match action.extract::<i64>() {
+        Ok(value) => skylane::env::action_index(id, i128::from(value)).map_err(to_py),
+        Err(err) if err.is_instance_of::<PyOverflowError>(action.py()) => {
+            Err(refuse("is out of range"))
+        }
+        Err(_) => {
+            let kind = action
+                .get_type()
+                .name()
+                .map_or_else(|_| "?".to_string(), |n| n.to_string());
+            Err(refuse(&format!("is not an integer (a {kind})")))
+        }
+    }
+}
+
+/// Whether `value` is a Python bool, a numpy bool or a 0-d numpy bool array (dtype kind
+/// 'b'), which numpy would still hand out as an index.
+fn is_bool(value: &Bound<'_, PyAny>) -> bool {
+    value.is_instance_of::<PyBool>()
+        || value
+            .getattr("dtype")
+            .and_then(|dtype| dtype.getattr("kind"))
+            .and_then(|kind| kind.extract::<String>())
+            .is_ok_and(|kind| kind == "b")
+}
+
+/// `value` as Python's `repr` writes it, for error messages.
+fn shown(value: &Bound<'_, PyAny>) -> String {
+    value
+        .repr()
+        .map_or_else(|_| "<unprintable>".to_string(), |r| r.to_string())
 }
 
 /// `none` or `ttc`, as `--shield` takes them.

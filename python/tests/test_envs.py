@@ -8,6 +8,7 @@ import contextlib
 import csv
 import os
 import pathlib
+import re
 import subprocess
 
 import gymnasium
@@ -271,3 +272,49 @@ def test_ego_among_sumo_driven_uavs_is_the_only_one_commanded():
             if terminated or truncated:
                 break
     assert speeds[-1] > speeds[0], f"the ego accelerates on FASTER: {speeds}"
+
+
+@pytest.mark.parametrize(
+    "action, why",
+    [
+        (-1, "is out of range"),
+        (15, "is out of range"),
+        (2**70, "is out of range"),
+        (2.5, r"is not an integer \(a float\)"),
+        (np.float64(3.0), r"is not an integer \(a float64\)"),
+        ("3", r"is not an integer \(a str\)"),
+        (None, r"is not an integer \(a NoneType\)"),
+        (True, "is a bool, not an action index"),
+        (np.True_, "is a bool, not an action index"),
+    ],
+)
+def test_an_action_that_is_not_an_integer_from_0_to_14_names_the_agent_and_the_value(action, why):
+    with opened(skylane.parallel_env(max_steps=STEPS)) as env:
+        env.reset(seed=1)
+        agent = env.agents[0]
+        actions = {other: 0 for other in env.agents}
+        actions[agent] = action
+        with pytest.raises(skylane.SkylaneError) as refused:
+            env.step(actions)
+        message = str(refused.value)
+        assert "\n" not in message
+        assert f"action {action!r} for agent '{agent}' " in message, message
+        assert re.search(why, message), message
+        assert "an integer from 0 to 14" in message, message
+        # The refused step left the episode as it was: a good step still plays.
+        observations, *_ = env.step({other: 0 for other in env.agents})
+        assert observations
+
+
+def test_python_and_numpy_integers_are_actions_in_both_envs():
+    with opened(skylane.parallel_env(max_steps=STEPS)) as env:
+        env.reset(seed=1)
+        kinds = [14, np.int64(9), np.int8(4), np.uint8(1), np.array(13)]
+        actions = {agent: kinds[n % len(kinds)] for n, agent in enumerate(env.agents)}
+        observations, *_ = env.step(actions)
+        assert observations
+    with opened(skylane.ego_env(max_steps=STEPS, others="rule")) as env:
+        env.reset(seed=1)
+        env.step(np.int64(9))
+        with pytest.raises(skylane.SkylaneError, match=rf"action 2\.5 for agent '{env.ego}'"):
+            env.step(2.5)
