@@ -176,7 +176,7 @@ const LEARNING_PANELS: [(usize, &str, &str); 4] = [
 
 /// The x axes of the eval-grid figures: file-name part, eval.csv column, axis label.
 const EVAL_AXES: [(&str, &str, &str); 2] = [
-    ("uavs", "uavs_grid", "UAVs on the corridor"),
+    ("uavs", "uavs_grid", "UAVs per episode"),
     ("stations", "stations", "terrestrial base stations"),
 ];
 
