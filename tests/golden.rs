@@ -309,10 +309,12 @@ fn llm_llm_traces_against_a_deterministic_peer_match_golden() {
         decisions.iter().all(|row| &row[fell_back] == "false"),
         "no decision fell back"
     );
+    let from_cache = column(&header, "from_cache");
+    let cached = decisions.iter().filter(|row| &row[from_cache] == "true").count();
     assert_eq!(
         peer.requests(),
-        decisions.len(),
-        "every decision asked the peer once"
+        decisions.len() - cached,
+        "every decision not served by the reply cache asked the peer once"
     );
     let traces = ["steps.csv", "episodes.csv", "haps.csv", "decisions.csv"];
     check_against_golden_without("llm-llm-u5", &out, &traces, &LLM_TIME_COLUMNS);

@@ -2,15 +2,19 @@
 //!
 //! ```text
 //! cargo run --release -p agents --example llm_bench -- step [--url URL] [--uavs 5,40] [--no-naive]
-//!     [--style brief|state] [--neighbours M1] [--in-flight N] [--rounds R] [--reply compact|object]
+//!     [--styles compact,paper] [--examples brief|state] [--neighbours M1] [--in-flight N]
+//!     [--rounds R] [--reply compact|object]
 //! cargo run --release -p agents --example llm_bench -- memory [--n 100000] [--queries 2000]
 //! cargo run --release -p agents --example llm_bench -- prompt
 //! ```
 //!
 //! `step` times one decision step for each UAV count against a running server:
-//! (a) the concurrent, prefix-cached, schema-constrained client, against (b) the naive loop of
-//! the seed paper's setup: one request at a time, the whole prompt processed every time
-//! (`cache_prompt: false`, llama.cpp-specific), free-form reply parsed from tags.
+//! (a) the concurrent, prefix-cached, schema-constrained client with its default compact
+//! prompts (and, as a second row, with the paper-style prompts, so the two gains separate),
+//! against (b) the naive loop of the seed paper's setup: its prompt template, one request at
+//! a time, the whole prompt processed every time (`cache_prompt: false`, llama.cpp-specific),
+//! free-form reply parsed from tags. The `uncached` column is the server's own count of the
+//! prompt tokens it processed (llama.cpp `timings.prompt_n`), per decision.
 //! `memory` times nearest-neighbour recall at 100k stored experiences for several layouts.
 //! `prompt` prints a UAV prompt and the request body, e.g. for trying it with curl.
 
@@ -19,7 +23,9 @@ use std::time::{Duration, Instant};
 use agents::encoder::{Grid, GridEncoder, UavView};
 use agents::llm::memory::{Experience, ExperienceMemory, MemoryConfig};
 use agents::llm::parse::UavReplyFormat;
-use agents::llm::prompt::{ExampleStyle, ObservationConfig, PromptConfig, UavPromptBuilder};
+use agents::llm::prompt::{
+    ExampleStyle, ObservationConfig, PromptConfig, PromptStyle, UavPromptBuilder,
+};
 use agents::llm::{
     BatchSummary, Decided, LlmClient, LlmConfig, Prompt, TelecomAction, TransportAction,
     UavDecision,
@@ -116,18 +122,22 @@ fn step_prompts(
 }
 
 fn print_prompt() -> Result<(), Box<dyn std::error::Error>> {
-    let builder = UavPromptBuilder::load(
-        &PromptConfig::default(),
-        ObservationConfig::default(),
-        UavReplyFormat::Compact,
-    )?;
-    let mut rng = ChaCha8Rng::seed_from_u64(SEED);
-    let mem = bench_memory(&builder, &mut rng);
-    let prompt = step_prompts(&builder, &mem, 1, SEED + 1).remove(0);
-    println!(
-        "--- system ---\n{}\n--- user ---\n{}\n",
-        prompt.system, prompt.user
-    );
+    let mut prompt = Prompt::default();
+    for style in [PromptStyle::Paper, PromptStyle::Compact] {
+        let cfg = PromptConfig {
+            style,
+            ..PromptConfig::default()
+        };
+        let builder =
+            UavPromptBuilder::load(&cfg, ObservationConfig::default(), UavReplyFormat::Compact)?;
+        let mut rng = ChaCha8Rng::seed_from_u64(SEED);
+        let mem = bench_memory(&builder, &mut rng);
+        prompt = step_prompts(&builder, &mem, 1, SEED + 1).remove(0);
+        println!(
+            "=== {style:?} ===\n--- system ---\n{}\n--- user ---\n{}\n",
+            prompt.system, prompt.user
+        );
+    }
     let client = LlmClient::new(LlmConfig::default())?;
     let req = client.uav_request(prompt, agents::ActionMask::ALL);
     let body = serde_json::json!({
@@ -154,24 +164,16 @@ fn report(
     pp_rate: f64,
 ) -> BatchSummary {
     let s = BatchSummary::of(results, wall);
-    let processed: f64 = results
-        .iter()
-        .filter_map(|r| r.reply.as_ref())
-        .filter_map(|r| {
-            Some(f64::from(
-                r.prompt_tokens? - r.cached_tokens.unwrap_or(0).min(r.prompt_tokens?),
-            ))
-        })
-        .sum();
+    let processed = s.mean_uncached_tokens * (s.decisions - s.fallbacks) as f64;
     let aggregate = processed / s.wall.as_secs_f64().max(1e-9);
     println!(
-        "{label:<28} {n:>3} {:>8.1} {:>8.3} {:>8.0} {:>8.0} {:>7.0} {:>7.0} {:>6.1} {:>8.0} {:>7.0}% {:>5}",
+        "{label:<28} {n:>3} {:>8.1} {:>8.3} {:>8.0} {:>8.0} {:>7.0} {:>8.1} {:>6.1} {:>8.0} {:>7.0}% {:>5}",
         s.wall.as_secs_f64(),
         s.decisions_per_s,
         s.p50.as_secs_f64() * 1e3,
         s.p95.as_secs_f64() * 1e3,
         s.mean_prompt_tokens,
-        s.mean_cached_tokens,
+        s.mean_uncached_tokens,
         s.mean_completion_tokens,
         aggregate,
         if pp_rate > 0.0 {
@@ -197,6 +199,7 @@ fn calibrate(
         max_tokens: 1,
         cache_prompt: Some(false),
         structured_output: false,
+        reply_cache_entries: 0,
         timeout_s: 300.0,
         ..base.clone()
     })?;
@@ -208,7 +211,19 @@ fn calibrate(
     }
 }
 
-fn step_bench(args: &[String]) -> Result<(), Box<dyn std::error::Error>> {
+/// What the `step` mode compares, from its flags.
+struct StepSetup {
+    base: LlmConfig,
+    sizes: Vec<usize>,
+    naive_too: bool,
+    rounds: usize,
+    /// The client's prompt styles, one row each.
+    styles: Vec<PromptStyle>,
+    examples: ExampleStyle,
+    obs: ObservationConfig,
+}
+
+fn step_setup(args: &[String]) -> Result<StepSetup, Box<dyn std::error::Error>> {
     let mut base = LlmConfig::default();
     if let Some(url) = arg(args, "--url")
         .map(str::to_owned)
@@ -216,50 +231,93 @@ fn step_bench(args: &[String]) -> Result<(), Box<dyn std::error::Error>> {
     {
         base.base_url = url;
     }
-    let sizes: Vec<usize> = arg(args, "--uavs")
-        .unwrap_or("5,40")
-        .split(',')
-        .map(str::parse)
-        .collect::<Result<_, _>>()?;
-    let naive_too = !args.iter().any(|a| a == "--no-naive");
     if let Some(k) = arg(args, "--in-flight") {
         base.max_in_flight = k.parse()?;
-    }
-    let prompts = PromptConfig {
-        examples: match arg(args, "--style") {
-            Some("state") => ExampleStyle::State,
-            Some("brief") | None => ExampleStyle::Brief,
-            Some(other) => return Err(format!("unknown --style {other:?}").into()),
-        },
-        ..PromptConfig::default()
-    };
-    let mut obs = ObservationConfig::default();
-    if let Some(m1) = arg(args, "--neighbours") {
-        obs.neighbours = m1.parse()?;
     }
     base.uav_reply = match arg(args, "--reply") {
         Some("object") => UavReplyFormat::Object,
         Some("compact") | None => UavReplyFormat::Compact,
         Some(other) => return Err(format!("unknown --reply {other:?}").into()),
     };
-    println!(
-        "prompts: {:?} examples, {} neighbours, {:?} replies",
-        prompts.examples, obs.neighbours, base.uav_reply
-    );
-    let structured = UavPromptBuilder::load(&prompts, obs.clone(), base.uav_reply)?;
-    let free = UavPromptBuilder::load(&prompts, obs, UavReplyFormat::Tags)?;
-    let mut rng = ChaCha8Rng::seed_from_u64(SEED);
-    let mem = bench_memory(&structured, &mut rng);
+    let styles = arg(args, "--styles")
+        .unwrap_or("compact,paper")
+        .split(',')
+        .map(|s| match s {
+            "compact" => Ok(PromptStyle::Compact),
+            "paper" => Ok(PromptStyle::Paper),
+            other => Err(format!("unknown style {other:?} in --styles")),
+        })
+        .collect::<Result<_, _>>()?;
+    let examples = match arg(args, "--examples") {
+        Some("state") => ExampleStyle::State,
+        Some("brief") | None => ExampleStyle::Brief,
+        Some(other) => return Err(format!("unknown --examples {other:?}").into()),
+    };
+    let mut obs = ObservationConfig::default();
+    if let Some(m1) = arg(args, "--neighbours") {
+        obs.neighbours = m1.parse()?;
+    }
+    Ok(StepSetup {
+        base,
+        sizes: arg(args, "--uavs")
+            .unwrap_or("5,40")
+            .split(',')
+            .map(str::parse)
+            .collect::<Result<_, _>>()?,
+        naive_too: !args.iter().any(|a| a == "--no-naive"),
+        rounds: arg(args, "--rounds").unwrap_or("1").parse()?,
+        styles,
+        examples,
+        obs,
+    })
+}
 
+fn builder(
+    setup: &StepSetup,
+    style: PromptStyle,
+    reply: UavReplyFormat,
+) -> Result<UavPromptBuilder, Box<dyn std::error::Error>> {
+    let examples = match style {
+        PromptStyle::Compact => ExampleStyle::Brief,
+        PromptStyle::Paper => setup.examples,
+    };
+    let cfg = PromptConfig {
+        style,
+        examples,
+        ..PromptConfig::default()
+    };
+    Ok(UavPromptBuilder::load(&cfg, setup.obs.clone(), reply)?)
+}
+
+fn step_bench(args: &[String]) -> Result<(), Box<dyn std::error::Error>> {
+    let setup = step_setup(args)?;
+    let base = &setup.base;
+    let clients: Vec<(PromptStyle, UavPromptBuilder)> = setup
+        .styles
+        .iter()
+        .map(|&style| Ok((style, builder(&setup, style, base.uav_reply)?)))
+        .collect::<Result<_, Box<dyn std::error::Error>>>()?;
+    // The naive loop is the paper's setup, so it writes the paper's prompts.
+    let free = builder(&setup, PromptStyle::Paper, UavReplyFormat::Tags)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(SEED);
+    let mem = bench_memory(&free, &mut rng);
+    println!(
+        "client prompt styles {:?}; naive loop: paper style; {:?} examples in the paper style, {} neighbours, {:?} replies",
+        setup.styles, setup.examples, setup.obs.neighbours, base.uav_reply
+    );
+    // The reply cache is off on both sides: every prompt here is new, and the bench
+    // measures the server's work.
     let concurrent = LlmClient::new(LlmConfig {
         batch_deadline_s: 600.0,
         timeout_s: 120.0,
+        reply_cache_entries: 0,
         ..base.clone()
     })?;
     let naive = LlmClient::new(LlmConfig {
         structured_output: false,
         max_in_flight: 1,
         cache_prompt: Some(false),
+        reply_cache_entries: 0,
         batch_deadline_s: 3600.0,
         timeout_s: 120.0,
         ..base.clone()
@@ -272,20 +330,46 @@ fn step_bench(args: &[String]) -> Result<(), Box<dyn std::error::Error>> {
         "server {}  model {}  max_in_flight {}  max_tokens {}",
         base.base_url, base.model, base.max_in_flight, base.max_tokens
     );
-    // Warm every slot's prefix cache once, as any running simulation would have; the naive
-    // loop asks the server not to use it.
-    let warm = rt.block_on(
-        concurrent.decide_uavs(step_prompts(&structured, &mem, base.max_in_flight, 1), &[]),
-    );
-    for d in &warm {
-        if let Err(reason) = &d.outcome {
-            println!("warm-up fell back: {reason}");
+    // Warm every slot's prefix cache once per style, as any running simulation would have;
+    // the naive loop asks the server not to use it.
+    for (_, b) in &clients {
+        let warm =
+            rt.block_on(concurrent.decide_uavs(step_prompts(b, &mem, base.max_in_flight, 1), &[]));
+        for d in warm.iter().filter_map(|d| d.outcome.as_ref().err()) {
+            println!("warm-up fell back: {d}");
         }
     }
-    let pp_rate = calibrate(&rt, &base, step_prompts(&free, &mem, 1, 2).remove(0))?;
+    let pp_rate = calibrate(&rt, base, step_prompts(&free, &mem, 1, 2).remove(0))?;
     println!("server prompt processing, one cold prompt: {pp_rate:.0} tokens/s");
+    print_header();
+    // On a shared machine the load changes by the minute: alternate the modes round by
+    // round so each set sees similar conditions, and compare within a round.
+    for &n in &setup.sizes {
+        for round in 0..setup.rounds {
+            let seed = SEED + n as u64 + 1000 * round as u64;
+            let mut rates = Vec::new();
+            for (style, b) in &clients {
+                let t0 = Instant::now();
+                let res = rt.block_on(concurrent.decide_uavs(step_prompts(b, &mem, n, seed), &[]));
+                let label = format!("client {style:?}").to_lowercase();
+                let s = report(&label, n, &res, t0.elapsed(), pp_rate);
+                rates.push((label, s.decisions_per_s));
+            }
+            if setup.naive_too {
+                let prompts = step_prompts(&free, &mem, n, seed);
+                let t0 = Instant::now();
+                let res = rt.block_on(naive.decide_uavs(prompts, &[]));
+                let b = report("naive paper sequential", n, &res, t0.elapsed(), pp_rate);
+                print_speedups(n, &rates, b.decisions_per_s);
+            }
+        }
+    }
+    Ok(())
+}
+
+fn print_header() {
     println!(
-        "{:<28} {:>3} {:>8} {:>8} {:>8} {:>8} {:>7} {:>7} {:>6} {:>8} {:>8} {:>5}",
+        "{:<28} {:>3} {:>8} {:>8} {:>8} {:>8} {:>7} {:>8} {:>6} {:>8} {:>8} {:>5}",
         "mode",
         "n",
         "wall_s",
@@ -293,39 +377,26 @@ fn step_bench(args: &[String]) -> Result<(), Box<dyn std::error::Error>> {
         "p50_ms",
         "p95_ms",
         "prompt",
-        "cached",
+        "uncached",
         "compl",
         "pp_tok/s",
         "pp_share",
         "fallb"
     );
-    // On a shared machine the load changes by the minute: alternate the modes round by
-    // round so each pair sees similar conditions, and compare pairs.
-    let rounds: usize = arg(args, "--rounds").unwrap_or("1").parse()?;
-    for &n in &sizes {
-        for round in 0..rounds {
-            let seed = SEED + n as u64 + 1000 * round as u64;
-            let t0 = Instant::now();
-            let res =
-                rt.block_on(concurrent.decide_uavs(step_prompts(&structured, &mem, n, seed), &[]));
-            let a = report("concurrent+cache+schema", n, &res, t0.elapsed(), pp_rate);
-            if naive_too {
-                let prompts = step_prompts(&free, &mem, n, seed);
-                let t0 = Instant::now();
-                let res = rt.block_on(naive.decide_uavs(prompts, &[]));
-                let b = report("naive sequential free-form", n, &res, t0.elapsed(), pp_rate);
-                if b.decisions_per_s > 0.0 {
-                    println!(
-                        "{:<28} {n:>3} speed-up {:.1}x  (load average {})",
-                        "",
-                        a.decisions_per_s / b.decisions_per_s,
-                        load_average()
-                    );
-                }
-            }
-        }
+}
+
+fn print_speedups(n: usize, rates: &[(String, f64)], naive: f64) {
+    if naive <= 0.0 {
+        return;
     }
-    Ok(())
+    for (label, rate) in rates {
+        println!(
+            "{:<28} {n:>3} speed-up {label} / naive: {:.1}x  (load average {})",
+            "",
+            rate / naive,
+            load_average()
+        );
+    }
 }
 
 /// The 1-minute load average, to judge how noisy a row is (Linux only).

@@ -405,3 +405,31 @@ async fn requests_carry_the_schema_and_the_key_only_in_the_header() {
     assert_eq!(body["messages"][1]["content"], "UAV 0");
     assert_eq!(body["model"], LlmConfig::default().model);
 }
+
+/// Two steps of the same 3 prompts at `temperature`; returns the server's requests, and
+/// how many decisions of the second step came from the client's reply cache.
+async fn repeated_step(temperature: f32) -> (usize, usize) {
+    let server = serve(Mode::Valid).await;
+    let client = LlmClient::new(LlmConfig {
+        temperature,
+        ..config(server.port)
+    })
+    .unwrap();
+    let first = client.decide_uavs(prompts(3), &[]).await;
+    assert!(first.iter().all(|d| d.outcome.is_ok()), "{first:?}");
+    let second = client.decide_uavs(prompts(3), &[]).await;
+    assert!(second.iter().all(|d| d.outcome.is_ok()), "{second:?}");
+    let cached = second
+        .iter()
+        .filter(|d| d.reply.as_ref().is_some_and(|r| r.from_cache) && d.attempts == 0)
+        .count();
+    (server.requests.load(Ordering::SeqCst), cached)
+}
+
+#[tokio::test]
+async fn a_repeated_greedy_prompt_is_served_from_the_reply_cache_and_sampling_asks_again() {
+    // Greedy: the second step's 3 prompts are answered without a request.
+    assert_eq!(repeated_step(0.0).await, (3, 3));
+    // Sampling could answer otherwise: every prompt goes to the server.
+    assert_eq!(repeated_step(0.7).await, (6, 0));
+}

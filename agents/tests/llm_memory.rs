@@ -7,7 +7,7 @@ use agents::llm::memory::{Experience, ExperienceMemory, MemoryConfig, Verdict};
 use agents::llm::parse::UavReplyFormat;
 use agents::llm::prompt::{
     ExampleStyle, Link, MetaPromptBuilder, MetaUavRow, MetaView, ObservationConfig, PromptConfig,
-    UavPromptBuilder, default_prompts_dir,
+    PromptStyle, UavPromptBuilder, default_prompts_dir,
 };
 use agents::llm::{MetaAction, TelecomAction, TransportAction, UavDecision};
 use rand::{Rng, SeedableRng};
@@ -142,6 +142,7 @@ fn recalled_experiences_appear_in_the_uav_prompt() {
     let dim = encoder.dim();
     let cfg = |examples| PromptConfig {
         dir: default_prompts_dir(),
+        style: PromptStyle::Paper,
         examples,
     };
     let builder = UavPromptBuilder::load(
@@ -239,10 +240,81 @@ fn recalled_experiences_appear_in_the_uav_prompt() {
 }
 
 #[test]
+fn the_compact_prompt_carries_every_recalled_experience_in_one_canonical_order() {
+    let obs_cfg = ObservationConfig::default();
+    let encoder = GridEncoder::new(obs_cfg.encoder_params());
+    let builder = UavPromptBuilder::load(
+        &PromptConfig::default(),
+        obs_cfg.clone(),
+        UavReplyFormat::Compact,
+    )
+    .unwrap();
+    let mut mem = ExperienceMemory::in_memory(MemoryConfig::default());
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    for i in 0..400 {
+        mem.push(Experience {
+            state: (0..encoder.dim())
+                .map(|_| rng.random_range(-5..=5) as f32)
+                .collect(),
+            action: decision(i),
+            reward: if i % 2 == 0 { 0.5 } else { -0.5 },
+            collided: i % 4 == 1,
+            allowed: None,
+        })
+        .unwrap();
+    }
+    let obs = encoder.grid(&UavView {
+        rows: vec![[0.0, 4.0, 12.0, 0.0], [35.0, 0.0, 10.0, 0.0]],
+        gbs_cnt: 2,
+        haps_cnt: 1,
+    });
+    let state = obs.to_vector();
+    let prompt = builder
+        .build_with_memory(&obs, &state, &mem, Some(Verdict::Bad))
+        .unwrap();
+    let lines: Vec<&str> = prompt.user.lines().collect();
+    assert_eq!(lines[0], "bs 2 haps 1 last bad", "{}", prompt.user);
+    // The ego without its x (always 0), the one neighbour, no padding rows.
+    assert_eq!(lines[3], "obs 0 3 0|2 0 3 0", "{}", prompt.user);
+    let recalled = mem.recall(&state);
+    for (line, list, reward) in [(lines[1], &recalled.good, ".5"), (lines[2], &recalled.bad, "-.5")] {
+        let codes: Vec<String> = list
+            .iter()
+            .map(|n| {
+                let t = n.action.telecom.as_str().trim_start_matches('t');
+                let letter = match n.action.transport {
+                    TransportAction::Faster => 'F',
+                    TransportAction::Slower => 'S',
+                    TransportAction::LaneLeft => 'L',
+                    TransportAction::LaneRight => 'R',
+                    TransportAction::Idle => 'I',
+                };
+                format!("{letter}{t}")
+            })
+            .collect();
+        for code in &codes {
+            assert!(line.contains(code.as_str()), "{code} missing in {line:?}");
+        }
+        assert_eq!(line.matches(reward).count(), list.len(), "{line:?}");
+        let collided = list.iter().filter(|n| n.collided).count();
+        assert_eq!(line.matches('!').count(), collided, "{line:?}");
+    }
+    // The same recollection found in another order renders the same text.
+    let mut good = recalled.good.clone();
+    good.reverse();
+    let again = builder
+        .build(&obs, &good, &recalled.bad, Some(Verdict::Bad))
+        .unwrap();
+    assert_eq!(again, prompt);
+    assert!(prompt.system.contains("F1 means FASTER t1"));
+}
+
+#[test]
 fn recalled_meta_experiences_appear_in_the_meta_prompt() {
     let builder = MetaPromptBuilder::load(
         &PromptConfig {
             dir: default_prompts_dir(),
+            style: PromptStyle::Paper,
             examples: ExampleStyle::Brief,
         },
         false,

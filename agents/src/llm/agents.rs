@@ -12,7 +12,7 @@ use crate::encoder::{GridEncoder, HapsSummaryEncoder, StateEncoder, build_encode
 use crate::llm::memory::{Experience, ExperienceMemory, MemoryConfig, Verdict};
 use crate::llm::prompt::{
     Link, MetaPromptBuilder, MetaUavRow, MetaView, ObservationConfig, PromptConfig,
-    UavPromptBuilder, allowed_actions_text,
+    UavPromptBuilder,
 };
 use crate::llm::{Decided, LlmClient, LlmConfig, MetaAction, UavDecision};
 use crate::meta::MetaController;
@@ -102,6 +102,10 @@ pub struct DecisionRecord {
     pub completion_tokens: Option<u32>,
     /// Prompt tokens served from the server's cache.
     pub cached_tokens: Option<u32>,
+    /// Prompt tokens the server processed anew (llama.cpp's own timing).
+    pub uncached_tokens: Option<u32>,
+    /// The reply came from the client's reply cache, without a request.
+    pub from_cache: bool,
     /// The raw exchange, kept only with `--llm-log`: system and user prompt, reply.
     #[serde(skip)]
     pub raw: Option<RawExchange>,
@@ -153,6 +157,8 @@ fn record<T>(
         prompt_tokens: reply.and_then(|r| r.prompt_tokens),
         completion_tokens: reply.and_then(|r| r.completion_tokens),
         cached_tokens: reply.and_then(|r| r.cached_tokens),
+        uncached_tokens: reply.and_then(|r| r.uncached_tokens),
+        from_cache: reply.is_some_and(|r| r.from_cache),
         raw,
     }
 }
@@ -345,7 +351,7 @@ impl Policy for LlmUavPolicy {
             let mut prompt =
                 self.prompts
                     .build_with_memory(&grid, &state, &self.memory, verdict)?;
-            if let Some(text) = allowed_actions_text(uav.allowed) {
+            if let Some(text) = self.prompts.shield_text(uav.allowed) {
                 prompt.user.push('\n');
                 prompt.user.push_str(&text);
             }

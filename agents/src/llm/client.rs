@@ -22,6 +22,7 @@ use super::parse::{
     MetaEligibility, ParseError, meta_response_format, parse_meta_reply, parse_uav_reply,
 };
 use super::prompt::Prompt;
+use super::reply_cache::ReplyCache;
 use crate::ActionMask;
 use crate::stats::percentile;
 
@@ -130,6 +131,11 @@ pub struct ChatReply {
     pub cached_tokens: Option<u32>,
     /// Server-side prompt-processing time in ms (llama.cpp `timings.prompt_ms`).
     pub server_prompt_ms: Option<f64>,
+    /// Prompt tokens the server processed anew, not from its cache (llama.cpp
+    /// `timings.prompt_n`).
+    pub uncached_tokens: Option<u32>,
+    /// Served by the client's own reply cache, without a request.
+    pub from_cache: bool,
 }
 
 /// A decision (or the reason it fell back) with what it cost.
@@ -199,6 +205,10 @@ pub struct BatchSummary {
     pub mean_completion_tokens: f64,
     /// Mean prompt tokens served from the server's cache, where reported.
     pub mean_cached_tokens: f64,
+    /// Mean prompt tokens the server processed (its own count), where reported.
+    pub mean_uncached_tokens: f64,
+    /// Decisions served by the client's reply cache, without a request.
+    pub from_reply_cache: usize,
 }
 
 impl BatchSummary {
@@ -240,6 +250,11 @@ impl BatchSummary {
             mean_prompt_tokens: mean(|r| r.prompt_tokens),
             mean_completion_tokens: mean(|r| r.completion_tokens),
             mean_cached_tokens: mean(|r| r.cached_tokens),
+            mean_uncached_tokens: mean(|r| r.uncached_tokens),
+            from_reply_cache: results
+                .iter()
+                .filter(|r| r.reply.as_ref().is_some_and(|r| r.from_cache))
+                .count(),
         }
     }
 }
@@ -250,6 +265,8 @@ pub struct LlmClient {
     http: reqwest::Client,
     cfg: Arc<LlmConfig>,
     url: reqwest::Url,
+    /// Replies by request body, under greedy decoding only.
+    cache: Option<ReplyCache>,
 }
 
 impl LlmClient {
@@ -275,11 +292,20 @@ impl LlmClient {
         if is_loopback(&url) {
             builder = builder.no_proxy();
         }
+        // Sampling gives another reply to the same request: only greedy replies repeat.
+        let cache = (cfg.temperature == 0.0 && cfg.reply_cache_entries > 0)
+            .then(|| ReplyCache::new(cfg.reply_cache_entries));
         Ok(Self {
             http: builder.build()?,
             cfg: Arc::new(cfg),
             url,
+            cache,
         })
+    }
+
+    /// Replies held by the client's reply cache (0 without one).
+    pub fn cached_replies(&self) -> usize {
+        self.cache.as_ref().map_or(0, ReplyCache::len)
     }
 
     /// The configuration this client runs with.
@@ -434,11 +460,23 @@ impl LlmClient {
     /// Returns the reply or the last failure, and the number of attempts made.
     pub async fn chat(&self, request: &ChatRequest) -> (Result<ChatReply, FallbackReason>, u32) {
         let body = self.body(request);
+        if let Some(hit) = self.cache.as_ref().and_then(|c| c.get(&body)) {
+            return (Ok(hit), 0);
+        }
+        let (result, attempts) = self.send(&body).await;
+        if let (Some(cache), Ok(reply)) = (&self.cache, &result) {
+            cache.put(&body, reply);
+        }
+        (result, attempts)
+    }
+
+    /// Sends `body` with the per-attempt timeout and bounded, doubling backoff.
+    async fn send(&self, body: &[u8]) -> (Result<ChatReply, FallbackReason>, u32) {
         let mut backoff = Duration::from_millis(self.cfg.backoff_ms);
         let mut attempt = 0;
         loop {
             attempt += 1;
-            let result = match tokio::time::timeout(self.cfg.timeout(), self.attempt(&body)).await {
+            let result = match tokio::time::timeout(self.cfg.timeout(), self.attempt(body)).await {
                 Ok(result) => result,
                 Err(_) => Err(FallbackReason::Timeout),
             };
@@ -549,6 +587,8 @@ fn parse_envelope(bytes: &[u8]) -> Result<ChatReply, FallbackReason> {
         cached_tokens: count("/usage/prompt_tokens_details/cached_tokens")
             .or_else(|| count("/timings/cache_n")),
         server_prompt_ms: value.pointer("/timings/prompt_ms").and_then(Value::as_f64),
+        uncached_tokens: count("/timings/prompt_n"),
+        from_cache: false,
     })
 }
 

@@ -51,6 +51,9 @@ pub struct LlmConfig {
     /// llama.cpp's `cache_prompt` request field; `None` leaves the server's default (on) and
     /// keeps requests portable to servers that reject unknown fields.
     pub cache_prompt: Option<bool>,
+    /// Replies the client keeps for requests it sends again (the same body gives the same
+    /// reply at temperature 0); 0 turns the cache off, and any other temperature does.
+    pub reply_cache_entries: usize,
 }
 
 /// Built-in values only: no environment variable is read here (callers such as the
@@ -73,6 +76,7 @@ impl Default for LlmConfig {
             uav_reply: UavReplyFormat::Compact,
             max_reply_bytes: 4096,
             cache_prompt: None,
+            reply_cache_entries: 4096,
         }
     }
 }
@@ -121,6 +125,7 @@ impl fmt::Debug for LlmConfig {
             .field("uav_reply", &self.uav_reply)
             .field("max_reply_bytes", &self.max_reply_bytes)
             .field("cache_prompt", &self.cache_prompt)
+            .field("reply_cache_entries", &self.reply_cache_entries)
             .finish()
     }
 }

@@ -15,10 +15,12 @@
 pub mod actions;
 pub mod agents;
 pub mod client;
+pub mod compact_prompt;
 pub mod config;
 pub mod memory;
 pub mod parse;
 pub mod prompt;
+pub mod reply_cache;
 pub mod with_ddqn;
 
 pub use actions::{MetaAction, TelecomAction, TransportAction, UavDecision, UavId};
@@ -30,5 +32,5 @@ pub use memory::{Experience, ExperienceMemory, MemoryConfig, Verdict};
 pub use parse::{MetaEligibility, ParseError, parse_meta_reply, parse_uav_reply};
 pub use prompt::{
     ExampleStyle, MetaPromptBuilder, MetaView, ObservationConfig, Prompt, PromptConfig,
-    UavPromptBuilder,
+    PromptStyle, UavPromptBuilder,
 };

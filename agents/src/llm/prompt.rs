@@ -18,13 +18,16 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::actions::{MetaAction, UavDecision, UavId};
+use super::compact_prompt;
 use super::memory::{ExperienceMemory, Neighbour, Verdict};
 use super::parse::{MetaEligibility, UavReplyFormat};
 use crate::encoder::{EncoderParams, Grid};
 use crate::{ActionMask, TransportAction};
 
-/// File name of the UAV agent's template inside the prompts directory.
+/// File name of the UAV agent's template in the paper's style inside the prompts directory.
 pub const UAV_TEMPLATE: &str = "uav.txt";
+/// File name of the UAV agent's template in the compact style.
+pub const UAV_COMPACT_TEMPLATE: &str = "uav-compact.txt";
 /// File name of the HAPS meta-controller's template inside the prompts directory.
 pub const META_TEMPLATE: &str = "meta.txt";
 
@@ -86,6 +89,9 @@ pub enum PromptError {
         /// What is wrong.
         message: String,
     },
+    /// Settings that cannot be combined.
+    #[error("{0}")]
+    Settings(String),
     /// A builder forgot a value; a bug, not a user error.
     #[error("{template}: no value for placeholder {{{name}}}")]
     Unbound {
@@ -110,14 +116,42 @@ pub enum ExampleStyle {
     State,
 }
 
+/// How a UAV agent's prompt is written. Both carry the same blocks (task, goal, features,
+/// observation, counters, last step, good and bad examples, reply rules).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PromptStyle {
+    /// `uav-compact.txt`: decisions as codes, examples grouped in one fixed order, the
+    /// observation as bare integers, rewards to 0.1 (see [`super::compact_prompt`]). About a
+    /// third of the paper style's tokens in the part the server cannot take from its cache.
+    #[default]
+    Compact,
+    /// `uav.txt`, after the paper's appendix: labelled matrix rows, one line per example in
+    /// recall order, written as `examples` says (`state` is the appendix's own form).
+    Paper,
+}
+
+impl PromptStyle {
+    /// The UAV template file of this style.
+    pub fn uav_template(self) -> &'static str {
+        match self {
+            Self::Compact => UAV_COMPACT_TEMPLATE,
+            Self::Paper => UAV_TEMPLATE,
+        }
+    }
+}
+
 /// Where templates come from and how the variable blocks are written.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PromptConfig {
-    /// Directory holding `uav.txt` and `meta.txt`; the crate's `prompts/` directory by
-    /// default (the `skylane` CLI uses `SKYLANE_PROMPTS_DIR` when the scenario names none).
+    /// Directory holding the templates (`uav-compact.txt`, `uav.txt`, `meta.txt`); the
+    /// crate's `prompts/` directory by default (the `skylane` CLI uses `SKYLANE_PROMPTS_DIR`
+    /// when the scenario names none).
     pub dir: PathBuf,
-    /// How experiences are shown.
+    /// How the UAV agents' prompts are written; the meta-controller's has one style.
+    pub style: PromptStyle,
+    /// How experiences are shown in the paper style and in the meta-controller's prompt.
     pub examples: ExampleStyle,
 }
 
@@ -126,6 +160,7 @@ impl Default for PromptConfig {
     fn default() -> Self {
         Self {
             dir: default_prompts_dir(),
+            style: PromptStyle::default(),
             examples: ExampleStyle::default(),
         }
     }
@@ -481,6 +516,7 @@ fn reply_rules(t: &Template, structured: bool) -> Result<String, PromptError> {
 pub struct UavPromptBuilder {
     template: Template,
     obs: ObservationConfig,
+    prompt_style: PromptStyle,
     style: ExampleStyle,
     /// Values of the constant placeholders, usable in both sections.
     constants: BTreeMap<&'static str, String>,
@@ -489,17 +525,34 @@ pub struct UavPromptBuilder {
 }
 
 impl UavPromptBuilder {
-    /// Loads `uav.txt` from the prompts directory; `reply` picks the reply rules.
+    /// Loads the style's UAV template from the prompts directory; `reply` picks the reply
+    /// rules.
     pub fn load(
         cfg: &PromptConfig,
         obs: ObservationConfig,
         reply: UavReplyFormat,
     ) -> Result<Self, PromptError> {
-        let template = Template::load(&cfg.dir.join(UAV_TEMPLATE), UAV_PLACEHOLDERS, UAV_REQUIRED)?;
+        if cfg.style == PromptStyle::Compact && cfg.examples == ExampleStyle::State {
+            return Err(PromptError::Settings(
+                "prompts.examples = \"state\" is a form of the paper style; set prompts.style = \"paper\" with it".into(),
+            ));
+        }
+        let path = cfg.dir.join(cfg.style.uav_template());
+        let template = Template::load(&path, UAV_PLACEHOLDERS, UAV_REQUIRED)?;
         Self::from_template(template, obs, cfg.examples, reply)
+            .map(|builder| builder.in_style(cfg.style))
     }
 
-    /// Builds from an already parsed template.
+    /// This builder writing its variable blocks in `style` (a template of that style is the
+    /// caller's business: [`UavPromptBuilder::load`] picks it).
+    pub fn in_style(self, style: PromptStyle) -> Self {
+        Self {
+            prompt_style: style,
+            ..self
+        }
+    }
+
+    /// Builds from an already parsed template, writing the paper style's blocks.
     pub fn from_template(
         template: Template,
         obs: ObservationConfig,
@@ -523,6 +576,7 @@ impl UavPromptBuilder {
         Ok(Self {
             template,
             obs,
+            prompt_style: PromptStyle::Paper,
             style,
             constants: vars,
             system,
@@ -543,32 +597,38 @@ impl UavPromptBuilder {
         bad: &[Neighbour<'_, UavDecision>],
         last_step: Option<Verdict>,
     ) -> Result<Prompt, PromptError> {
-        let mut observation = String::new();
-        for (i, row) in obs.rows.iter().enumerate() {
-            let label = if i == 0 {
-                "ego".to_string()
-            } else {
-                format!("n{i}")
-            };
-            let _ = writeln!(
-                observation,
-                "{label}: {}",
-                numbers(row.iter().map(|&x| x as f32))
-            );
-        }
         let mut vars = self.constants.clone();
-        vars.insert("observation", observation.trim_end().to_string());
         vars.insert("gbs_cnt", obs.gbs_cnt.to_string());
         vars.insert("haps_cnt", obs.haps_cnt.to_string());
-        vars.insert("last_step", last_step_text(last_step).into());
         vars.insert("k", good.len().max(bad.len()).to_string());
-        let state = |s: &[f32]| format!("[{}]", numbers(s.iter().copied()));
-        vars.insert("good_examples", examples(good, self.style, state));
-        vars.insert("bad_examples", examples(bad, self.style, state));
+        match self.prompt_style {
+            PromptStyle::Compact => {
+                vars.insert("observation", compact_prompt::observation(obs));
+                vars.insert("last_step", compact_last_step(last_step).into());
+                vars.insert("good_examples", compact_prompt::examples(good));
+                vars.insert("bad_examples", compact_prompt::examples(bad));
+            }
+            PromptStyle::Paper => {
+                vars.insert("observation", paper_observation(obs));
+                vars.insert("last_step", last_step_text(last_step).into());
+                let state = |s: &[f32]| format!("[{}]", numbers(s.iter().copied()));
+                vars.insert("good_examples", examples(good, self.style, state));
+                vars.insert("bad_examples", examples(bad, self.style, state));
+            }
+        }
         Ok(Prompt {
             system: self.system.clone(),
             user: self.template.render("user", &vars)?,
         })
+    }
+
+    /// The line telling the agent which transport actions the safety shield allows, in this
+    /// builder's style; `None` when it allows all, so prompts without a shield are unchanged.
+    pub fn shield_text(&self, allowed: ActionMask) -> Option<String> {
+        match self.prompt_style {
+            PromptStyle::Compact => compact_prompt::shield_line(allowed),
+            PromptStyle::Paper => allowed_actions_text(allowed),
+        }
     }
 
     /// Recalls the precedents nearest to `state` (the memory encoder's vector of the same
@@ -766,6 +826,32 @@ impl MetaPromptBuilder {
     }
 }
 
+/// The matrix as the paper's template shows it: one labelled line per row, ego first.
+fn paper_observation(obs: &Grid) -> String {
+    let mut observation = String::new();
+    for (i, row) in obs.rows.iter().enumerate() {
+        let label = if i == 0 {
+            "ego".to_string()
+        } else {
+            format!("n{i}")
+        };
+        let _ = writeln!(
+            observation,
+            "{label}: {}",
+            numbers(row.iter().map(|&x| x as f32))
+        );
+    }
+    observation.trim_end().to_string()
+}
+
+fn compact_last_step(v: Option<Verdict>) -> &'static str {
+    match v {
+        Some(Verdict::Good) => "good",
+        Some(Verdict::Bad) => "bad",
+        None => "none",
+    }
+}
+
 fn last_step_text(v: Option<Verdict>) -> &'static str {
     match v {
         Some(Verdict::Good) => "good",
@@ -894,20 +980,43 @@ mod tests {
 
     #[test]
     fn shipped_templates_load() {
+        let styles = [
+            (PromptStyle::Compact, ExampleStyle::Brief),
+            (PromptStyle::Paper, ExampleStyle::Brief),
+            (PromptStyle::Paper, ExampleStyle::State),
+        ];
+        for (style, examples) in styles {
+            let cfg = PromptConfig {
+                dir: default_prompts_dir(),
+                style,
+                examples,
+            };
+            for reply in [
+                UavReplyFormat::Compact,
+                UavReplyFormat::Object,
+                UavReplyFormat::Tags,
+            ] {
+                UavPromptBuilder::load(&cfg, ObservationConfig::default(), reply).unwrap();
+            }
+            for structured in [true, false] {
+                MetaPromptBuilder::load(&cfg, structured).unwrap();
+            }
+        }
+    }
+
+    #[test]
+    fn the_compact_style_refuses_the_state_examples_of_the_paper_style() {
         let cfg = PromptConfig {
-            dir: default_prompts_dir(),
             examples: ExampleStyle::State,
+            ..PromptConfig::default()
         };
-        for reply in [
-            UavReplyFormat::Compact,
-            UavReplyFormat::Object,
-            UavReplyFormat::Tags,
-        ] {
-            UavPromptBuilder::load(&cfg, ObservationConfig::default(), reply).unwrap();
-        }
-        for structured in [true, false] {
-            MetaPromptBuilder::load(&cfg, structured).unwrap();
-        }
+        let err =
+            UavPromptBuilder::load(&cfg, ObservationConfig::default(), UavReplyFormat::Compact)
+                .unwrap_err();
+        assert!(
+            err.to_string().contains("prompts.style = \"paper\""),
+            "{err}"
+        );
     }
 
     #[test]

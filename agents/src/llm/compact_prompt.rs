@@ -1,0 +1,196 @@
+//! The compact rendering of a UAV prompt's variable blocks (`prompts.style = "compact"`).
+//!
+//! The server processes the variable part anew for every UAV and step, so its length bounds
+//! the decision rate. The compact form carries what the paper's blocks carry, in fewer
+//! tokens: decisions as two-character codes (`F1` = FASTER t1), recalled examples grouped by
+//! decision in one fixed order, the observation as bare integers with the rows that are
+//! zero by construction left out, and rewards to 0.1 (the paper's template prints 0.01).
+//! The codes and the layout are explained once, in the constant system part.
+
+use std::fmt::Write as _;
+
+use super::actions::UavDecision;
+use super::memory::Neighbour;
+use crate::encoder::Grid;
+use crate::{ActionMask, TransportAction};
+
+/// What an empty example list reads as.
+const NONE: &str = "none";
+
+/// One letter per transport action, as the compact system part defines them.
+pub fn transport_letter(action: TransportAction) -> char {
+    match action {
+        TransportAction::Faster => 'F',
+        TransportAction::Slower => 'S',
+        TransportAction::LaneLeft => 'L',
+        TransportAction::LaneRight => 'R',
+        TransportAction::Idle => 'I',
+    }
+}
+
+/// `F1` for FASTER t1: the transport letter and the telecom policy's digit.
+pub fn decision_code(decision: &UavDecision) -> String {
+    let telecom = decision.telecom.as_str().trim_start_matches('t');
+    format!("{}{telecom}", transport_letter(decision.transport))
+}
+
+/// The ego row without its longitudinal offset (always 0), then every neighbour row that is
+/// not all zero, rows separated by `|`: the grid with only what is 0 by construction left out.
+pub fn observation(grid: &Grid) -> String {
+    let mut rows: Vec<String> = Vec::with_capacity(grid.rows.len());
+    if let Some(ego) = grid.rows.first() {
+        rows.push(integers(&ego[1..]));
+    }
+    rows.extend(
+        grid.rows
+            .iter()
+            .skip(1)
+            .filter(|row| row.iter().any(|&v| v != 0))
+            .map(|row| integers(row)),
+    );
+    rows.join("|")
+}
+
+/// Recalled examples in one canonical order, whatever order recall found them in, so that
+/// equal recollections render to equal text (and so to equal cache keys): decisions in
+/// [`TransportAction::ALL`] then telecom order, each written once with its rewards from the
+/// highest down; `!` marks a reward that ended in a collision.
+pub fn examples(list: &[Neighbour<'_, UavDecision>]) -> String {
+    if list.is_empty() {
+        return NONE.into();
+    }
+    let mut sorted: Vec<&Neighbour<'_, UavDecision>> = list.iter().collect();
+    sorted.sort_by(|a, b| {
+        decision_rank(a.action)
+            .cmp(&decision_rank(b.action))
+            .then(b.reward.total_cmp(&a.reward))
+    });
+    let mut out = String::new();
+    let mut previous: Option<&UavDecision> = None;
+    for n in sorted {
+        if previous != Some(n.action) {
+            if previous.is_some() {
+                out.push(',');
+            }
+            out.push_str(&decision_code(n.action));
+            previous = Some(n.action);
+        }
+        let _ = write!(out, " {}", tenths(n.reward));
+        if n.collided {
+            out.push('!');
+        }
+    }
+    out
+}
+
+/// The shield's sentence in the compact form: `safe F,S,I`; `None` when it allows all.
+pub fn shield_line(allowed: ActionMask) -> Option<String> {
+    if allowed.is_all() {
+        return None;
+    }
+    let letters: Vec<String> = allowed
+        .transports()
+        .map(|t| transport_letter(t).to_string())
+        .collect();
+    Some(format!("safe {}", letters.join(",")))
+}
+
+fn decision_rank(d: &UavDecision) -> (usize, usize) {
+    let telecom = channel::TelecomAction::ALL
+        .iter()
+        .position(|t| *t == d.telecom)
+        .unwrap_or(usize::MAX);
+    (d.transport.index(), telecom)
+}
+
+fn integers(values: &[i32]) -> String {
+    let text: Vec<String> = values.iter().map(i32::to_string).collect();
+    text.join(" ")
+}
+
+/// A reward to one decimal without the leading zero: `.9`, `-.3`, `1.3`, `0`.
+fn tenths(reward: f64) -> String {
+    let rounded = (reward * 10.0).round() / 10.0;
+    if rounded == 0.0 || !rounded.is_finite() {
+        return "0".into();
+    }
+    let text = format!("{:.1}", rounded.abs());
+    let text = text.strip_suffix(".0").unwrap_or(&text);
+    let text = text.strip_prefix('0').unwrap_or(text);
+    let sign = if rounded < 0.0 { "-" } else { "" };
+    format!("{sign}{text}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::llm::TelecomAction;
+
+    fn decision(transport: TransportAction, telecom: TelecomAction) -> UavDecision {
+        UavDecision { transport, telecom }
+    }
+
+    fn neighbour(action: &UavDecision, reward: f64, collided: bool) -> Neighbour<'_, UavDecision> {
+        Neighbour {
+            state: &[],
+            action,
+            reward,
+            collided,
+            distance: 0.0,
+        }
+    }
+
+    #[test]
+    fn rewards_are_tenths_without_a_leading_zero() {
+        let cases = [
+            (0.9, ".9"),
+            (-0.29, "-.3"),
+            (1.31, "1.3"),
+            (0.04, "0"),
+            (-0.04, "0"),
+            (2.0, "2"),
+            (-10.26, "-10.3"),
+        ];
+        for (reward, text) in cases {
+            assert_eq!(tenths(reward), text, "{reward}");
+        }
+    }
+
+    #[test]
+    fn examples_render_the_same_whatever_order_recall_found_them_in() {
+        let f1 = decision(TransportAction::Faster, TelecomAction::T1);
+        let r1 = decision(TransportAction::LaneRight, TelecomAction::T1);
+        let i2 = decision(TransportAction::Idle, TelecomAction::T2);
+        let found = [
+            neighbour(&r1, 0.41, false),
+            neighbour(&f1, 0.9, false),
+            neighbour(&r1, 1.3, false),
+            neighbour(&i2, -1.35, true),
+        ];
+        let mut reversed = found;
+        reversed.reverse();
+        let text = examples(&found);
+        assert_eq!(text, "I2 -1.4!,R1 1.3 .4,F1 .9");
+        assert_eq!(examples(&reversed), text);
+        assert_eq!(examples(&[]), "none");
+    }
+
+    #[test]
+    fn the_observation_leaves_out_only_what_is_zero_by_construction() {
+        let grid = Grid {
+            rows: vec![[0, 1, 4, 0], [4, 0, 1, 0], [0, 0, 0, 0], [-2, -1, 3, 1]],
+            gbs_cnt: 2,
+            haps_cnt: 1,
+        };
+        assert_eq!(observation(&grid), "1 4 0|4 0 1 0|-2 -1 3 1");
+    }
+
+    #[test]
+    fn the_shield_line_names_the_allowed_letters() {
+        assert_eq!(shield_line(ActionMask::ALL), None);
+        let only = ActionMask::NONE
+            .with(TransportAction::Slower)
+            .with(TransportAction::Idle);
+        assert_eq!(shield_line(only).as_deref(), Some("safe I,S"));
+    }
+}
