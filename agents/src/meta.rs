@@ -251,6 +251,8 @@ mod tests {
                 prompt_tokens: None,
                 completion_tokens: None,
                 cached_tokens: None,
+                uncached_tokens: None,
+                from_cache: false,
                 raw: None,
             }])
         }
