@@ -288,7 +288,7 @@ fn llm_llm_traces_against_a_deterministic_peer_match_golden() {
     let peer = scripted_llm::ScriptedLlm::start();
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("u5");
-    ok(&skylane(&[
+    let run = skylane(&[
         "run",
         "--policy",
         "llm-llm",
@@ -302,7 +302,16 @@ fn llm_llm_traces_against_a_deterministic_peer_match_golden() {
         "2",
         "--out",
         out.to_str().unwrap(),
-    ]));
+    ]);
+    ok(&run);
+    // stderr is not a terminal here, so the per-step progress goes to the log, one line per
+    // episode at least, with the LLM decisions counted.
+    let log = String::from_utf8_lossy(&run.stderr);
+    for episode in ["1/2", "2/2"] {
+        let line = format!("progress: episode {episode} done after ");
+        assert!(log.contains(&line), "no {line:?} in stderr:\n{log}");
+    }
+    assert!(log.contains(" LLM decisions, "), "{log}");
     let (header, decisions) = read_csv(&out.join("decisions.csv"));
     let fell_back = column(&header, "fell_back");
     assert!(
@@ -310,7 +319,10 @@ fn llm_llm_traces_against_a_deterministic_peer_match_golden() {
         "no decision fell back"
     );
     let from_cache = column(&header, "from_cache");
-    let cached = decisions.iter().filter(|row| &row[from_cache] == "true").count();
+    let cached = decisions
+        .iter()
+        .filter(|row| &row[from_cache] == "true")
+        .count();
     assert_eq!(
         peer.requests(),
         decisions.len() - cached,

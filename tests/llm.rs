@@ -185,10 +185,12 @@ fn real_local_server_decisions_are_parsed() {
         fallbacks
     );
     for r in decisions.iter().filter(|r| &r[fell_back] == "false") {
-        assert!(
-            r[column(&dh, "prompt_tokens")].parse::<u32>().unwrap() > 0,
-            "the server reported usage"
-        );
+        let prompt_tokens: u32 = r[column(&dh, "prompt_tokens")].parse().unwrap();
+        assert!(prompt_tokens > 0, "the server reported usage");
+        // llama.cpp's own count of the tokens it processed anew, below the prompt's size
+        // wherever its prefix cache held the constant system part.
+        let uncached: u32 = r[column(&dh, "uncached_tokens")].parse().unwrap();
+        assert!(uncached <= prompt_tokens, "{uncached} > {prompt_tokens}");
         let action = &r[column(&dh, "action")];
         let words: Vec<&str> = action.split(' ').collect();
         let uav_action = matches!(

@@ -10,6 +10,7 @@ pub mod config;
 pub mod demand;
 pub mod eval;
 pub mod probe;
+pub mod progress;
 pub mod run;
 pub mod slurm;
 pub mod summary;

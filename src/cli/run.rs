@@ -4,11 +4,12 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::bail;
-use indicatif::{ProgressBar, ProgressStyle};
 
 use super::args::{LlmArgs, ScenarioArgs, checkpoint_help, run_policy_help};
+use super::progress::RunProgress;
 use crate::policies::{self, BuildContext};
 use crate::session::{Session, SessionOptions};
+use crate::sim::EpisodeRunner;
 
 /// Arguments of `skylane run`.
 #[derive(clap::Args, Debug)]
@@ -57,20 +58,24 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         llm_log: args.llm.llm_log,
     };
     let mut session = Session::open(&resolved, policy.name(), options)?;
-    let bar = ProgressBar::new(args.episodes).with_style(
-        ProgressStyle::with_template("{spinner} episode {pos}/{len} [{elapsed_precise}] {msg}")
-            .expect("static template"),
-    );
+    let mut progress = RunProgress::new(args.episodes, scenario.episode.steps);
     let started = Instant::now();
     let mut rows = Vec::new();
     for episode in 0..args.episodes {
         let seed = scenario.episode.seed + episode;
-        let row = session.runner(&resolved).run(&mut *policy, episode, seed)?;
-        bar.set_message(format!("reward {:.2}", row.total_reward));
-        bar.inc(1);
+        let mut traces = progress.around(&mut session.traces);
+        let mut runner = EpisodeRunner::new(
+            scenario,
+            &resolved.traffic,
+            &mut *session.sim,
+            &mut session.radio,
+            &mut traces,
+        );
+        let row = runner.run(&mut *policy, episode, seed)?;
+        progress.episode_done(row.total_reward);
         rows.push(row);
     }
-    bar.finish_and_clear();
+    progress.finish();
     session.sim.close();
     super::summary::print(policy.name(), &rows, started.elapsed().as_secs_f64());
     println!("traces: {}", args.out.display());
