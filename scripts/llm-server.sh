@@ -8,7 +8,10 @@
 #
 # Settings (environment):
 #   SKYLANE_LLM_PORT=8089          listening port (always bound to 127.0.0.1 only)
-#   SKYLANE_LLM_SLOTS=4            parallel decoding slots (-np), i.e. requests served at once
+#   SKYLANE_LLM_SLOTS=4            parallel decoding slots (-np), i.e. requests served at once;
+#                                  keep it equal to llm.max_in_flight (the client warns when
+#                                  they differ). Continuous batching (--cont-batching) is on, so
+#                                  the slots' prompts and replies share each forward pass.
 #   SKYLANE_LLM_CTX_PER_SLOT=2048  context tokens per slot; -c is slots times this
 #   SKYLANE_LLM_THREADS=2          CPU threads (-t)
 #   SKYLANE_LLM_POLL=0             llama.cpp busy-wait level (--poll, 0-100). 0 sleeps
@@ -100,7 +103,8 @@ start() {
     # half-way through a request; `stop` is the one way it ends.
     setsid "$server" --model "$model" --alias "$alias_name" \
         --host 127.0.0.1 --port "$port" \
-        --parallel "$slots" --ctx-size "$((slots * ctx_per_slot))" --threads "$threads" \
+        --parallel "$slots" --cont-batching \
+        --ctx-size "$((slots * ctx_per_slot))" --threads "$threads" \
         --poll "$poll" --cache-ram "$cache_ram" --no-webui ${SKYLANE_LLM_SERVER_ARGS:-} \
         > "$logfile" 2>&1 < /dev/null &
     local pid=$!

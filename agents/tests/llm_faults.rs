@@ -111,7 +111,10 @@ async fn respond(sock: &mut TcpStream, status: &str, body: &[u8]) -> std::io::Re
 }
 
 async fn handle(mut sock: TcpStream, mode: Mode, counter: Arc<AtomicUsize>) -> std::io::Result<()> {
-    let (_, body) = read_request(&mut sock).await?;
+    let (head, body) = read_request(&mut sock).await?;
+    if head.starts_with("get /props ") && matches!(mode, Mode::Valid) {
+        return respond(&mut sock, "200 OK", br#"{"total_slots":2}"#).await;
+    }
     counter.fetch_add(1, Ordering::SeqCst);
     let valid = envelope(r#"{"tran_action":"LANE_LEFT","tele_action":"t2"}"#);
     let hang = || async {
@@ -432,4 +435,33 @@ async fn a_repeated_greedy_prompt_is_served_from_the_reply_cache_and_sampling_as
     assert_eq!(repeated_step(0.0).await, (3, 3));
     // Sampling could answer otherwise: every prompt goes to the server.
     assert_eq!(repeated_step(0.7).await, (6, 0));
+}
+
+#[tokio::test]
+async fn a_client_says_when_its_requests_in_flight_and_the_servers_slots_differ() {
+    let server = serve(Mode::Valid).await;
+    let client = LlmClient::new(LlmConfig {
+        max_in_flight: 4,
+        ..config(server.port)
+    })
+    .unwrap();
+    let slots = client.server_slots(Duration::from_secs(5)).await;
+    assert_eq!(slots, Some(2));
+    let message = client
+        .slots_mismatch(slots)
+        .expect("4 in flight against 2 slots");
+    assert!(
+        message.contains("2 parallel slots") && message.contains("max_in_flight is 4"),
+        "{message}"
+    );
+    let matched = LlmClient::new(LlmConfig {
+        max_in_flight: 2,
+        ..config(server.port)
+    })
+    .unwrap();
+    assert_eq!(matched.slots_mismatch(slots), None);
+    // A server without the endpoint (here: one that never answers) is no reason to warn.
+    let silent = serve(Mode::Hang).await;
+    let client = LlmClient::new(config(silent.port)).unwrap();
+    assert_eq!(client.server_slots(Duration::from_millis(300)).await, None);
 }

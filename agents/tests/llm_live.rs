@@ -198,3 +198,18 @@ async fn a_free_form_reply_arrives_and_is_parsed_or_rejected_as_unparsable() {
         results[0].outcome
     );
 }
+
+#[test]
+fn the_local_server_has_as_many_slots_as_the_client_sends_requests_at_once() {
+    let cfg = live_config();
+    let client = LlmClient::new(cfg.clone()).unwrap();
+    let rt = tokio::runtime::Runtime::new().unwrap();
+    let slots = rt.block_on(client.server_slots(std::time::Duration::from_secs(30)));
+    // scripts/llm-server.sh starts SKYLANE_LLM_SLOTS=4, the default max_in_flight.
+    assert_eq!(
+        slots,
+        Some(cfg.max_in_flight),
+        "llama-server's /props total_slots"
+    );
+    assert_eq!(client.slots_mismatch(slots), None);
+}

@@ -4,6 +4,7 @@
 
 use std::collections::HashMap;
 use std::path::PathBuf;
+use std::time::Duration;
 
 use anyhow::Context;
 use serde::{Deserialize, Serialize};
@@ -185,6 +186,16 @@ impl Connection {
             keep_raw,
         })
     }
+
+    /// Says once, as a warning, when the server's slots and `max_in_flight` differ: the UAV
+    /// agents send a step's prompts together, so the two should match.
+    fn warn_on_slot_mismatch(&self) {
+        const PROBE: Duration = Duration::from_secs(2);
+        let slots = self.runtime.block_on(self.client.server_slots(PROBE));
+        if let Some(message) = self.client.slots_mismatch(slots) {
+            tracing::warn!("{message}");
+        }
+    }
 }
 
 fn open_memory<A>(
@@ -278,6 +289,7 @@ impl LlmUavPolicy {
     /// Connects to the configured server, loads templates and the memory.
     pub fn new(config: &LlmAgentsConfig, keep_raw: bool) -> anyhow::Result<Self> {
         let connection = Connection::new(&config.client, keep_raw)?;
+        connection.warn_on_slot_mismatch();
         let prompts = UavPromptBuilder::load(
             &config.prompts,
             config.observation.clone(),

@@ -517,6 +517,47 @@ impl LlmClient {
         serde_json::to_vec(&body).expect("a JSON value always serialises")
     }
 
+    /// The parallel slots the server reports (llama.cpp's `/props`, `total_slots`); `None`
+    /// when it has no such endpoint, refuses, or does not answer within `within`. Advisory:
+    /// it only lets a caller say that `max_in_flight` and the server disagree.
+    pub async fn server_slots(&self, within: Duration) -> Option<usize> {
+        const MAX_PROPS_BYTES: usize = 1 << 20;
+        let base = self.cfg.base_url.trim_end_matches('/');
+        let root = base.strip_suffix("/v1").unwrap_or(base);
+        let url = reqwest::Url::parse(&format!("{root}/props")).ok()?;
+        let read = async {
+            let mut response = self.http.get(url).send().await.ok()?;
+            if !response.status().is_success() {
+                return None;
+            }
+            let mut bytes = Vec::new();
+            while let Some(chunk) = response.chunk().await.ok()? {
+                bytes.extend_from_slice(&chunk);
+                if bytes.len() > MAX_PROPS_BYTES {
+                    return None;
+                }
+            }
+            let props: Value = serde_json::from_slice(&bytes).ok()?;
+            usize::try_from(props.get("total_slots")?.as_u64()?).ok()
+        };
+        tokio::time::timeout(within, read).await.ok().flatten()
+    }
+
+    /// One line when `server_slots` and this client's `max_in_flight` disagree: more in
+    /// flight queue at the server (their wait counts against the timeout), fewer leave
+    /// slots idle.
+    pub fn slots_mismatch(&self, server_slots: Option<usize>) -> Option<String> {
+        let slots = server_slots?;
+        let in_flight = self.cfg.max_in_flight;
+        (slots != in_flight).then(|| {
+            format!(
+                "the LLM server at {} has {slots} parallel slots but llm.max_in_flight is {in_flight}; \
+                 set max_in_flight to {slots} (or start the server with SKYLANE_LLM_SLOTS={in_flight})",
+                self.cfg.base_url
+            )
+        })
+    }
+
     async fn attempt(&self, body: &[u8]) -> Result<ChatReply, FallbackReason> {
         let mut response = self
             .http
