@@ -45,8 +45,9 @@ pub fn demand(args: DemandArgs) -> anyhow::Result<()> {
     };
     std::fs::copy(&episode.route_file, &args.out)
         .with_context(|| format!("cannot write '{}'", args.out.display()))?;
+    let background = resolved.scenario.demand.background;
     println!(
-        "wrote {}: {} UAVs drawn from seed {seed}",
+        "wrote {}: {} UAVs and {background} background vehicles drawn from seed {seed}",
         args.out.display(),
         episode.desired_mps.len()
     );

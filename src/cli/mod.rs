@@ -50,13 +50,17 @@ pub enum Command {
     ///
     /// Example: skylane channel --positions uavs.csv --no-fading --format csv
     Channel(probe::ChannelArgs),
-    /// Coverage map over the network at one altitude: best terrestrial SINR and HAPS SNR
-    /// (PNG of the terrestrial layer, CSV of both and of the best station).
+    /// Coverage map over the network at one altitude: best terrestrial SINR and HAPS SNR.
+    ///
+    /// Writes coverage.png (the terrestrial layer, stations marked) and coverage.csv with
+    /// one row per grid cell: x, y, z (m), best_tbs_sinr_db (the best terrestrial station's
+    /// SINR), haps_snr_db (the HAPS link's SNR) and best_sinr_db (the better of the two).
     ///
     /// Example: skylane coverage --altitude 100 --out runs/coverage
     Coverage(probe::CoverageArgs),
     /// Write the demand an episode draws, as a SUMO route file: every vehicle's departure,
-    /// lane, speed and desired speed, drawn from the episode's seed as `run` draws it.
+    /// lane, speed and desired speed (the controlled UAVs and any uncontrolled background
+    /// vehicles of demand.background), drawn from the episode's seed as `run` draws it.
     ///
     /// Example: skylane demand --uavs 40 --seed 42 --out uavs-40-seed42.rou.xml
     Demand(demand::DemandArgs),
