@@ -110,8 +110,9 @@ fn long_functions(file: &Path) -> Vec<(usize, String, usize)> {
 
 /// The name of the function a line declares, if it declares one.
 fn function_name(line: &str) -> Option<String> {
+    // Not split at '(': `pub(crate)` and `pub(super)` must stay whole words to be known.
     let words: Vec<&str> = line
-        .split(|c: char| c.is_whitespace() || c == '(' || c == '<')
+        .split(|c: char| c.is_whitespace() || c == '<')
         .filter(|w| !w.is_empty())
         .collect();
     let at = words.iter().position(|w| *w == "fn")?;
@@ -122,7 +123,8 @@ fn function_name(line: &str) -> Option<String> {
         ) || w.starts_with("pub(")
             || w.starts_with('"')
     });
-    (before_ok && at + 1 < words.len()).then(|| words[at + 1].to_string())
+    let name = words.get(at + 1)?.split('(').next()?;
+    (before_ok && !name.is_empty()).then(|| name.to_string())
 }
 
 /// Lines from a declaration to its body's closing brace; `None` for a declaration
@@ -267,6 +269,34 @@ fn a_circle_is_found_when_there_is_one() {
     .map(|(m, to)| (m.to_string(), to.into_iter().map(String::from).collect()))
     .collect();
     assert_eq!(find_circle(&graph).unwrap(), ["a", "b", "c", "a"]);
+}
+
+#[test]
+fn functions_of_every_visibility_are_measured() {
+    for (line, name) in [
+        ("fn plain(x: u8) -> u8 {", "plain"),
+        ("    pub fn public<T>(t: T) {", "public"),
+        ("    pub(crate) fn in_the_crate() {", "in_the_crate"),
+        (
+            "pub(super) async fn in_the_parent(&self) {",
+            "in_the_parent",
+        ),
+        ("pub(crate) const unsafe fn all_at_once() {", "all_at_once"),
+        ("pub extern \"C\" fn exported() {", "exported"),
+    ] {
+        assert_eq!(
+            function_name(&code_of(line)).as_deref(),
+            Some(name),
+            "{line}"
+        );
+    }
+    for line in [
+        "let f: fn(u8) -> u8 = g;",
+        "impl Fn(u8) for X {",
+        "// fn commented() {",
+    ] {
+        assert_eq!(function_name(&code_of(line)), None, "{line}");
+    }
 }
 
 /// Files outside `allowed` whose code contains `needle`, for the trees given.
