@@ -401,6 +401,7 @@ fn the_shield_keeps_random_collision_free_and_records_every_override() {
         out.to_str().unwrap(),
     ]));
     let (eh, episodes) = read_csv(&out.join("episodes.csv"));
+    assert_eq!(episodes.len(), 2, "one row per episode");
     for e in &episodes {
         assert_eq!(&e[column(&eh, "shield")], "ttc");
         assert_eq!(
@@ -428,5 +429,18 @@ fn the_shield_keeps_random_collision_free_and_records_every_override() {
             "brake" => assert_eq!(&r[action], "SLOWER", "{r:?}"),
             other => panic!("unknown shield_override {other}"),
         }
+    }
+    // Every override in steps.csv is counted in its episode's row, and no other.
+    for e in &episodes {
+        let episode = &e[column(&eh, "episode")];
+        let in_steps = steps
+            .iter()
+            .filter(|r| &r[column(&sh, "episode")] == episode && &r[how] != "none")
+            .count();
+        assert_eq!(
+            e[column(&eh, "shield_overrides")].parse::<usize>().unwrap(),
+            in_steps,
+            "episode {episode}: shield_overrides against the overridden rows of steps.csv"
+        );
     }
 }
