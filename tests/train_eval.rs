@@ -295,7 +295,10 @@ fn bad_checkpoints_and_grids_are_clear_errors() {
         "--checkpoint",
         checkpoint.to_str().unwrap(),
     ]));
-    assert!(line.contains("envelope") || line.contains("ddqn"), "{line}");
+    assert!(
+        line.contains("holds a 'ddqn' policy, not 'envelope'"),
+        "{line}"
+    );
 
     // A corrupt checkpoint.
     let manifest = std::fs::read_dir(&checkpoint)
