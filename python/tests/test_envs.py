@@ -47,10 +47,17 @@ def test_ego_env_passes_gymnasium_check_env():
         check_env(env, skip_render_check=True)
 
 
+def traffic(infos):
+    """Where each UAV is (position, lane) and how fast it flies: the traffic alone, none of
+    the radio that fading or the station layout would change."""
+    return sorted((agent, info["position"], info["lane"], info["speed"]) for agent, info in infos.items())
+
+
 def rollout(env, seed, actions_per_step):
-    """Observations and rewards of one episode with fixed action choices."""
-    observations, _ = env.reset(seed=seed)
-    trace = [sorted((agent, obs.tolist()) for agent, obs in observations.items())]
+    """The traffic at the reset, then the observations and rewards of one episode with
+    fixed action choices."""
+    observations, infos = env.reset(seed=seed)
+    trace = [traffic(infos), sorted((agent, obs.tolist()) for agent, obs in observations.items())]
     for step in range(STEPS):
         if not env.agents:
             break
@@ -67,6 +74,9 @@ def test_the_same_seed_gives_the_same_observations_and_rewards():
         second = rollout(env, 5, [9, 4, 0, 13])
         other = rollout(env, 6, [9, 4, 0, 13])
     assert first == second
+    # The drawn demand varies with the seed: another seed starts another traffic, which
+    # the observations and rewards (the radio's fading varies with it too) cannot show alone.
+    assert first[0] != other[0], f"another seed starts the same traffic: {first[0]}"
     assert first != other, "another seed gives another episode"
 
 
