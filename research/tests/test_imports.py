@@ -1,6 +1,7 @@
 """The package's import graph: no module imports itself through others (at module level
 or inside a function), none edits sys.path, and each imports where its dependencies are
-installed."""
+installed; one that needs an optional package this venv lacks fails on that package alone,
+and every other module and name it imports is there."""
 
 import ast
 import importlib
@@ -74,11 +75,50 @@ def test_no_module_edits_sys_path():
 OPTIONAL = ("torch", "stable_baselines3", "safetensors")
 
 
+def optional(error: ModuleNotFoundError) -> bool:
+    """Whether an import failed on one of the OPTIONAL packages."""
+    return (error.name or "").partition(".")[0] in OPTIONAL
+
+
+def assert_imports_resolve(name: str) -> None:
+    """Every module module `name` imports, and every name it imports from one, exists, the
+    OPTIONAL packages (and the package's modules that need them) aside."""
+    path = MODULES[name]
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            wanted = [(a.name, []) for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module != "__future__":
+            base = importlib.util.resolve_name("." * node.level + (node.module or ""), package) \
+                if node.level else node.module
+            wanted = [(base, [a.name for a in node.names])]
+        else:
+            continue
+        for module_name, names in wanted:
+            if module_name.partition(".")[0] in OPTIONAL:
+                continue
+            try:
+                module = importlib.import_module(module_name)
+            except ModuleNotFoundError as error:
+                assert optional(error) and module_name in MODULES, f"{name}: {error}"
+                continue
+            for attribute in names:
+                found = hasattr(module, attribute) or hasattr(module, "__path__") \
+                    and importlib.util.find_spec(f"{module_name}.{attribute}") is not None
+                assert found, f"{name}: from {module_name} import {attribute}: no such name"
+
+
 @pytest.mark.parametrize("name", sorted(MODULES))
 def test_each_module_imports(name):
     source = MODULES[name].read_text()
     missing = [m for m in OPTIONAL if f"import {m}" in source or f"from {m}" in source
                if importlib.util.find_spec(m) is None]
-    if missing:
-        pytest.skip(f"needs {', '.join(missing)} (scripts/requirements-sb3.txt)")
-    importlib.import_module(name)
+    if not missing:
+        importlib.import_module(name)
+        return
+    # Not skipped: without its optional packages (scripts/requirements-sb3.txt) the module
+    # must fail on one of them and on nothing else.
+    with pytest.raises(ModuleNotFoundError) as failed:
+        importlib.import_module(name)
+    assert optional(failed.value), f"{name} needs {failed.value.name}, not only {missing}"
+    assert_imports_resolve(name)
