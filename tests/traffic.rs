@@ -105,14 +105,36 @@ fn one_seed_gives_byte_identical_traces_and_two_seeds_differ_from_the_first_step
     };
     let (first, again, other) = (traces("a", "7"), traces("b", "7"), traces("c", "8"));
     assert_eq!(first, again, "one seed, one traffic");
-    let first_row = |text: &str| text.lines().nth(1).unwrap().to_string();
-    assert_ne!(
-        first_row(&first),
-        first_row(&other),
-        "another seed differs at once"
+    // Each UAV's place, lane and speed at step 0: the traffic alone, not the radio columns,
+    // which the seed's fading and station layout change whatever the traffic does.
+    let start = |text: &str| -> std::collections::BTreeMap<String, [String; 4]> {
+        let mut reader = csv::Reader::from_reader(text.as_bytes());
+        let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+        let at = |name| column(&header, name);
+        reader
+            .records()
+            .map(|r| r.unwrap())
+            .filter(|r| &r[at("episode")] == "0" && &r[at("step")] == "0")
+            .map(|r| {
+                let traffic = ["x", "y", "lane", "speed"].map(|c| r[at(c)].to_string());
+                (r[at("uav")].to_string(), traffic)
+            })
+            .collect()
+    };
+    let (first, other) = (start(&first), start(&other));
+    assert_eq!(first.len(), 40, "all 40 UAVs depart at t = 0");
+    assert_eq!(
+        first.keys().collect::<Vec<_>>(),
+        other.keys().collect::<Vec<_>>()
     );
-    let step0 = first.lines().filter(|l| l.starts_with("0,0,")).count();
-    assert_eq!(step0, 40, "all 40 UAVs depart at t = 0");
+    let same: Vec<&String> = first
+        .keys()
+        .filter(|uav| first[*uav] == other[*uav])
+        .collect();
+    assert!(
+        same.is_empty(),
+        "another seed starts these UAVs where the first did: {same:?}"
+    );
 }
 
 #[test]
