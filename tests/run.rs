@@ -69,6 +69,25 @@ fn rule_run_writes_complete_consistent_traces() {
         column(&step_header, name);
     }
     assert!(steps.len() >= total_steps, "at least one row per step");
+    // Complete: a row for every UAV of every step, as many as the episode's uav_steps, and
+    // every one of its decision steps there.
+    let (episode_col, step_col) = (
+        column(&step_header, "episode"),
+        column(&step_header, "step"),
+    );
+    for row in &episodes {
+        let n = &row[column(&header, "episode")];
+        let rows: Vec<_> = steps.iter().filter(|r| &r[episode_col] == n).collect();
+        let uav_steps: usize = row[column(&header, "uav_steps")].parse().unwrap();
+        assert_eq!(rows.len(), uav_steps, "episode {n}: rows against uav_steps");
+        let steps: std::collections::BTreeSet<usize> =
+            rows.iter().map(|r| r[step_col].parse().unwrap()).collect();
+        let count: usize = row[steps_col].parse().unwrap();
+        assert!(
+            steps.into_iter().eq(0..count),
+            "episode {n}: a step without rows"
+        );
+    }
     // Altitude follows the lane table of scenario.toml.
     let altitudes = [50.0, 75.0, 100.0, 125.0, 150.0];
     for row in &steps {
