@@ -74,6 +74,7 @@ fn rule_flies_the_motorway_through_the_interchange() {
         out.to_str().unwrap(),
     ]));
     let (header, episodes) = read_csv(&out.join("episodes.csv"));
+    assert_eq!(episodes.len(), 3, "one row per episode");
     for episode in &episodes {
         assert_eq!(&episode[column(&header, "steps")], "90", "{episode:?}");
         assert_eq!(&episode[column(&header, "collisions")], "0", "{episode:?}");
