@@ -82,10 +82,15 @@ fn a_python_policy_runs_through_eval_like_a_builtin() {
         &out.join("cells/python_steady_policy_Steady-u5-s10-seed0")
             .join("steps.csv"),
     );
-    let action = column(&steps_header, "action");
+    let (action, telecom) = (
+        column(&steps_header, "action"),
+        column(&steps_header, "telecom"),
+    );
     assert!(!steps.is_empty());
     assert!(
-        steps.iter().all(|row| &row[action] == "FASTER"),
+        steps
+            .iter()
+            .all(|row| (&row[action], &row[telecom]) == ("FASTER", "t1")),
         "every decision is the class's action 9 = FASTER/t1"
     );
     let (_, summary) = read_csv(&out.join("summary.csv"));
