@@ -328,19 +328,27 @@ async fn nonsense_messages_are_rejected() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn huge_bodies_are_cut_off() {
     let server = serve(Mode::Huge).await;
-    let (summary, results) = run_batch(config(server.port), 3).await;
+    let cfg = config(server.port);
+    let reply_cap = cfg.max_reply_bytes;
+    let (summary, results) = run_batch(cfg, 3).await;
     assert_eq!(summary.fallbacks, 3);
+    // Cut off while the body is read, well short of its 4 MiB, at the body's cap (the
+    // reply's plus the envelope's allowance), not read whole and then refused by the
+    // reply parser's own, smaller cap. A loaded machine may time out instead.
+    let body = 4 << 20;
+    let mut cut = 0;
     for r in &results {
-        assert!(
-            matches!(
-                r.outcome,
-                Err(FallbackReason::Rejected(ParseError::Oversized { .. }))
-                    | Err(FallbackReason::Timeout)
-            ),
-            "{:?}",
-            r.outcome
-        );
+        match &r.outcome {
+            Err(FallbackReason::Rejected(ParseError::Oversized { len, max }))
+                if *len < body && *max > reply_cap =>
+            {
+                cut += 1
+            }
+            Err(FallbackReason::Timeout) => {}
+            other => panic!("not cut off: {other:?}"),
+        }
     }
+    assert!(cut > 0, "every huge body timed out: {results:?}");
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
