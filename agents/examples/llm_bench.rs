@@ -3,7 +3,7 @@
 //! ```text
 //! cargo run --release -p agents --example llm_bench -- step [--url URL] [--uavs 5,40] [--no-naive]
 //!     [--styles compact,paper] [--examples brief|state] [--neighbours M1] [--in-flight N]
-//!     [--rounds R] [--reply compact|object]
+//!     [--rounds R] [--reply code|compact|object]
 //! cargo run --release -p agents --example llm_bench -- memory [--n 100000] [--queries 2000]
 //! cargo run --release -p agents --example llm_bench -- prompt
 //! ```
@@ -236,7 +236,8 @@ fn step_setup(args: &[String]) -> Result<StepSetup, Box<dyn std::error::Error>> 
     }
     base.uav_reply = match arg(args, "--reply") {
         Some("object") => UavReplyFormat::Object,
-        Some("compact") | None => UavReplyFormat::Compact,
+        Some("compact") => UavReplyFormat::Compact,
+        Some("code") | None => UavReplyFormat::Code,
         Some(other) => return Err(format!("unknown --reply {other:?}").into()),
     };
     let styles = arg(args, "--styles")

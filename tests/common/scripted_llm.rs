@@ -3,8 +3,8 @@
 //! traces on every machine and at any speed. It is a test peer, never a stand-in for the
 //! real server in the end-to-end LLM tests.
 //!
-//! A UAV request's schema is a string enum of the allowed "ACTION tele" pairs; the peer
-//! picks one by a hash of the prompt. A meta request's schema is a `oneOf` of
+//! A UAV request's schema is a string enum of the allowed decisions (codes such as "F1",
+//! or "ACTION tele" pairs); the peer picks one by a hash of the prompt. A meta request's schema is a `oneOf` of
 //! OFFLOAD / RECALL / IDLE branches; the peer picks a branch the same way and names the
 //! first eligible UAV.
 
@@ -105,7 +105,7 @@ fn answer(request: &Value) -> String {
 }
 
 fn uav_answer(schema: &Value, hash: u64) -> String {
-    let pairs = schema["enum"].as_array().expect("a compact UAV schema");
+    let pairs = schema["enum"].as_array().expect("a string-enum UAV schema");
     json!(pairs[(hash % pairs.len() as u64) as usize]).to_string()
 }
 

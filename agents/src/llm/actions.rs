@@ -47,6 +47,43 @@ impl UavDecision {
     };
 }
 
+impl UavDecision {
+    /// `F1` for FASTER t1: the transport's letter (F, S, L, R, I for FASTER, SLOWER,
+    /// LANE_LEFT, LANE_RIGHT, IDLE) and the telecom policy's number, as the compact prompts
+    /// write decisions and a `code` reply names one.
+    pub fn code(&self) -> String {
+        let telecom = self.telecom.as_str().trim_start_matches('t');
+        format!("{}{telecom}", transport_letter(self.transport))
+    }
+
+    /// The decision a code names (`F1`, in any ASCII case, surrounding whitespace ignored).
+    pub fn from_code(code: &str) -> Option<Self> {
+        let mut chars = code.trim().chars();
+        let (letter, digit) = (chars.next()?, chars.next()?);
+        if chars.next().is_some() {
+            return None;
+        }
+        let transport = TransportAction::ALL
+            .into_iter()
+            .find(|&t| transport_letter(t).eq_ignore_ascii_case(&letter))?;
+        let telecom = TelecomAction::ALL
+            .into_iter()
+            .find(|t| t.as_str().ends_with(digit))?;
+        Some(Self { transport, telecom })
+    }
+}
+
+/// One letter per transport action, for decision codes.
+pub fn transport_letter(action: TransportAction) -> char {
+    match action {
+        TransportAction::Faster => 'F',
+        TransportAction::Slower => 'S',
+        TransportAction::LaneLeft => 'L',
+        TransportAction::LaneRight => 'R',
+        TransportAction::Idle => 'I',
+    }
+}
+
 impl fmt::Display for UavDecision {
     /// `SLOWER t2`: the compact reply's content, and the form prompts and traces show.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {

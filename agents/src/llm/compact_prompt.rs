@@ -9,30 +9,13 @@
 
 use std::fmt::Write as _;
 
-use super::actions::UavDecision;
+use super::actions::{UavDecision, transport_letter};
 use super::memory::Neighbour;
+use crate::ActionMask;
 use crate::encoder::Grid;
-use crate::{ActionMask, TransportAction};
 
 /// What an empty example list reads as.
 const NONE: &str = "none";
-
-/// One letter per transport action, as the compact system part defines them.
-pub fn transport_letter(action: TransportAction) -> char {
-    match action {
-        TransportAction::Faster => 'F',
-        TransportAction::Slower => 'S',
-        TransportAction::LaneLeft => 'L',
-        TransportAction::LaneRight => 'R',
-        TransportAction::Idle => 'I',
-    }
-}
-
-/// `F1` for FASTER t1: the transport letter and the telecom policy's digit.
-pub fn decision_code(decision: &UavDecision) -> String {
-    let telecom = decision.telecom.as_str().trim_start_matches('t');
-    format!("{}{telecom}", transport_letter(decision.transport))
-}
 
 /// The ego row without its longitudinal offset (always 0), then every neighbour row that is
 /// not all zero, rows separated by `|`: the grid with only what is 0 by construction left out.
@@ -72,7 +55,7 @@ pub fn examples(list: &[Neighbour<'_, UavDecision>]) -> String {
             if previous.is_some() {
                 out.push(',');
             }
-            out.push_str(&decision_code(n.action));
+            out.push_str(&n.action.code());
             previous = Some(n.action);
         }
         let _ = write!(out, " {}", tenths(n.reward));
@@ -124,6 +107,7 @@ fn tenths(reward: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::TransportAction;
     use crate::llm::TelecomAction;
 
     fn decision(transport: TransportAction, telecom: TelecomAction) -> UavDecision {

@@ -43,8 +43,8 @@ pub struct LlmConfig {
     pub batch_deadline_s: f64,
     /// Ask for a JSON-schema reply (`response_format`); otherwise parse tags from free text.
     pub structured_output: bool,
-    /// The UAV agents' reply under structured output: `compact` (one string, the fewest
-    /// tokens), `object` or `tags`.
+    /// The UAV agents' reply under structured output: `code` (one string such as `"F1"`,
+    /// the fewest tokens), `compact` (`"FASTER t1"`), `object` or `tags`.
     pub uav_reply: UavReplyFormat,
     /// Replies (and response bodies, with a margin) above this many bytes are rejected.
     pub max_reply_bytes: usize,
@@ -73,7 +73,7 @@ impl Default for LlmConfig {
             max_in_flight: 4,
             batch_deadline_s: 30.0,
             structured_output: true,
-            uav_reply: UavReplyFormat::Compact,
+            uav_reply: UavReplyFormat::Code,
             max_reply_bytes: 4096,
             cache_prompt: None,
             reply_cache_entries: 4096,

@@ -86,9 +86,13 @@ pub struct MetaEligibility {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum UavReplyFormat {
-    /// One JSON string `"TRANSPORT tN"` under a schema of the 15 joint actions: 14-16
-    /// reply tokens with SmolLM2, against 34 for the object, which llama.cpp pretty-prints.
+    /// One JSON string naming the decision's code (`"F1"` = FASTER t1, see
+    /// [`UavDecision::code`]) under a schema of the 15 codes: 5 reply tokens with SmolLM2,
+    /// whose schema-constrained decoding goes about one character per token.
     #[default]
+    Code,
+    /// One JSON string `"TRANSPORT tN"` under a schema of the 15 joint actions: 13-15
+    /// reply tokens with SmolLM2, against 34 for the object, which llama.cpp pretty-prints.
     Compact,
     /// A JSON object `{"tran_action": ..., "tele_action": ...}` under its schema.
     Object,
@@ -107,6 +111,7 @@ impl UavReplyFormat {
     /// free-text reply is held to the mask by the shield's substitution instead).
     pub fn masked_response_format(self, allowed: ActionMask) -> Option<Value> {
         match self {
+            UavReplyFormat::Code => Some(masked_code_response_format(allowed)),
             UavReplyFormat::Compact => Some(masked_compact_response_format(allowed)),
             UavReplyFormat::Object => Some(masked_object_response_format(allowed)),
             UavReplyFormat::Tags => None,
@@ -116,9 +121,11 @@ impl UavReplyFormat {
     /// Reply tokens that always suffice for this format, if it has a bound. A grammar lets
     /// the model pad a complete compact reply with whitespace until `max_tokens` (seen
     /// with SmolLM2: 30 tokens for `"SLOWER t1"`); the longest pair, `"LANE_RIGHT t3"`,
-    /// is 15 characters, so 20 tokens hold it even at one token per character.
+    /// is 15 characters, so 20 tokens hold it even at one token per character; a quoted
+    /// code such as `"F1"` is 4 characters, so 8 tokens hold it.
     pub fn max_reply_tokens(self) -> Option<u32> {
         match self {
+            UavReplyFormat::Code => Some(8),
             UavReplyFormat::Compact => Some(20),
             UavReplyFormat::Object | UavReplyFormat::Tags => None,
         }
@@ -188,6 +195,20 @@ fn masked_object_response_format(allowed: ActionMask) -> Value {
             "additionalProperties": false,
         }),
     )
+}
+
+/// [`UavReplyFormat::Code`]'s `response_format`: one JSON string, the code of one of the
+/// allowed joint actions.
+fn masked_code_response_format(allowed: ActionMask) -> Value {
+    let codes: Vec<String> = allowed
+        .transports()
+        .flat_map(|transport| {
+            TelecomAction::ALL
+                .iter()
+                .map(move |&telecom| UavDecision { transport, telecom }.code())
+        })
+        .collect();
+    response_format("uav_decision", json!({"type": "string", "enum": codes}))
 }
 
 /// The `response_format` that makes a server emit the UAV decision as one JSON string
@@ -330,6 +351,9 @@ fn string_field<'a>(obj: &'a Map<String, Value>, key: &str) -> Result<&'a str, P
 
 fn uav_from_json(value: &Value) -> Result<UavDecision, ParseError> {
     if let Value::String(pair) = value {
+        if let Some(decision) = UavDecision::from_code(pair) {
+            return Ok(decision);
+        }
         let mut words = pair.split_whitespace();
         return match (words.next(), words.next(), words.next()) {
             (Some(transport), Some(telecom), None) => Ok(UavDecision {
@@ -337,7 +361,7 @@ fn uav_from_json(value: &Value) -> Result<UavDecision, ParseError> {
                 telecom: telecom_action(telecom)?,
             }),
             _ => Err(ParseError::JsonShape(format!(
-                "string {:?} is not \"TRANSPORT TELECOM\"",
+                "string {:?} is neither a decision code nor \"TRANSPORT TELECOM\"",
                 truncate(pair)
             ))),
         };
@@ -509,6 +533,48 @@ mod tests {
             let decision = parse_uav_reply(&text, 1024).unwrap();
             assert_eq!(format!("\"{decision}\""), text);
         }
+    }
+
+    #[test]
+    fn code_schema_lists_every_joint_action_once_and_parses_back() {
+        let format = UavReplyFormat::Code.response_format().unwrap();
+        let codes = format["json_schema"]["schema"]["enum"].as_array().unwrap();
+        assert_eq!(codes.len(), 15);
+        let cap = UavReplyFormat::Code.max_reply_tokens().unwrap() as usize;
+        let mut seen = std::collections::HashSet::new();
+        for code in codes {
+            let text = code.to_string();
+            assert!(
+                text.chars().count() < cap,
+                "{text} fits one token per character"
+            );
+            let decision = parse_uav_reply(&text, 1024).unwrap();
+            assert_eq!(format!("\"{}\"", decision.code()), text);
+            assert!(
+                seen.insert((decision.transport, decision.telecom)),
+                "{text} twice"
+            );
+        }
+        assert_eq!(
+            UavDecision::from_code(" l3 "),
+            Some(UavDecision {
+                transport: TransportAction::LaneLeft,
+                telecom: TelecomAction::T3
+            })
+        );
+        for bad in ["", "F", "F4", "X1", "F12", "FASTER t1"] {
+            assert_eq!(UavDecision::from_code(bad), None, "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn a_masked_code_schema_lists_only_allowed_codes() {
+        let allowed = ActionMask::NONE.with(TransportAction::Idle);
+        let format = UavReplyFormat::Code
+            .masked_response_format(allowed)
+            .unwrap();
+        let codes = &format["json_schema"]["schema"]["enum"];
+        assert_eq!(codes, &json!(["I1", "I2", "I3"]));
     }
 
     #[test]

@@ -495,6 +495,7 @@ fn render_constant(
 
 fn uav_reply_rules(t: &Template, format: UavReplyFormat) -> Result<String, PromptError> {
     let section = match format {
+        UavReplyFormat::Code => "reply_code",
         UavReplyFormat::Compact => "reply_compact",
         UavReplyFormat::Object => "reply_json",
         UavReplyFormat::Tags => "reply_tags",
@@ -992,6 +993,7 @@ mod tests {
                 examples,
             };
             for reply in [
+                UavReplyFormat::Code,
                 UavReplyFormat::Compact,
                 UavReplyFormat::Object,
                 UavReplyFormat::Tags,
