@@ -22,7 +22,7 @@ use crate::policies::{self, BuildContext};
 use crate::scenario::Fallbacks;
 use crate::session::{LlmOverrides, OverrideError, Resolved, ScenarioOverrides, write_run_json};
 use crate::sim::{Episode, EpisodeRow, EpisodeRunner, NullSink, ScoredUav, StepReport, TraceSink};
-use crate::trace::{CsvTraces, prepare_out_dir};
+use crate::trace::{open_traces, prepare_out_dir};
 
 /// The HAPS meta-controller that runs inside an env.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -100,6 +100,8 @@ pub struct EnvConfig {
     pub shield: Option<crate::scenario::ShieldMode>,
     /// Write `steps.csv`, the other traces and `run.json` here; `None` writes none.
     pub trace_dir: Option<PathBuf>,
+    /// The traces' format, replacing the scenario's `trace.format`.
+    pub trace_format: Option<crate::scenario::TraceFormat>,
     /// Parallel or ego.
     pub mode: EnvMode,
     /// Stand-ins for the LLM keys the scenario file leaves out (the Python package fills
@@ -208,7 +210,7 @@ impl Env {
         let traces: Box<dyn TraceSink> = match &config.trace_dir {
             Some(dir) => {
                 prepare_out_dir(dir)?;
-                Box::new(CsvTraces::create(dir)?)
+                open_traces(dir, scenario.trace.format, false, false)?
             }
             None => Box::new(NullSink),
         };
@@ -501,6 +503,7 @@ fn resolve(config: &EnvConfig) -> anyhow::Result<Resolved> {
         layout_seed: config.layout_seed,
         stations: config.stations,
         shield: config.shield,
+        trace_format: config.trace_format,
     };
     let mut resolved = Resolved::from_file(
         &config.scenario,

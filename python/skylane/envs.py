@@ -174,6 +174,7 @@ class SkylaneParallelEnv(_EngineEnv, ParallelEnv):
         max_steps: int | None = None,
         render_mode: str | None = None,
         trace_dir: str | os.PathLike | None = None,
+        trace_format: str | None = None,
         shield: str | None = None,
     ) -> None:
         self._open(_arguments(locals()))
@@ -237,6 +238,7 @@ class SkylaneEgoEnv(_EngineEnv, gymnasium.Env):
         max_steps: int | None = None,
         render_mode: str | None = None,
         trace_dir: str | os.PathLike | None = None,
+        trace_format: str | None = None,
         shield: str | None = None,
     ) -> None:
         self._open(_arguments(locals()))

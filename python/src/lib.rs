@@ -35,7 +35,7 @@ impl Engine {
     /// Opens the scenario and claims this process's libsumo; `ego` or `others` given
     /// makes an ego engine, else a parallel one with `meta` inside.
     #[new]
-    #[pyo3(signature = (scenario, demand=None, uavs=None, stations=None, seed=None, layout_seed=None, encoder="rl", max_steps=None, trace_dir=None, meta="none", ego=None, others=None, shield=None, llm_base_url=None, llm_api_key=None, prompts_dir=None))]
+    #[pyo3(signature = (scenario, demand=None, uavs=None, stations=None, seed=None, layout_seed=None, encoder="rl", max_steps=None, trace_dir=None, trace_format=None, meta="none", ego=None, others=None, shield=None, llm_base_url=None, llm_api_key=None, prompts_dir=None))]
     #[allow(clippy::too_many_arguments)] // mirrors the Python keyword arguments one to one
     fn new(
         scenario: PathBuf,
@@ -47,6 +47,7 @@ impl Engine {
         encoder: &str,
         max_steps: Option<u32>,
         trace_dir: Option<PathBuf>,
+        trace_format: Option<&str>,
         meta: &str,
         ego: Option<String>,
         others: Option<String>,
@@ -56,6 +57,7 @@ impl Engine {
         prompts_dir: Option<PathBuf>,
     ) -> PyResult<Self> {
         let shield = shield.map(parse_shield).transpose()?;
+        let trace_format = trace_format.map(parse_trace_format).transpose()?;
         let mode = match others {
             Some(others) => EnvMode::Ego { ego, others },
             None if ego.is_some() => {
@@ -77,6 +79,7 @@ impl Engine {
             encoder: encoder.to_string(),
             max_steps,
             trace_dir,
+            trace_format,
             mode,
             shield,
             fallbacks: skylane::scenario::Fallbacks {
@@ -229,6 +232,11 @@ fn parse_shield(name: &str) -> PyResult<skylane::scenario::ShieldMode> {
             "shield='{name}' is not a shield (none, ttc)"
         ))),
     }
+}
+
+fn parse_trace_format(name: &str) -> PyResult<skylane::scenario::TraceFormat> {
+    name.parse()
+        .map_err(|err| SkylaneError::new_err(format!("trace_format: {err}")))
 }
 
 fn answer_to_py<'py>(py: Python<'py>, answer: &EnvStep) -> PyResult<Bound<'py, PyAny>> {

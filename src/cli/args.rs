@@ -40,6 +40,10 @@ pub struct ScenarioArgs {
     /// (default none, the seed paper's setting).
     #[arg(long, value_enum)]
     pub shield: Option<ShieldFlag>,
+    /// Trace files as `csv` (NAME.csv, the default) or `parquet` (NAME.parquet/, one part
+    /// per episode); overrides the scenario's trace.format.
+    #[arg(long, value_name = "csv|parquet")]
+    pub trace_format: Option<String>,
 }
 
 /// LLM server and memory settings shared by run, train and eval; they override the

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use super::args::{LlmArgs, ScenarioArgs};
-use crate::scenario::{Fallbacks, Scenario};
+use crate::scenario::{Fallbacks, Scenario, TraceFormat};
 use crate::session::{
     API_KEY_VAR, BASE_URL_VAR, OverrideError, PROMPTS_DIR_VAR, Resolved, ScenarioOverrides,
     load_scenario,
@@ -35,16 +35,17 @@ pub fn load(path: &Path) -> anyhow::Result<Scenario> {
 }
 
 impl ScenarioArgs {
-    /// The overrides these flags make.
-    pub fn overrides(&self) -> ScenarioOverrides {
-        ScenarioOverrides {
+    /// The overrides these flags make; a bad `--trace-format` is refused in one line.
+    pub fn overrides(&self) -> anyhow::Result<ScenarioOverrides> {
+        Ok(ScenarioOverrides {
             demand: self.demand.clone(),
             uavs: self.uavs,
             seed: self.seed,
             layout_seed: self.layout_seed,
             stations: self.stations,
             shield: self.shield.map(Into::into),
-        }
+            trace_format: trace_format(self.trace_format.as_deref())?,
+        })
     }
 
     /// The scenario as `run` and `train` use it: file, environment, these overrides and
@@ -53,11 +54,20 @@ impl ScenarioArgs {
         Resolved::from_file(
             &self.scenario,
             &env_fallbacks(),
-            &self.overrides(),
+            &self.overrides()?,
             &llm.overrides()?,
         )
         .map_err(name_the_flag)
     }
+}
+
+/// `--trace-format`, parsed here rather than by clap, whose refusals run to several lines.
+pub fn trace_format(flag: Option<&str>) -> anyhow::Result<Option<TraceFormat>> {
+    flag.map(|text| {
+        text.parse::<TraceFormat>()
+            .map_err(|err| anyhow::anyhow!("--trace-format: {err}"))
+    })
+    .transpose()
 }
 
 /// An override's error as the flag that made it.

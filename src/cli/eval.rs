@@ -8,7 +8,7 @@ use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::args::{CountList, LlmArgs, ShieldFlag, checkpoint_root_help, count_list};
-use super::config::env_fallbacks;
+use super::config::{env_fallbacks, trace_format};
 use super::slurm::{Executor, SlurmArgs};
 use crate::eval::{CellApiKey, Grid, check_cell_settings, record_cell_settings};
 use crate::policies::lookup;
@@ -66,6 +66,10 @@ pub struct EvalArgs {
     /// Safety shield for every cell; overrides the scenario's shield.mode (default none).
     #[arg(long, value_enum)]
     pub shield: Option<ShieldFlag>,
+    /// Every cell's trace files as `csv` or `parquet`; overrides the scenario's
+    /// trace.format. eval.csv and summary.csv stay CSV.
+    #[arg(long, value_name = "csv|parquet")]
+    pub trace_format: Option<String>,
     /// Where the cells run: local processes, or one Slurm job array.
     #[arg(long, value_enum, default_value_t = Executor::Local)]
     pub executor: Executor,
@@ -81,6 +85,9 @@ impl EvalArgs {
         self.llm.apply(&mut scenario)?;
         let shield = self.shield.map(Into::into);
         apply_shield_and_layout(&mut scenario, shield, self.layout_seed);
+        if let Some(format) = trace_format(self.trace_format.as_deref())? {
+            scenario.trace.format = format;
+        }
         scenario.validate()?;
         Ok(scenario)
     }

@@ -15,9 +15,11 @@ use crate::inputs::SumoFiles;
 
 mod command_line;
 mod demand;
+mod trace;
 mod validate;
 
 pub use demand::{BACKGROUND_TYPE, DemandSection, VTypeSection};
+pub use trace::{TraceFormat, TraceSection};
 
 /// Name of the scenario file looked up when `--scenario` names a directory.
 pub const SCENARIO_FILE: &str = "scenario.toml";
@@ -317,6 +319,9 @@ pub struct Scenario {
     pub shield: ShieldSection,
     /// Traffic drawn per episode (ours; unset `uavs` flies the SUMO config's demand).
     pub demand: DemandSection,
+    /// The trace files' format.
+    #[serde(skip_serializing_if = "TraceSection::is_default")]
+    pub trace: TraceSection,
     /// Where the file was read from (not part of the file).
     #[serde(skip)]
     pub path: PathBuf,

@@ -11,8 +11,8 @@ use anyhow::Context;
 use bridge::{LibsumoSim, TraciSim, TrafficSim};
 
 use crate::scenario::Scenario;
-use crate::sim::EpisodeRunner;
-use crate::trace::{CsvTraces, prepare_out_dir};
+use crate::sim::{EpisodeRunner, TraceSink};
+use crate::trace::{open_traces, prepare_out_dir};
 
 pub mod resolve;
 pub mod train;
@@ -42,13 +42,13 @@ pub struct Session {
     pub sim: Box<dyn TrafficSim>,
     /// The radio engine over the scenario's stations.
     pub radio: channel::RadioEngine,
-    /// The open traces.
-    pub traces: CsvTraces,
+    /// The open traces, in the scenario's `[trace] format`.
+    pub traces: Box<dyn TraceSink>,
 }
 
 impl Session {
-    /// Prepares the output directory, starts SUMO with the scenario's seed, writes
-    /// run.json for `policy` and opens the traces.
+    /// Prepares the output directory, starts SUMO with the scenario's seed, opens the
+    /// traces and writes run.json for `policy`.
     pub fn open(
         resolved: &Resolved,
         policy: &str,
@@ -68,11 +68,9 @@ impl Session {
         let radio = resolved.radio_engine(scenario.episode.seed)?;
         sim.start(&scenario.sumo_args(scenario.episode.seed))
             .map_err(|err| crate::sim::sumo_context(err, scenario))?;
+        // Traces first: a resume refused for its format leaves run.json as it was.
+        let traces = open_traces(out, scenario.trace.format, options.append, options.llm_log)?;
         write_run_json(out, scenario, policy, &*sim)?;
-        let mut traces = CsvTraces::open(out, options.append)?;
-        if options.llm_log {
-            traces = traces.with_llm_log(out, options.append)?;
-        }
         Ok(Session { sim, radio, traces })
     }
 
@@ -83,7 +81,7 @@ impl Session {
             &resolved.traffic,
             &mut *self.sim,
             &mut self.radio,
-            &mut self.traces,
+            &mut *self.traces,
         )
     }
 }

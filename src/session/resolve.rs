@@ -10,7 +10,7 @@ use anyhow::bail;
 
 use crate::inputs::{SumoFiles, count_uav_demand, uav_ids_in_demand, vehicle_class, vtype_class};
 use crate::policies::SECTIONS;
-use crate::scenario::{Fallbacks, Scenario, ShieldMode};
+use crate::scenario::{Fallbacks, Scenario, ShieldMode, TraceFormat};
 use crate::traffic::Traffic;
 
 /// The variable that stands in for `agents.llm.client.base_url` when a file names none.
@@ -50,6 +50,8 @@ pub struct ScenarioOverrides {
     pub stations: Option<usize>,
     /// The safety shield (`shield.mode`).
     pub shield: Option<ShieldMode>,
+    /// The trace files' format (`trace.format`).
+    pub trace_format: Option<TraceFormat>,
 }
 
 /// Why an override could not be applied; each driver names the override its own way.
@@ -109,6 +111,9 @@ impl ScenarioOverrides {
         }
         if let Some(seed) = self.seed {
             scenario.episode.seed = seed;
+        }
+        if let Some(format) = self.trace_format {
+            scenario.trace.format = format;
         }
         apply_shield_and_layout(scenario, self.shield, self.layout_seed);
         if let Some(stations) = self.stations {

@@ -19,8 +19,39 @@ pub trait TraceSink {
     ) -> anyhow::Result<()>;
     /// Writes an episode's row and makes it durable.
     fn episode(&mut self, row: &EpisodeRow) -> anyhow::Result<()>;
-    /// Makes the step's queued rows durable, so a killed run leaves only whole steps.
+    /// Ends the step: its queued rows become durable, so a killed run leaves only whole
+    /// steps, or, in a format that can keep only whole episodes (Parquet), they wait for
+    /// the episode's end.
     fn end_step(&mut self) -> anyhow::Result<()>;
+}
+
+/// A boxed sink is a sink, so a driver holding its format behind a box (the session)
+/// hands it on as it would the sink itself.
+impl<T: TraceSink + ?Sized> TraceSink for Box<T> {
+    fn step(&mut self, row: &StepRow<'_>) -> anyhow::Result<()> {
+        (**self).step(row)
+    }
+
+    fn haps(&mut self, row: &HapsRow<'_>) -> anyhow::Result<()> {
+        (**self).haps(row)
+    }
+
+    fn decision(
+        &mut self,
+        episode: u64,
+        step: u32,
+        record: &agents::DecisionRecord,
+    ) -> anyhow::Result<()> {
+        (**self).decision(episode, step, record)
+    }
+
+    fn episode(&mut self, row: &EpisodeRow) -> anyhow::Result<()> {
+        (**self).episode(row)
+    }
+
+    fn end_step(&mut self) -> anyhow::Result<()> {
+        (**self).end_step()
+    }
 }
 
 /// A sink that keeps nothing, for a driver that wants the rewards but no files (a Python

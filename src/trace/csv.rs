@@ -6,21 +6,10 @@ use std::io::Write;
 use std::path::Path;
 
 use anyhow::Context;
-use serde::Serialize;
 
-use super::{LlmLog, open_for_rows};
+use super::{DecisionAt, LlmLog, open_for_rows};
 use crate::sim::TraceSink;
 use crate::sim::rows::{EpisodeRow, HapsRow, StepRow};
-
-/// Where an LLM decision was made; `decisions.csv` is this followed by the
-/// [`agents::DecisionRecord`] fields.
-#[derive(Debug, Serialize)]
-struct DecisionAt {
-    /// Episode index.
-    episode: u64,
-    /// Decision step.
-    step: u32,
-}
 
 /// The four CSV traces of a run directory and the optional raw LLM log.
 pub struct CsvTraces {

@@ -1,17 +1,87 @@
 //! Trace files: where a run's rows ([`crate::sim::rows`]) go. Each format is one
-//! [`crate::sim::TraceSink`] in its own file (`csv.rs` today); the helpers below prepare
-//! the directory and open files for rows, so a killed run leaves only whole steps.
+//! [`crate::sim::TraceSink`] in its own file (`csv.rs`, `parquet.rs`, chosen by
+//! [`open_traces`]); the helpers below prepare the directory and open files for rows, so
+//! a killed run leaves only whole steps (CSV) or whole episodes (Parquet). `table.rs`
+//! reads a trace back in either format.
 
+mod columns;
 mod csv;
 mod llm_log;
+mod parquet;
+mod table;
 
 use std::fs::File;
 use std::path::Path;
 
-use anyhow::Context;
+use anyhow::{Context, bail};
+use serde::Serialize;
 
 pub use self::csv::CsvTraces;
+pub use self::parquet::{ParquetTraces, ROW_GROUP_ROWS};
 pub use llm_log::LlmLog;
+pub use table::{Table, read_table, trace_file};
+
+use crate::scenario::TraceFormat;
+use crate::sim::TraceSink;
+
+/// The traces every run writes, by name; each is `NAME.csv` or `NAME.parquet`.
+pub const TRACES: [&str; 4] = ["steps", "haps", "episodes", "decisions"];
+
+/// Where an LLM decision was made; a `decisions` row is this followed by the
+/// [`agents::DecisionRecord`] fields.
+#[derive(Debug, Serialize)]
+struct DecisionAt {
+    /// Episode index.
+    episode: u64,
+    /// Decision step.
+    step: u32,
+}
+
+/// Opens the traces of `dir` in `format` (with `llm.jsonl` when `llm_log`). A fresh run
+/// removes the other format's traces, so a directory never holds two runs' rows; a
+/// resumed one (`append`) must continue in the format it began in.
+pub fn open_traces(
+    dir: &Path,
+    format: TraceFormat,
+    append: bool,
+    llm_log: bool,
+) -> anyhow::Result<Box<dyn TraceSink>> {
+    let other = match format {
+        TraceFormat::Csv => TraceFormat::Parquet,
+        TraceFormat::Parquet => TraceFormat::Csv,
+    };
+    for name in TRACES {
+        let stale = dir.join(format!("{name}.{other}"));
+        if append && name == "episodes" && has_rows(&stale) {
+            bail!(
+                "'{}' holds {other} traces; resume with --trace-format {other}",
+                dir.display()
+            );
+        }
+        if !append {
+            parquet::remove_trace(&stale)?;
+        }
+    }
+    Ok(match (format, llm_log) {
+        (TraceFormat::Csv, false) => Box::new(CsvTraces::open(dir, append)?),
+        (TraceFormat::Csv, true) => {
+            Box::new(CsvTraces::open(dir, append)?.with_llm_log(dir, append)?)
+        }
+        (TraceFormat::Parquet, false) => Box::new(ParquetTraces::open(dir, append)?),
+        (TraceFormat::Parquet, true) => {
+            Box::new(ParquetTraces::open(dir, append)?.with_llm_log(dir, append)?)
+        }
+    })
+}
+
+/// Whether a trace file or part directory holds anything.
+fn has_rows(path: &Path) -> bool {
+    match std::fs::metadata(path) {
+        Ok(meta) if meta.is_dir() => std::fs::read_dir(path).is_ok_and(|mut d| d.next().is_some()),
+        Ok(meta) => meta.len() > 0,
+        Err(_) => false,
+    }
+}
 
 /// Creates `dir` if needed and checks that it can be written, with a one-line error.
 pub fn prepare_out_dir(dir: &Path) -> anyhow::Result<()> {
