@@ -399,33 +399,29 @@ fn append_cell(
     cell: &Cell,
     out: &Path,
 ) -> anyhow::Result<usize> {
-    let path = cell.dir(out).join("episodes.csv");
-    let mut reader = csv::Reader::from_path(&path)
-        .with_context(|| format!("cannot read '{}'", path.display()))?;
-    let header = reader.headers()?.clone();
+    // CSV or Parquet, whichever the cell wrote; the fields come back as the CSV's text.
+    let path = crate::trace::trace_file(&cell.dir(out), "episodes");
+    let table = crate::trace::read_table(&path)?;
     for metric in METRICS {
-        if !header.iter().any(|h| h == metric) {
+        if !table.header.iter().any(|h| h == metric) {
             bail!("'{}' has no column {metric}", path.display());
         }
     }
     if first {
         let mut full = vec!["uavs_grid", "stations", "seed_index"];
-        full.extend(header.iter());
+        full.extend(table.header.iter().map(String::as_str));
         eval.write_record(&full)?;
     }
-    let mut rows = 0;
-    for record in reader.records() {
-        let record = record.with_context(|| format!("'{}' has a broken row", path.display()))?;
+    for record in &table.rows {
         let mut full = vec![
             cell.uavs.to_string(),
             cell.stations.to_string(),
             cell.seed.to_string(),
         ];
-        full.extend(record.iter().map(String::from));
+        full.extend(record.iter().cloned());
         eval.write_record(&full)?;
-        rows += 1;
     }
-    Ok(rows)
+    Ok(table.rows.len())
 }
 
 #[cfg(test)]

@@ -11,17 +11,10 @@ use serde_json::Value;
 use crate::eval::{MeanCi, metric_value};
 use crate::plot::{Axis, ChartText, Scale, Series, line_chart};
 
-/// Reads `path` into a header and rows of strings.
+/// Reads `path` (CSV or Parquet) into a header and rows of strings.
 fn read(path: &Path) -> anyhow::Result<(Vec<String>, Vec<Vec<String>>)> {
-    let mut reader = csv::Reader::from_path(path)
-        .with_context(|| format!("cannot read '{}'", path.display()))?;
-    let header = reader.headers()?.iter().map(String::from).collect();
-    let mut rows = Vec::new();
-    for record in reader.records() {
-        let record = record.with_context(|| format!("'{}' has a broken row", path.display()))?;
-        rows.push(record.iter().map(String::from).collect());
-    }
-    Ok((header, rows))
+    let table = crate::trace::read_table(path)?;
+    Ok((table.header, table.rows))
 }
 
 /// The position of column `name` in `header`, or an error naming the file.

@@ -18,6 +18,7 @@ import sys
 from pathlib import Path
 
 from .checkout import ROOT
+from .traces import read_trace
 from .ci import mean_ci
 
 POLICIES = ("sumo", "rule", "random")
@@ -48,12 +49,6 @@ def run_grid(args) -> None:
                "--stations", str(args.stations), "--episodes", str(args.episodes),
                "--seeds", "1", "--jobs", str(args.jobs), "--out", args.work]
     subprocess.run([str(part) for part in command], check=True)
-
-
-def read_csv(path: Path) -> list[dict]:
-    """A CSV file as dicts."""
-    with open(path, newline="") as file:
-        return list(csv.DictReader(file))
 
 
 def lane_changes(steps: list[dict]) -> int:
@@ -105,8 +100,8 @@ def cell_dir(work: Path, policy: str, uavs: int, stations: int) -> Path:
 def cell_summary(work: Path, policy: str, uavs: int, stations: int) -> tuple[dict, list[float]]:
     """One policy at one density, over its episodes."""
     cell = cell_dir(work, policy, uavs, stations)
-    episodes = read_csv(cell / "episodes.csv")
-    steps = read_csv(cell / "steps.csv")
+    episodes = read_trace(cell, "episodes")
+    steps = read_trace(cell, "steps")
     transport = [float(e["transport_reward"]) for e in episodes]
     speed_mean, speed_ci = mean_ci([float(e["mean_speed"]) for e in episodes])
     gaps = headways(steps)

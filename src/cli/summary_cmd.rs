@@ -1,5 +1,5 @@
-//! `skylane summary`: any CSV table summarised by the grid's own summary (means and 95%
-//! Student-t intervals per group).
+//! `skylane summary`: any table, CSV or Parquet, summarised by the grid's own summary
+//! (means and 95% Student-t intervals per group).
 
 use std::path::PathBuf;
 
@@ -8,7 +8,7 @@ use crate::eval::{GroupBy, summarise_file};
 /// Arguments of `skylane summary`.
 #[derive(clap::Args, Debug)]
 pub struct SummaryArgs {
-    /// The table to summarise (eval.csv, episodes.csv, train.csv, ...).
+    /// The table to summarise (eval.csv, episodes.csv, train.csv, episodes.parquet, ...).
     pub input: PathBuf,
     /// Columns to group by, comma-separated; `column=header` renames one in the output.
     #[arg(long, value_delimiter = ',', required = true)]

@@ -113,9 +113,10 @@ impl PartialOrd for Key {
 /// Each group's metric values, one row per input row.
 type Groups = BTreeMap<Key, Vec<Vec<f64>>>;
 
-/// Summarises the CSV file `input` into `output`: one row per group of `by`, holding the
-/// group's columns, its row count `n`, and `<metric>_mean` and `<metric>_ci95` for each of
-/// `metrics`. Returns the number of groups.
+/// Summarises the table `input` (CSV, or Parquet: a file or a part directory) into
+/// `output`: one row per group of `by`, holding the group's columns, its row count `n`,
+/// and `<metric>_mean` and `<metric>_ci95` for each of `metrics`. Returns the number of
+/// groups.
 pub fn summarise_file(
     input: &Path,
     by: &[GroupBy],
@@ -129,24 +130,16 @@ pub fn summarise_file(
 
 /// The rows of `input`, grouped.
 fn read_groups(input: &Path, by: &[GroupBy], metrics: &[&str]) -> anyhow::Result<Groups> {
-    let mut reader = csv::Reader::from_path(input)
-        .with_context(|| format!("cannot read '{}'", input.display()))?;
-    let header = reader.headers()?.clone();
-    let index = |name: &str| {
-        header
-            .iter()
-            .position(|h| h == name)
-            .with_context(|| format!("'{}' has no column '{name}'", input.display()))
-    };
+    let table = crate::trace::read_table(input)?;
+    let index = |name: &str| table.index(name, input);
     let keys: Vec<usize> = by
         .iter()
         .map(|g| index(&g.column))
         .collect::<Result<_, _>>()?;
     let values: Vec<usize> = metrics.iter().map(|m| index(m)).collect::<Result<_, _>>()?;
     let mut groups = Groups::new();
-    for record in reader.records() {
-        let record = record.with_context(|| format!("'{}' has a broken row", input.display()))?;
-        let key = Key(keys.iter().map(|&i| record[i].to_string()).collect());
+    for record in &table.rows {
+        let key = Key(keys.iter().map(|&i| record[i].clone()).collect());
         let row = values.iter().map(|&i| metric_value(&record[i])).collect();
         groups.entry(key).or_default().push(row);
     }

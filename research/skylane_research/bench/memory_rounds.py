@@ -10,12 +10,14 @@ import sys
 from collections import Counter, defaultdict
 from pathlib import Path
 
+from ..traces import read_trace
+
 
 def rounds(arm_dir: Path, seeds: int):
     """rounds.csv's rows of one arm: one per round of its replayed seeds."""
     episodes = list(csv.DictReader(open(arm_dir / "train.csv")))
     decisions = defaultdict(list)
-    for row in csv.DictReader(open(arm_dir / "decisions.csv")):
+    for row in read_trace(arm_dir, "decisions"):
         if row["level"] == "uav":
             decisions[int(row["episode"])].append(row)
     by_round = defaultdict(list)

@@ -39,6 +39,8 @@ from stable_baselines3.common.vec_env import VecEnv
 
 import skylane
 
+from ..traces import read_trace
+
 # DdqnConfig::default() in agents/src/rl/config.rs, which `skylane train --policy ddqn` uses.
 OURS = {"lr": 5e-4, "gamma": 0.95, "batch": 64, "replay": 50_000, "warmup": 1_000,
         "learn_every": 4, "target_sync_every": 250, "epsilon": (1.0, 0.05),
@@ -228,8 +230,7 @@ def heldout_ours(args) -> list[dict]:
                     "--episodes", str(args.heldout_episodes), "--out", str(out),
                     *layout_flags(args)],
                    check=True, capture_output=True)
-    with (out / "episodes.csv").open() as f:
-        totals = [{c: float(r[c]) for c in HELDOUT_COLUMNS} for r in csv.DictReader(f)]
+    totals = [{c: float(r[c]) for c in HELDOUT_COLUMNS} for r in read_trace(out, "episodes")]
     shutil.rmtree(out)
     return totals
 

@@ -1,20 +1,21 @@
 """What the shield did in one run: its overrides by kind (chosen -> executed), how many
 choices lay outside their mask, and each UAV-step it predicted unavoidable, with the UAVs
 near it in its lane over that step and the one before.
-Usage: python -m skylane_research.tools.shield_overrides STEPS_CSV   (the steps.csv of a
-`skylane run --shield ttc`)
+Usage: python -m skylane_research.tools.shield_overrides STEPS   (the steps.csv, or
+steps.parquet, of a `skylane run --shield ttc`)
 """
 
-import csv
 import sys
 from collections import Counter
+
+from ..traces import read_table
 
 LETTER = {"LANE_LEFT": "L", "IDLE": "I", "LANE_RIGHT": "R", "FASTER": "F", "SLOWER": "S"}
 
 
 def main():
     """Prints the overrides, the choices outside their mask and each unavoidable UAV-step."""
-    rows = list(csv.DictReader(open(sys.argv[1], newline="")))
+    rows = read_table(sys.argv[1])
     kinds = Counter((r["shield_override"], r["shield_chosen"], r["action"])
                     for r in rows if r["shield_override"] != "none")
     print(f"{len(rows)} UAV-steps, {sum(kinds.values())} overridden")

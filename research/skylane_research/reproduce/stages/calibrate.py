@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 from ..console import hours, log
+from ...traces import read_trace
 from ..csvfiles import read_csv
 from ..layout import episodes_per_seed, eval_cells, learners, training_runs
 from ..process import run
@@ -62,7 +63,7 @@ def time_eval(args, out: Path, uavs: int) -> tuple[float, float]:
     run([args.bin, "run", "--policy", "rule", "--episodes", 3, "--scenario", args.scenario,
          *demand_flags(args, uavs), "--stations", args.train_stations, "--out", out])
     cell = time.monotonic() - start
-    per_episode = statistics.fmean(float(r["wall_s"]) for r in read_csv(out / "episodes.csv"))
+    per_episode = statistics.fmean(float(r["wall_s"]) for r in read_trace(out, "episodes"))
     return per_episode, max(cell - 3 * per_episode, 0.0)
 
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from ...checkout import ROOT
 from ..console import hours, log
-from ..csvfiles import read_csv
+from ...traces import read_trace
 from ..layout import eval_seed, llm_plan, llm_work, train_seed
 from ..methods import LLM_META, LLM_METHODS, LLM_PER_UAV
 from ..options import layout_flags, strip_option
@@ -68,7 +68,7 @@ def llm_probe(args, url: str, model: str | None) -> float:
     start = time.monotonic()
     run(cmd)
     wall = time.monotonic() - start
-    row = read_csv(out / "episodes.csv")[0]
+    row = read_trace(out, "episodes")[0]
     decisions, fallbacks = int(row["llm_decisions"]), int(row["llm_fallbacks"])
     if fallbacks:
         log(f"warning: {fallbacks} of the probe's {decisions} LLM decisions fell back (the "

@@ -6,6 +6,7 @@ import shutil
 from collections import Counter
 from pathlib import Path
 
+from ...traces import read_table
 from ..console import Failure, log
 from ..csvfiles import read_csv, read_csv_header, write_csv
 from ..layout import learners, llm_plan, llm_work, published_dir, train_dir, training_runs
@@ -131,9 +132,11 @@ def copy_llm(args) -> None:
 
 
 def fallback_counts(grid: Path, policy: str, uavs: int) -> list[dict]:
-    """One LLM cell's fell-back decisions per reason, from its decisions.csv files."""
-    counts = Counter(row["reason"]
-                     for path in sorted((grid / "cells").glob(f"{policy}-u{uavs}-*/decisions.csv"))
-                     for row in read_csv(path) if row["fell_back"] == "true")
+    """One LLM cell's fell-back decisions per reason, from its decisions traces (CSV or
+    Parquet)."""
+    paths = [p for p in (grid / "cells").glob(f"{policy}-u{uavs}-*/decisions.*")
+             if p.suffix in (".csv", ".parquet")]
+    counts = Counter(row["reason"] for path in sorted(paths)
+                     for row in read_table(path) if row["fell_back"] == "true")
     return [{"policy": policy, "uavs": uavs, "reason": reason, "decisions": n}
             for reason, n in sorted(counts.items())]
