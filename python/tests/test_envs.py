@@ -258,7 +258,35 @@ def test_rgb_array_render_draws_a_frame():
     assert len(colours) > 3, "roads, stations and UAVs are drawn"
 
 
+def test_trace_format_parquet_writes_the_clis_rows_as_parquet(tmp_path):
+    """The env's Parquet traces hold the rows its CSV traces hold, one part per episode."""
+    import pyarrow.dataset as ds  # pinned in scripts/requirements.txt: a missing one fails
+
+    tables = {}
+    for trace_format in ["csv", "parquet"]:
+        out = tmp_path / trace_format
+        with opened(skylane.parallel_env(max_steps=STEPS, trace_dir=out, trace_format=trace_format)) as env:
+            for seed in [3, 4]:
+                env.reset(seed=seed)
+                while env.agents:
+                    env.step({agent: 4 for agent in env.agents})
+        tables[trace_format] = out
+    assert not (tables["parquet"] / "steps.csv").exists()
+    for name in ["steps", "haps", "episodes"]:
+        parquet = ds.dataset(tables["parquet"] / f"{name}.parquet", format="parquet").to_table()
+        rows = read_rows(tables["csv"] / f"{name}.csv")
+        assert parquet.num_rows == len(rows), name
+        assert parquet.column("episode").to_pylist() == [int(r["episode"]) for r in rows], name
+        assert len(list((tables["parquet"] / f"{name}.parquet").glob("part-*.parquet"))) == 2, name
+    steps = ds.dataset(tables["parquet"] / "steps.parquet", format="parquet").to_table()
+    rows = read_rows(tables["csv"] / "steps.csv")
+    assert steps.column("uav").to_pylist() == [r["uav"] for r in rows]
+    assert steps.column("r_tran").to_pylist() == [float(r["r_tran"]) for r in rows]
+
+
 def test_bad_arguments_are_one_line_errors():
+    with pytest.raises(skylane.SkylaneError, match=r"trace_format: 'xml' is not a trace format \(one of: csv, parquet\)"):
+        skylane.parallel_env(trace_format="xml")
     with pytest.raises(skylane.SkylaneError, match="meta='oracle'"):
         skylane.parallel_env(meta="oracle")
     with pytest.raises(skylane.SkylaneError, match="unknown state encoder"):
