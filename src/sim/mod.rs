@@ -19,7 +19,7 @@ pub mod swarm;
 mod tests;
 
 use std::collections::HashMap;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use agents::{
     HapsCommand, HapsObservation, JointAction, Observation, Policy, RadioObservation, StepFeedback,
@@ -153,6 +153,37 @@ impl StepReport {
     }
 }
 
+/// Wall time spent in each stage of the pipeline, summed over every call of a runner
+/// given it by [`EpisodeRunner::with_stage_times`] (for benchmarks). A runner without
+/// one reads no clock.
+#[derive(Clone, Debug, Default)]
+pub struct StageTimes {
+    /// `begin`: SUMO (re)started on the episode's demand, the t = 0 departures, their
+    /// first association.
+    pub begin: Duration,
+    /// `next_observation` and the final observation: observe and the shield's masks.
+    pub observe: Duration,
+    /// `decide`: the meta-controller, the policy and its decision records.
+    pub decide: Duration,
+    /// The shield's substitutions.
+    pub shield: Duration,
+    /// The transport actions sent to SUMO.
+    pub actuate: Duration,
+    /// The SUMO steps of a decision interval, its events and the UAVs' states.
+    pub advance: Duration,
+    /// The radio engine: association, SINR, rates, handovers, the HAPS.
+    pub associate: Duration,
+    /// The rewards.
+    pub score: Duration,
+    /// The step's rows to the trace sink, made durable.
+    pub record: Duration,
+    /// Termination and `finish` (the episode's row).
+    pub terminate: Duration,
+}
+
+/// A stage's field of [`StageTimes`].
+type StageField = fn(&mut StageTimes) -> &mut Duration;
+
 /// Runs one episode and writes its rows; returns the episode summary.
 pub struct EpisodeRunner<'a> {
     scenario: &'a Scenario,
@@ -160,6 +191,7 @@ pub struct EpisodeRunner<'a> {
     sim: &'a mut dyn TrafficSim,
     radio: &'a mut RadioEngine,
     traces: &'a mut dyn TraceSink,
+    times: Option<&'a mut StageTimes>,
 }
 
 impl<'a> EpisodeRunner<'a> {
@@ -177,6 +209,27 @@ impl<'a> EpisodeRunner<'a> {
             sim,
             radio,
             traces,
+            times: None,
+        }
+    }
+
+    /// Adds the wall time of each stage this runner plays to `times`.
+    pub fn with_stage_times(mut self, times: &'a mut StageTimes) -> Self {
+        self.times = Some(times);
+        self
+    }
+
+    /// Now, when stages are timed.
+    fn lap_start(&self) -> Option<Instant> {
+        self.times.as_ref().map(|_| Instant::now())
+    }
+
+    /// Adds the time since `lap` to `stage` and starts the next lap there (when timed).
+    fn lap(&mut self, lap: &mut Option<Instant>, stage: StageField) {
+        if let (Some(times), Some(since)) = (self.times.as_deref_mut(), lap.as_mut()) {
+            let now = Instant::now();
+            *stage(times) += now - *since;
+            *since = now;
         }
     }
 
@@ -205,6 +258,7 @@ impl<'a> EpisodeRunner<'a> {
         index: u64,
         seed: u64,
     ) -> anyhow::Result<Episode> {
+        let mut lap = self.lap_start();
         let started = Instant::now();
         let scenario = self.scenario;
         let (args, desired_mps) = self.traffic.episode_args(scenario, seed)?;
@@ -229,7 +283,7 @@ impl<'a> EpisodeRunner<'a> {
             &HapsCommand::Idle,
         );
         swarm.attach_radio(initial.uavs);
-        Ok(Episode {
+        let ep = Episode {
             index,
             step: 0,
             ended: false,
@@ -241,7 +295,9 @@ impl<'a> EpisodeRunner<'a> {
             stats: EpisodeStats::new(index, seed, policy.name(), scenario.shield.mode, reset_s),
             shield: shield::Shield::default(),
             extent_m: self.sim.net_boundary()?,
-        })
+        };
+        self.lap(&mut lap, |t| &mut t.begin);
+        Ok(ep)
     }
 
     /// The observation the next step decides on; `None` once the episode is over (it
@@ -250,6 +306,7 @@ impl<'a> EpisodeRunner<'a> {
         if ep.ended || ep.step >= self.scenario.episode.steps {
             return Ok(None);
         }
+        let mut lap = self.lap_start();
         let mut observation = self.observe(ep, ep.step)?;
         match observation.as_mut() {
             // The shield's masks, for the policy to decide within.
@@ -259,6 +316,7 @@ impl<'a> EpisodeRunner<'a> {
                 ep.ended = true;
             }
         }
+        self.lap(&mut lap, |t| &mut t.observe);
         Ok(observation)
     }
 
@@ -271,12 +329,19 @@ impl<'a> EpisodeRunner<'a> {
         mut decision: Decision,
         ep: &mut Episode,
     ) -> anyhow::Result<StepReport> {
+        let mut lap = self.lap_start();
         self.shield(ep, observation, &mut decision)?;
+        self.lap(&mut lap, |t| &mut t.shield);
         let invalid = self.actuate(observation, &decision, ep)?;
+        self.lap(&mut lap, |t| &mut t.actuate);
         self.advance(ep, policy, self.scenario.substeps())?;
+        self.lap(&mut lap, |t| &mut t.advance);
         self.associate(ep, observation, &decision)?;
+        self.lap(&mut lap, |t| &mut t.associate);
         let scored = self.score(observation, &invalid, ep)?;
+        self.lap(&mut lap, |t| &mut t.score);
         self.record(observation, &decision, &scored, ep)?;
+        self.lap(&mut lap, |t| &mut t.record);
         let end = self.terminate(ep);
         ep.step += 1;
         let done = end.is_some() || ep.step == self.scenario.episode.steps;
@@ -284,11 +349,13 @@ impl<'a> EpisodeRunner<'a> {
             ep.stats.end(reason);
             ep.ended = true;
         }
+        self.lap(&mut lap, |t| &mut t.terminate);
         let final_observation = if done {
             self.final_observation(ep)?
         } else {
             None
         };
+        self.lap(&mut lap, |t| &mut t.observe);
         Ok(StepReport {
             scored,
             end,
@@ -299,10 +366,12 @@ impl<'a> EpisodeRunner<'a> {
 
     /// Writes the episode's row to `episodes.csv` and returns it.
     pub fn finish(&mut self, ep: Episode) -> anyhow::Result<EpisodeRow> {
+        let mut lap = self.lap_start();
         let row = ep
             .stats
             .finish(&ep.swarm, ep.started.elapsed().as_secs_f64());
         self.traces.episode(&row)?;
+        self.lap(&mut lap, |t| &mut t.terminate);
         Ok(row)
     }
 
@@ -390,6 +459,7 @@ impl<'a> EpisodeRunner<'a> {
         observation: &Observation,
         ep: &mut Episode,
     ) -> anyhow::Result<Decision> {
+        let mut lap = self.lap_start();
         let command = if observation
             .step
             .is_multiple_of(self.scenario.agents.meta_every_steps)
@@ -416,6 +486,7 @@ impl<'a> EpisodeRunner<'a> {
                 observation.uavs.len()
             );
         }
+        self.lap(&mut lap, |t| &mut t.decide);
         Ok(Decision { command, actions })
     }
 

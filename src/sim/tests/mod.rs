@@ -9,7 +9,7 @@ use bridge::{LaneChangeMode, SpeedMode};
 use channel::{RadioEngine, Roads};
 
 use super::shield::Override;
-use super::{EndReason, EpisodeRow, EpisodeRunner, HapsRow, StepRow, TraceSink};
+use super::{EndReason, EpisodeRow, EpisodeRunner, HapsRow, StageTimes, StepRow, TraceSink};
 use crate::scenario::{CollisionAction, EndOnCollision, Scenario, ShieldMode};
 use crate::traffic::Traffic;
 use scripted::{Command, ScriptedSim};
@@ -315,4 +315,48 @@ fn the_shield_keeps_a_uav_from_speeding_into_a_slow_leader() {
         "SUMO was told to slow uav0 down: {:?}",
         sim.commands
     );
+}
+
+#[test]
+fn a_timed_runner_plays_the_same_episode_and_its_stages_sum_within_the_run() {
+    let scenario = scenario(4);
+    let untimed = play(
+        &scenario,
+        &mut three_uavs(),
+        &mut Always(TransportAction::Faster),
+    );
+    let mut radio = radio(&scenario);
+    let mut timed = Recorded::default();
+    let mut times = StageTimes::default();
+    let started = std::time::Instant::now();
+    let mut sim = three_uavs();
+    EpisodeRunner::new(&scenario, &Traffic::Files, &mut sim, &mut radio, &mut timed)
+        .with_stage_times(&mut times)
+        .run(&mut Always(TransportAction::Faster), 0, 7)
+        .unwrap();
+    let wall = started.elapsed();
+    assert_eq!(timed.rows, untimed.rows);
+    assert_eq!(timed.episodes[0].steps, untimed.episodes[0].steps);
+    let working = [
+        times.begin,
+        times.observe,
+        times.decide,
+        times.advance,
+        times.associate,
+        times.record,
+    ];
+    assert!(working.iter().all(|t| !t.is_zero()), "{times:?}");
+    let stages = [
+        times.begin,
+        times.observe,
+        times.decide,
+        times.shield,
+        times.actuate,
+        times.advance,
+        times.associate,
+        times.score,
+        times.record,
+        times.terminate,
+    ];
+    assert!(stages.iter().sum::<std::time::Duration>() <= wall);
 }
