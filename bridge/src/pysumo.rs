@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::{PyDict, PyList, PyTuple};
 
 use crate::python::ensure_interpreter;
 use crate::{
@@ -123,6 +123,45 @@ impl PyApi {
     }
 }
 
+/// The batched read: one Python function that reads every listed vehicle in a loop and
+/// returns a list of `(position, leader, speed, angle, lane index, lane id)` tuples, so
+/// a step costs one call from Rust instead of six per vehicle. It calls libsumo's own
+/// SWIG functions (`_libsumo.vehicle_getSpeed`, ...), which the public
+/// `libsumo.vehicle.getSpeed` only wraps in a Python frame each: the same C++ getters,
+/// in the same order as the per-getter read.
+const BATCH_READER: &std::ffi::CStr = cr#"
+def make_reader(position, leader, speed, angle, lane_index, lane_id):
+    def read(ids, lookahead):
+        return [
+            (position(i, False), leader(i, lookahead), speed(i), angle(i), lane_index(i), lane_id(i))
+            for i in ids
+        ]
+    return read
+"#;
+
+/// libsumo's batched reader over its SWIG functions (see [`BATCH_READER`]).
+fn batch_reader(py: Python<'_>) -> PyResult<Py<PyAny>> {
+    let raw = py.import("libsumo._libsumo")?;
+    let code = PyModule::from_code(
+        py,
+        BATCH_READER,
+        c"skylane_bridge_reader.py",
+        c"skylane_bridge_reader",
+    )?;
+    let getters = [
+        "vehicle_getPosition",
+        "vehicle_getLeader",
+        "vehicle_getSpeed",
+        "vehicle_getAngle",
+        "vehicle_getLaneIndex",
+        "vehicle_getLaneID",
+    ]
+    .map(|name| raw.getattr(name));
+    let [position, leader, speed, angle, lane_index, lane_id] = getters;
+    let args = (position?, leader?, speed?, angle?, lane_index?, lane_id?);
+    Ok(code.getattr("make_reader")?.call1(args)?.unbind())
+}
+
 fn parse_leader(value: &Bound<'_, PyAny>) -> PyResult<Option<Leader>> {
     // libsumo answers ("", -1) when there is no leader, TraCI answers None.
     if value.is_none() {
@@ -142,8 +181,13 @@ fn extend_strings(list: &Bound<'_, PyAny>, out: &mut Vec<String>) -> PyResult<()
 /// How per-step state is read; chosen by backend from measurements.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum ReadStrategy {
-    /// One getter call per variable: fastest in-process (libsumo).
+    /// One Python call from Rust per vehicle and variable (libsumo, kept to measure the
+    /// batched read against: [`LibsumoSim::set_per_getter_reads`]).
     Getters,
+    /// One Python call per step that runs the getters in a Python loop: fastest
+    /// in-process (libsumo's default). libsumo computes subscriptions on every SUMO step
+    /// and builds a dict per vehicle per read, which costs more than the getters.
+    Batched,
     /// Subscriptions fetched in one round trip: 5-10x faster over TCP.
     Subscriptions,
 }
@@ -178,6 +222,8 @@ impl AnswerLimit {
 /// State common to both backends.
 struct Session {
     api: Option<PyApi>,
+    /// The batched reader, for [`ReadStrategy::Batched`].
+    reader: Option<Py<PyAny>>,
     strategy: ReadStrategy,
     /// Set for TraCI only; libsumo runs in-process and cannot hang on a socket.
     answer_limit: Option<AnswerLimit>,
@@ -193,6 +239,7 @@ impl Session {
     fn new(strategy: ReadStrategy, answer_limit: Option<AnswerLimit>) -> Self {
         Self {
             api: None,
+            reader: None,
             strategy,
             answer_limit,
             timed_out: AtomicBool::new(false),
@@ -271,7 +318,7 @@ impl Session {
     }
 
     fn track(&self, id: &str, leader_lookahead_m: f64) -> Result<(), SimError> {
-        if self.strategy == ReadStrategy::Getters {
+        if self.strategy != ReadStrategy::Subscriptions {
             return Ok(());
         }
         self.call(|py, api| {
@@ -303,42 +350,14 @@ impl Session {
     ) -> Result<(), SimError> {
         out.clear();
         match self.strategy {
-            ReadStrategy::Getters => self.call(|py, api| {
-                for id in ids {
-                    let (x, y): (f64, f64) = api.position.call1(py, (id,))?.extract(py)?;
-                    let leader = api.leader.call1(py, (id, leader_lookahead_m))?;
-                    out.push(VehicleState {
-                        id: id.clone(),
-                        x,
-                        y,
-                        speed: api.speed.call1(py, (id,))?.extract(py)?,
-                        angle_deg: api.angle.call1(py, (id,))?.extract(py)?,
-                        lane_index: api.lane_index.call1(py, (id,))?.extract(py)?,
-                        lane_id: api.lane_id.call1(py, (id,))?.extract(py)?,
-                        leader: parse_leader(leader.bind(py))?,
-                    });
-                }
-                Ok(())
-            }),
-            ReadStrategy::Subscriptions => self.call(|py, api| {
-                let all = api.subscription_results.call0(py)?;
-                let all = all.bind(py);
-                for id in ids {
-                    let values = all.get_item(id)?;
-                    let (x, y): (f64, f64) = values.get_item(VAR_POSITION)?.extract()?;
-                    out.push(VehicleState {
-                        id: id.clone(),
-                        x,
-                        y,
-                        speed: values.get_item(VAR_SPEED)?.extract()?,
-                        angle_deg: values.get_item(VAR_ANGLE)?.extract()?,
-                        lane_index: values.get_item(VAR_LANE_INDEX)?.extract()?,
-                        lane_id: values.get_item(VAR_LANE_ID)?.extract()?,
-                        leader: parse_leader(&values.get_item(VAR_LEADER)?)?,
-                    });
-                }
-                Ok(())
-            }),
+            ReadStrategy::Getters => {
+                self.call(|py, api| read_by_getters(py, api, ids, leader_lookahead_m, out))
+            }
+            ReadStrategy::Batched => {
+                let reader = self.reader.as_ref().ok_or(SimError::NotStarted)?;
+                self.call(|py, _| read_batched(py, reader, ids, leader_lookahead_m, out))
+            }
+            ReadStrategy::Subscriptions => self.call(|py, api| read_subscribed(py, api, ids, out)),
         }
     }
 
@@ -353,6 +372,85 @@ impl Session {
         self.lane_counts.insert(lane_id.to_string(), count);
         Ok(count)
     }
+}
+
+/// Six getter calls from Rust per vehicle.
+fn read_by_getters(
+    py: Python<'_>,
+    api: &PyApi,
+    ids: &[String],
+    leader_lookahead_m: f64,
+    out: &mut Vec<VehicleState>,
+) -> PyResult<()> {
+    for id in ids {
+        let (x, y): (f64, f64) = api.position.call1(py, (id,))?.extract(py)?;
+        let leader = api.leader.call1(py, (id, leader_lookahead_m))?;
+        out.push(VehicleState {
+            id: id.clone(),
+            x,
+            y,
+            speed: api.speed.call1(py, (id,))?.extract(py)?,
+            angle_deg: api.angle.call1(py, (id,))?.extract(py)?,
+            lane_index: api.lane_index.call1(py, (id,))?.extract(py)?,
+            lane_id: api.lane_id.call1(py, (id,))?.extract(py)?,
+            leader: parse_leader(leader.bind(py))?,
+        });
+    }
+    Ok(())
+}
+
+/// One call of the batched reader for every vehicle.
+fn read_batched(
+    py: Python<'_>,
+    reader: &Py<PyAny>,
+    ids: &[String],
+    leader_lookahead_m: f64,
+    out: &mut Vec<VehicleState>,
+) -> PyResult<()> {
+    let list = PyList::new(py, ids)?;
+    let states = reader.call1(py, (list, leader_lookahead_m))?;
+    out.reserve(ids.len());
+    for (id, item) in ids.iter().zip(states.bind(py).try_iter()?) {
+        type Row<'py> = ((f64, f64), Bound<'py, PyAny>, f64, f64, i32, String);
+        let ((x, y), leader, speed, angle_deg, lane_index, lane_id): Row = item?.extract()?;
+        out.push(VehicleState {
+            id: id.clone(),
+            x,
+            y,
+            speed,
+            angle_deg,
+            lane_index,
+            lane_id,
+            leader: parse_leader(&leader)?,
+        });
+    }
+    Ok(())
+}
+
+/// Every vehicle's subscription results, fetched in one call.
+fn read_subscribed(
+    py: Python<'_>,
+    api: &PyApi,
+    ids: &[String],
+    out: &mut Vec<VehicleState>,
+) -> PyResult<()> {
+    let all = api.subscription_results.call0(py)?;
+    let all = all.bind(py);
+    for id in ids {
+        let values = all.get_item(id)?;
+        let (x, y): (f64, f64) = values.get_item(VAR_POSITION)?.extract()?;
+        out.push(VehicleState {
+            id: id.clone(),
+            x,
+            y,
+            speed: values.get_item(VAR_SPEED)?.extract()?,
+            angle_deg: values.get_item(VAR_ANGLE)?.extract()?,
+            lane_index: values.get_item(VAR_LANE_INDEX)?.extract()?,
+            lane_id: values.get_item(VAR_LANE_ID)?.extract()?,
+            leader: parse_leader(&values.get_item(VAR_LEADER)?)?,
+        });
+    }
+    Ok(())
 }
 
 macro_rules! delegate_common {
@@ -475,7 +573,7 @@ impl LibsumoSim {
         let module = Python::attach(|py| import(py, "libsumo").map(Bound::unbind));
         match module {
             Ok(module) => Ok(Self {
-                session: Session::new(ReadStrategy::Getters, None),
+                session: Session::new(ReadStrategy::Batched, None),
                 module,
                 running: false,
             }),
@@ -484,6 +582,19 @@ impl LibsumoSim {
                 Err(err)
             }
         }
+    }
+}
+
+impl LibsumoSim {
+    /// With `per_getter`, reads states with one Python call from Rust per vehicle and
+    /// variable, the read before the batched one (the same values, slower at scale);
+    /// without, batched (the default). For benchmarks.
+    pub fn set_per_getter_reads(&mut self, per_getter: bool) {
+        self.session.strategy = if per_getter {
+            ReadStrategy::Getters
+        } else {
+            ReadStrategy::Batched
+        };
     }
 }
 
@@ -496,7 +607,7 @@ impl TrafficSim for LibsumoSim {
         // load() restarts SUMO in place; it is as fast as close()+start() and keeps
         // the cached method objects valid.
         let running = self.running;
-        let api = Python::attach(|py| -> PyResult<Option<PyApi>> {
+        let api = Python::attach(|py| -> PyResult<Option<(PyApi, Py<PyAny>)>> {
             let module = self.module.bind(py);
             if running {
                 module.call_method1("load", (args.to_vec(),))?;
@@ -504,14 +615,17 @@ impl TrafficSim for LibsumoSim {
             } else {
                 let mut cmd = vec!["sumo".to_string()];
                 cmd.extend_from_slice(args);
+                // Built first: it needs no simulation, and cannot fail one half-started.
+                let reader = batch_reader(py)?;
                 module.call_method1("start", (cmd,))?;
-                Ok(Some(PyApi::new(module.as_any())?))
+                Ok(Some((PyApi::new(module.as_any())?, reader)))
             }
         })
         .map_err(|err| Python::attach(|py| sumo_error(py, err)));
         match api {
-            Ok(Some(api)) => {
+            Ok(Some((api, reader))) => {
                 self.session.api = Some(api);
+                self.session.reader = Some(reader);
                 self.running = true;
             }
             Ok(None) => {}
@@ -535,6 +649,7 @@ impl TrafficSim for LibsumoSim {
         }
         self.running = false;
         self.session.api = None;
+        self.session.reader = None;
     }
 }
 

@@ -37,6 +37,7 @@ fn libsumo_backend_end_to_end() {
     sim.step(&mut events).unwrap();
     sim.refresh_vehicles(&mut events).unwrap();
     assert_eq!(events.departed.len(), 10, "all ten UAVs depart at t=0");
+    let all = events.departed.clone();
     assert_eq!(sim.vehicle_type(&events.departed[0]).unwrap(), "uav");
     assert_eq!(sim.lane_count("corridor_0").unwrap(), 5);
     let [x0, _, x1, _] = sim.net_boundary().unwrap();
@@ -74,6 +75,24 @@ fn libsumo_backend_end_to_end() {
     assert!(
         (sim.time().unwrap() - 1.1).abs() < 1e-9,
         "11 steps of 0.1 s"
+    );
+
+    // The batched read (the default) and the per-getter read give the same states,
+    // leaders present and absent alike.
+    let (mut batched, mut per_getter) = (Vec::new(), Vec::new());
+    sim.read_states(&all, 200.0, &mut batched).unwrap();
+    sim.set_per_getter_reads(true);
+    sim.read_states(&all, 200.0, &mut per_getter).unwrap();
+    sim.set_per_getter_reads(false);
+    assert_eq!(batched.len(), 10);
+    assert_eq!(batched, per_getter);
+    assert!(
+        batched.iter().any(|s| s.leader.is_some()),
+        "some UAV leads another"
+    );
+    assert!(
+        batched.iter().any(|s| s.leader.is_none()),
+        "the front UAV has no leader"
     );
 
     // Reloading for a new episode starts from t=0 again.

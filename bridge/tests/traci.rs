@@ -1,5 +1,5 @@
-//! The TraCI backend (subscriptions over TCP) reads exactly what libsumo (direct getters)
-//! reads for the same scenario and commands.
+//! The TraCI backend (subscriptions over TCP) reads exactly what libsumo (its batched read
+//! of the getters) reads for the same scenario and commands.
 
 use std::time::{Duration, Instant};
 
