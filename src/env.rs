@@ -610,6 +610,20 @@ pub fn bad_action(id: &str, shown: &str, why: &str) -> anyhow::Error {
     )
 }
 
+/// The policy of the UAVs beside the ego: the registry policy `others` names, else the
+/// checkpoint directory `others` (one `skylane train` wrote), flown greedily as the policy
+/// its manifest names.
+fn others_policy(others: &str, context: &BuildContext) -> anyhow::Result<Box<dyn Policy>> {
+    let dir = std::path::Path::new(others);
+    if policies::lookup(others).is_ok() || !dir.is_dir() {
+        return policies::for_run(others, context, None)
+            .context("give a policy name or a checkpoint directory written by `skylane train`");
+    }
+    let info = agents::rl::checkpoint_info(dir)
+        .context("a directory, but no checkpoint written by `skylane train`")?;
+    policies::for_run(&info.policy, context, Some(dir))
+}
+
 /// The policy the env's loop runs: the caller's actions for the UAVs it drives, a built-in
 /// policy for the rest and for the HAPS.
 struct Driver {
@@ -630,7 +644,7 @@ impl Driver {
         let (inner, ego) = match mode {
             EnvMode::Parallel { meta } => (policies::for_run(meta.policy(), &context, None)?, None),
             EnvMode::Ego { ego, others } => {
-                let inner = policies::for_run(others, &context, None)
+                let inner = others_policy(others, &context)
                     .with_context(|| format!("others='{others}'"))?;
                 let ego = match ego {
                     Some(id) if possible.contains(id) => id.clone(),

@@ -115,9 +115,9 @@ class _EngineEnv:
             raise ValueError(f"render_mode={render_mode!r}: skylane renders 'rgb_array' only")
         self.render_mode = render_mode
         options = {k: v for k, v in arguments.items() if k not in ("scenario", "render_mode")}
-        for path in ("demand", "trace_dir"):
-            if options[path] is not None:
-                options[path] = str(options[path])
+        for path in ("demand", "trace_dir", "others"):
+            if isinstance(options.get(path), os.PathLike):
+                options[path] = os.fspath(options[path])
         scenario = str(arguments["scenario"] or default_scenario())
         self._engine = Engine(scenario, **options, **_environment_fallbacks())
         low, high = (np.array(side, dtype=np.float32) for side in zip(*self._engine.observation_bounds))
@@ -218,9 +218,10 @@ class SkylaneParallelEnv(_EngineEnv, ParallelEnv):
 
 class SkylaneEgoEnv(_EngineEnv, gymnasium.Env):
     """highway-env's style: the agent drives the ego UAV (the demand's first UAV unless
-    ``ego`` names one); the other UAVs fly the built-in policy ``others`` (``rule``,
-    ``sumo``, ``random``, ...). The episode ends when the ego collides or arrives
-    (terminated) or at the step limit or another UAV's collision (truncated)."""
+    ``ego`` names one); the other UAVs fly ``others``: a built-in policy (``rule``,
+    ``sumo``, ``random``, ...) or a checkpoint directory that ``skylane train`` wrote (a
+    DDQN or Envelope policy, flown greedily). The episode ends when the ego collides or
+    arrives (terminated) or at the step limit or another UAV's collision (truncated)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 1}
 
@@ -233,7 +234,7 @@ class SkylaneEgoEnv(_EngineEnv, gymnasium.Env):
         seed: int | None = None,
         layout_seed: int | None = None,
         encoder: str = "rl",
-        others: str = "rule",
+        others: str | os.PathLike = "rule",
         ego: str | None = None,
         max_steps: int | None = None,
         render_mode: str | None = None,

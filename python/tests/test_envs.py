@@ -312,6 +312,44 @@ def test_ego_among_sumo_driven_uavs_is_the_only_one_commanded():
     assert speeds[-1] > speeds[0], f"the ego accelerates on FASTER: {speeds}"
 
 
+def test_others_flies_a_checkpoint_that_skylane_train_wrote(tmp_path):
+    """A DDQN checkpoint as others: replaying the ego's actions of a CLI run of that
+    checkpoint gives the CLI's traces, so the others flew the checkpoint greedily."""
+    train = tmp_path / "ddqn"
+    subprocess.run(
+        [cli_binary(), "train", "--policy", "ddqn", "--episodes", "2", "--out", str(train)],
+        check=True, capture_output=True,
+    )
+    checkpoint = train / "checkpoint"
+    cli_out = tmp_path / "cli"
+    subprocess.run(
+        [cli_binary(), "run", "--policy", "ddqn", "--checkpoint", str(checkpoint),
+         "--seed", "17", "--episodes", "1", "--out", str(cli_out)],
+        check=True, capture_output=True,
+    )
+    cli_steps = read_rows(cli_out / "steps.csv")
+    ego_rows = [row for row in cli_steps if row["uav"] == "uav0"]
+    env_out = tmp_path / "env"
+    with opened(skylane.ego_env(seed=17, others=checkpoint, trace_dir=env_out)) as env:
+        env.reset(seed=17)
+        for row in ego_rows:
+            _, _, terminated, truncated, info = env.step(joint_index(row))
+            assert info["r_tran"] == float(row["r_tran"]), row["step"]
+        assert terminated or truncated, "the CLI's episode ended here too"
+    others = {row["uav"] for row in cli_steps} - {"uav0"}
+    assert others, "the drawn demand has UAVs beside the ego"
+    assert (env_out / "steps.csv").read_bytes() == (cli_out / "steps.csv").read_bytes()
+
+
+def test_others_naming_a_directory_that_is_no_checkpoint_is_a_one_line_error(tmp_path):
+    with pytest.raises(skylane.SkylaneError) as refused:
+        skylane.ego_env(others=tmp_path)
+    message = str(refused.value)
+    assert "\n" not in message
+    assert f"others='{tmp_path}'" in message, message
+    assert "no checkpoint written by `skylane train`" in message, message
+
+
 @pytest.mark.parametrize(
     "action, why",
     [
