@@ -128,8 +128,11 @@ fn print_prompt() -> Result<(), Box<dyn std::error::Error>> {
             style,
             ..PromptConfig::default()
         };
-        let builder =
-            UavPromptBuilder::load(&cfg, ObservationConfig::default(), UavReplyFormat::Compact)?;
+        let builder = UavPromptBuilder::load(
+            &cfg,
+            ObservationConfig::default(),
+            UavReplyFormat::default(),
+        )?;
         let mut rng = ChaCha8Rng::seed_from_u64(SEED);
         let mem = bench_memory(&builder, &mut rng);
         prompt = step_prompts(&builder, &mem, 1, SEED + 1).remove(0);

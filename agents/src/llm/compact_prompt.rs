@@ -4,7 +4,7 @@
 //! the decision rate. The compact form carries what the paper's blocks carry, in fewer
 //! tokens: decisions as two-character codes (`F1` = FASTER t1), recalled examples grouped by
 //! decision in one fixed order, the observation as bare integers with the rows that are
-//! zero by construction left out, and rewards to 0.1 (the paper's template prints 0.01).
+//! zero by construction left out, and rewards in whole tenths (the paper's template prints 0.01).
 //! The codes and the layout are explained once, in the constant system part.
 
 use std::fmt::Write as _;
@@ -91,17 +91,15 @@ fn integers(values: &[i32]) -> String {
     text.join(" ")
 }
 
-/// A reward to one decimal without the leading zero: `.9`, `-.3`, `1.3`, `0`.
+/// A reward in tenths, as an integer: `9` for 0.9, `-3` for -0.29, `13` for 1.31. Each
+/// value is then one token shorter than `.9` or `1.3` with a tokenizer that splits digits
+/// and points, and the rounding is the same.
 fn tenths(reward: f64) -> String {
-    let rounded = (reward * 10.0).round() / 10.0;
-    if rounded == 0.0 || !rounded.is_finite() {
+    let tenths = (reward * 10.0).round();
+    if tenths == 0.0 || !tenths.is_finite() {
         return "0".into();
     }
-    let text = format!("{:.1}", rounded.abs());
-    let text = text.strip_suffix(".0").unwrap_or(&text);
-    let text = text.strip_prefix('0').unwrap_or(text);
-    let sign = if rounded < 0.0 { "-" } else { "" };
-    format!("{sign}{text}")
+    format!("{tenths:.0}")
 }
 
 #[cfg(test)]
@@ -125,15 +123,15 @@ mod tests {
     }
 
     #[test]
-    fn rewards_are_tenths_without_a_leading_zero() {
+    fn rewards_are_whole_tenths() {
         let cases = [
-            (0.9, ".9"),
-            (-0.29, "-.3"),
-            (1.31, "1.3"),
+            (0.9, "9"),
+            (-0.29, "-3"),
+            (1.31, "13"),
             (0.04, "0"),
             (-0.04, "0"),
-            (2.0, "2"),
-            (-10.26, "-10.3"),
+            (2.0, "20"),
+            (-10.26, "-103"),
         ];
         for (reward, text) in cases {
             assert_eq!(tenths(reward), text, "{reward}");
@@ -154,7 +152,7 @@ mod tests {
         let mut reversed = found;
         reversed.reverse();
         let text = examples(&found);
-        assert_eq!(text, "I2 -1.4!,R1 1.3 .4,F1 .9");
+        assert_eq!(text, "I2 -14!,R1 13 4,F1 9");
         assert_eq!(examples(&reversed), text);
         assert_eq!(examples(&[]), "none");
     }
