@@ -25,6 +25,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 what="${1:-all}"
 scripts/setup.sh >/dev/null
+scripts/setup-python.sh >/dev/null
 py="$root/.venv/bin/python"
 # The Python halves of the benchmarks: modules of the skylane_research package (research/),
 # which scripts/setup.sh above links into .venv.

@@ -7,6 +7,7 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 scripts/setup.sh >/dev/null
+scripts/setup-python.sh >/dev/null
 cargo build --release --quiet --bin skylane
 out="results/python-dqn"
 # One thread for XLA keeps the timing comparable on a shared 2-core machine.

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# Creates the project's Python environment (.venv) with SUMO and libsumo from the package
-# index, pinned in scripts/requirements.txt, builds and installs skylane's own Python
-# package (python/) into it with maturin, and installs the local LLM server and model
-# (scripts/setup-llm.sh), and Xvfb and ImageMagick for the GUI test with apt-get when they
-# are missing. Idempotent: a second run only checks stamps and tools.
+# Makes what the main job (scripts/run.sh) needs: the project's Python environment (.venv)
+# with SUMO and libsumo from the package index, pinned in scripts/requirements.txt, the
+# local LLM server and model (scripts/setup-llm.sh), and the cargo target directory's
+# claim. skylane's own Python package (the wheel) is scripts/setup-python.sh, and the GUI
+# test's Xvfb and ImageMagick are scripts/test.sh's: the main job uses neither. Idempotent:
+# a second run only checks stamps. One line per stage; tools' output goes to logs.
 #
 # Caches live outside the clone, under SKYLANE_CACHE (default ~/.cache/skylane), so a fresh
 # clone or a CI run reuses downloaded wheels and the cargo target directory.
@@ -31,22 +32,6 @@ else
     echo "$want" > "$stamp"
 fi
 
-# Xvfb and ImageMagick for tests/gui.rs, which runs sumo-gui on a private X server and
-# screenshots it. apt-get (and its index update) only runs when a tool is missing.
-if ! command -v Xvfb >/dev/null || ! command -v import >/dev/null \
-    || ! command -v identify >/dev/null || ! command -v convert >/dev/null; then
-    apt=(apt-get)
-    [[ $(id -u) -eq 0 ]] || apt=(sudo -n apt-get)
-    echo "setup: installing xvfb and imagemagick for the GUI test"
-    if ! { DEBIAN_FRONTEND=noninteractive "${apt[@]}" update -qq \
-        && DEBIAN_FRONTEND=noninteractive "${apt[@]}" install -y -qq xvfb imagemagick >/dev/null; }; then
-        echo "setup: could not install xvfb and imagemagick; run 'apt-get install xvfb imagemagick' as root (tests/gui.rs fails without them)" >&2
-        exit 1
-    fi
-else
-    echo "setup: Xvfb and ImageMagick are installed"
-fi
-
 # The local LLM server and model for the llm policies (built once into the cache).
 "$root/scripts/setup-llm.sh"
 
@@ -65,30 +50,6 @@ claim_target() {
     echo "$root" > "$stamp"
 }
 claim_target "${CARGO_TARGET_DIR:-$root/target}"
-
-# skylane's Python package (python/): maturin builds a release wheel, pip installs it into
-# .venv. Its own target directory keeps maturin's extension-module build from evicting the
-# CLI's artifacts. Rebuilt only when a source it is made of changes.
-python_target="$cache/target-python"
-claim_target "$python_target"
-package_stamp="$venv/.skylane-python-stamp"
-package_want="$(cd "$root" && find Cargo.toml Cargo.lock build.rs src agents channel bridge python \
-    -type f \( -name '*.rs' -o -name '*.toml' -o -name '*.py' -o -name '*.lock' -o -name '*.txt' \) \
-    -not -path 'python/tests/*' -print0 | sort -z | xargs -0 sha256sum | sha256sum | cut -d' ' -f1)"
-if [[ -f "$package_stamp" && "$(cat "$package_stamp")" == "$package_want" ]] \
-    && "$venv/bin/python" -c 'import skylane' 2>/dev/null; then
-    echo "setup: the skylane Python package is up to date"
-else
-    echo "setup: building the skylane Python package (maturin, release; minutes on a fresh machine)"
-    wheels="$cache/wheels"
-    mkdir -p "$wheels"
-    rm -f "$wheels"/skylane-*.whl
-    CARGO_TARGET_DIR="$python_target" "$venv/bin/maturin" build --release --quiet \
-        --manifest-path "$root/python/Cargo.toml" --interpreter "$venv/bin/python" --out "$wheels"
-    "$venv/bin/pip" install --quiet --disable-pip-version-check --no-deps --force-reinstall \
-        "$wheels"/skylane-*.whl
-    echo "$package_want" > "$package_stamp"
-fi
 
 # The research code (research/: the paper-reproduction driver, the SB3 cross-checks, the
 # benchmark helpers and dev tools) as the skylane_research package of .venv. It finds the
@@ -109,8 +70,8 @@ else
     ln -sfn "$research_want" "$research_link"
 fi
 
-# Sanity: libsumo and skylane import and the real sumo binary exists.
+# Sanity: libsumo imports and the real sumo binary exists.
 "$venv/bin/python" - <<'PY'
-import libsumo, skylane, sumolib
+import libsumo, sumolib
 sumolib.checkBinary("sumo")
 PY

@@ -1,7 +1,7 @@
 //! `skylane run --gui` in a real sumo-gui window, on a private Xvfb server the test starts
 //! itself: the traces must be complete and a screenshot taken while the window is open
 //! must show it drawn. Missing tools fail the test (never skip it) and say how to install
-//! them; scripts/setup.sh (run by .ci/run) installs them.
+//! them; scripts/test.sh (run by .ci/run) installs them.
 
 mod common;
 
@@ -18,7 +18,7 @@ fn require(tool: &str, package: &str) {
     assert!(
         found,
         "the GUI test needs `{tool}` (Debian package {package}), which is not on PATH; \
-         install it with `apt-get install xvfb imagemagick` (scripts/setup.sh, run by .ci/run, does)"
+         install it with `apt-get install xvfb imagemagick` (scripts/test.sh, run by .ci/run, does)"
     );
 }
 

@@ -18,7 +18,7 @@ fn python_envs_pass_their_pytest_suite() {
         .expect("the venv's python runs");
     assert!(
         import.status.success(),
-        "the skylane Python package is not installed in .venv (run scripts/setup.sh): {}",
+        "the skylane Python package is not installed in .venv (run scripts/setup-python.sh): {}",
         String::from_utf8_lossy(&import.stderr)
     );
     let output = Command::new(&python)
