@@ -22,32 +22,26 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
+from ._data import bundled_prompts, bundled_scenario
 from ._native import ACTIONS, Engine
 
 _RENDER_SIZE = (640, 240)
 
 
 def default_scenario() -> pathlib.Path:
-    """``$SKYLANE_SCENARIO``, else the bundled aerial-highway scenario of a skylane checkout
-    above this package or above the working directory; pass ``scenario=`` to use your own."""
+    """``$SKYLANE_SCENARIO``, else the bundled aerial-highway scenario, package data of the
+    wheel (in a checkout, a link to ``sumo-scenarios/aerial-highway``); pass
+    ``scenario=`` to use your own."""
     explicit = os.environ.get("SKYLANE_SCENARIO")
     if explicit:
         return pathlib.Path(explicit)
-    starts = [pathlib.Path(__file__).resolve(), pathlib.Path.cwd().resolve()]
-    for start in starts:
-        for parent in [start, *start.parents]:
-            candidate = parent / "sumo-scenarios" / "aerial-highway"
-            if (candidate / "scenario.toml").is_file():
-                return candidate
-    raise FileNotFoundError(
-        "no skylane scenario found (no sumo-scenarios/aerial-highway above this package or the "
-        "working directory); pass scenario='path/to/scenario.toml' or set SKYLANE_SCENARIO"
-    )
+    return bundled_scenario()
 
 
 def _environment_fallbacks() -> dict:
     """The environment's stand-ins for LLM keys a scenario file leaves out, read here at
-    the package's boundary as the CLI reads them at its own (empty counts as unset)."""
+    the package's boundary as the CLI reads them at its own (empty counts as unset); the
+    prompt templates default to the package's own."""
     def nonempty(name: str) -> str | None:
         value = os.environ.get(name, "")
         return value if value.strip() else None
@@ -55,7 +49,7 @@ def _environment_fallbacks() -> dict:
     return {
         "llm_base_url": nonempty("OPENAI_BASE_URL"),
         "llm_api_key": nonempty("OPENAI_API_KEY"),
-        "prompts_dir": os.environ.get("SKYLANE_PROMPTS_DIR") or None,
+        "prompts_dir": os.environ.get("SKYLANE_PROMPTS_DIR") or str(bundled_prompts()),
     }
 
 
