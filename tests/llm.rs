@@ -362,6 +362,7 @@ fn llm_ddqn_executes_its_ddqn_telecom_choice_and_refuses_a_ddqn_checkpoint() {
     let (dh, decisions) = read_csv(&out.join("decisions.csv"));
     let (sh, steps) = read_csv(&out.join("steps.csv"));
     assert_eq!(decisions.len(), 10);
+    assert_eq!(steps.len(), decisions.len(), "a step row per UAV decision");
     for step in &steps {
         let decision = decisions
             .iter()
