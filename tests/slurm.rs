@@ -108,6 +108,11 @@ fn assert_same_as_local(out: &Path) {
     let (slurm_header, slurm_rows) = without_wall_times(&out.join("eval.csv"));
     assert_eq!(&slurm_header, header);
     assert_eq!(slurm_rows.len(), 8, "one episode per cell");
+    assert_eq!(
+        rows.len(),
+        slurm_rows.len(),
+        "as many rows locally as on Slurm"
+    );
     for (n, (a, b)) in rows.iter().zip(&slurm_rows).enumerate() {
         assert_eq!(a, b, "eval.csv row {n}: local vs slurm");
     }
