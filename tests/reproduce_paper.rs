@@ -634,6 +634,10 @@ fn calibration_measures_only_the_densities_it_has_not_timed() {
             "train_s_per_step" => v["ddqn"][uavs].clone(),
             _ => v[uavs].clone(),
         };
+        assert!(
+            at(kept, "5").is_f64(),
+            "{table} has no time at 5 UAVs: {kept}"
+        );
         assert_eq!(
             at(grown, "5"),
             at(kept, "5"),
