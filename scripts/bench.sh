@@ -19,7 +19,7 @@
 #   shield:  the control loop at 40 UAVs (rule policy) with --shield ttc vs --shield none,
 #            alternating rounds in one process (BENCH_ROUNDS, default 5, of
 #            BENCH_SHIELD_EPISODES, default 5, episodes each): the shield's cost per step.
-# Usage: scripts/bench.sh [loop|loop-vs REV|channel|llm|train|eval|slurm|shield|python|all]   (default all)
+# Usage: scripts/bench.sh [loop|loop-vs REV|channel|llm|train|eval|slurm|shield|python|traces|all]   (default all)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -269,4 +269,78 @@ if [[ "$what" == shield || "$what" == all ]]; then
     printf '%-6s %14s %14s %22s\n' uavs none ttc ttc/none-time-per-step
     printf '%-6s %14.0f %14.0f %22.3f\n' 40 "$(field "$json" none_decision_steps_per_s)" \
         "$(field "$json" ttc_decision_steps_per_s)" "$(field "$json" ttc_over_none_time_per_step)"
+fi
+
+# traces: the CSV and Parquet trace formats at BENCH_TRACES_UAVS (default 40) UAVs x
+# BENCH_TRACES_EPISODES (default 100) episodes, rule policy, seed 42. Not in `all`.
+#   1. `skylane run` end to end, the same command with --trace-format csv and parquet, in
+#      alternating rounds (BENCH_ROUNDS, default 3): wall time (median) and the files' sizes;
+#   2. examples/bench_traces: both sinks fed the same rows in one process, each timed alone
+#      (the write time without SUMO's noise), on the work directory's disk and again on
+#      tmpfs (/dev/shm), where the Parquet parts' fsyncs cost nothing;
+#   3. reading the steps back with pyarrow: the CSV parsed, the Parquet whole and 3 columns.
+if [[ "$what" == traces ]]; then
+    uavs="${BENCH_TRACES_UAVS:-40}"
+    episodes="${BENCH_TRACES_EPISODES:-100}"
+    rounds="${BENCH_ROUNDS:-3}"
+    cargo build --release --quiet --bin skylane --example bench_traces
+    work="$(mktemp -d)"
+    echo "== traces at $uavs UAVs x $episodes episodes: skylane run --policy rule --uavs $uavs --episodes $episodes --seed 42 --trace-format csv|parquet"
+    for round in $(seq "$rounds"); do
+        for format in csv parquet; do
+            start=$(date +%s.%N)
+            # Its progress lines go to a log, shown if the run fails.
+            "$target/release/skylane" run --policy rule --uavs "$uavs" --episodes "$episodes" \
+                --seed 42 --trace-format "$format" --out "$work/$format" > /dev/null \
+                2> "$work/run.log" || { cat "$work/run.log" >&2; exit 1; }
+            end=$(date +%s.%N)
+            echo "$format $("$py" -c "print($end - $start)")" >> "$work/times"
+        done
+    done
+    tee_json="$("$target/release/examples/bench_traces" "$uavs" "$episodes" "$work/tee")"
+    shm="$(mktemp -d -p /dev/shm)"
+    shm_json="$("$target/release/examples/bench_traces" "$uavs" "$episodes" "$shm/tee")"
+    rm -rf "$shm"
+    "$py" - "$work" "$tee_json" "$shm_json" <<'PY'
+import json, statistics, sys, time
+from pathlib import Path
+import pyarrow.csv, pyarrow.dataset as ds
+work, tee, shm = Path(sys.argv[1]), json.loads(sys.argv[2]), json.loads(sys.argv[3])
+times = {}
+for line in open(work / "times"):
+    fmt, t = line.split()
+    times.setdefault(fmt, []).append(float(t))
+def size(p):
+    return sum(f.stat().st_size for f in p.rglob("*") if f.is_file()) if p.is_dir() else p.stat().st_size
+print(f"{'trace':<10} {'csv MB':>9} {'parquet MB':>11} {'parquet/csv':>12} {'parts':>6}")
+total = {"csv": 0, "parquet": 0}
+for name in ["steps", "haps", "episodes", "decisions"]:
+    c, p = size(work / "csv" / f"{name}.csv"), size(work / "parquet" / f"{name}.parquet")
+    total["csv"] += c; total["parquet"] += p
+    parts = len(list((work / "parquet" / f"{name}.parquet").glob("part-*.parquet")))
+    print(f"{name:<10} {c / 1e6:>9.3f} {p / 1e6:>11.3f} {p / c if c else float('nan'):>12.3f} {parts:>6}")
+print(f"{'all':<10} {total['csv'] / 1e6:>9.3f} {total['parquet'] / 1e6:>11.3f} {total['parquet'] / total['csv']:>12.3f}")
+rows = ds.dataset(work / "parquet" / "steps.parquet").count_rows()
+med = {f: statistics.median(ts) for f, ts in times.items()}
+print(f"skylane run wall time, median of {len(times['csv'])} alternating rounds: csv {med['csv']:.1f} s, "
+      f"parquet {med['parquet']:.1f} s, parquet/csv {med['parquet'] / med['csv']:.3f} ({rows} step rows)")
+print(f"write time alone, both sinks on the same {tee['step_rows']} step rows (bench_traces): csv "
+      f"{tee['csv_write_s']:.2f} s, parquet {tee['parquet_write_s']:.2f} s (of which episode ends, "
+      f"with the fsyncs: {tee['parquet_episode_end_s']:.2f} s), parquet/csv "
+      f"{tee['parquet_write_s'] / tee['csv_write_s']:.2f}; the run itself {tee['run_s']:.1f} s")
+print(f"the same on tmpfs (no fsync cost): csv {shm['csv_write_s']:.2f} s, parquet "
+      f"{shm['parquet_write_s']:.2f} s (episode ends {shm['parquet_episode_end_s']:.2f} s), "
+      f"parquet/csv {shm['parquet_write_s'] / shm['csv_write_s']:.2f}")
+def timed(read):
+    best = float("inf")
+    for _ in range(3):
+        start = time.perf_counter(); table = read(); best = min(best, time.perf_counter() - start)
+    return best, table.num_rows
+csv_s, n = timed(lambda: pyarrow.csv.read_csv(work / "csv" / "steps.csv"))
+pq_s, _ = timed(lambda: ds.dataset(work / "parquet" / "steps.parquet").to_table())
+cols_s, _ = timed(lambda: ds.dataset(work / "parquet" / "steps.parquet").to_table(columns=["episode", "uav", "sinr_db"]))
+print(f"reading steps ({n} rows) with pyarrow, best of 3: csv {csv_s * 1e3:.0f} ms, parquet {pq_s * 1e3:.0f} ms, "
+      f"parquet 3 columns {cols_s * 1e3:.0f} ms")
+PY
+    rm -rf "$work"
 fi
