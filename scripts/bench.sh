@@ -19,7 +19,14 @@
 #   shield:  the control loop at 40 UAVs (rule policy) with --shield ttc vs --shield none,
 #            alternating rounds in one process (BENCH_ROUNDS, default 5, of
 #            BENCH_SHIELD_EPISODES, default 5, episodes each): the shield's cost per step.
-# Usage: scripts/bench.sh [loop|loop-vs REV|channel|llm|train|eval|slurm|shield|python|traces|all]   (default all)
+#   scale:   the control loop at 200, 500 and 1000 UAVs x 50 and 200 stations on a 20 km
+#            5-lane corridor, rule and random policies: decision steps/s, peak RSS and
+#            ms per decision step by part (SUMO's stepping, the bridge's reads and
+#            commands, radio, policy, traces, the rest, resets); BENCH_ROUNDS rounds
+#            (default 1), the median round's row, beside bare SUMO stepping the same
+#            episodes (the floor). Then libsumo's batched state read vs the per-getter
+#            read, alternated on one state. Not in `all`.
+# Usage: scripts/bench.sh [loop|loop-vs REV|channel|llm|train|eval|slurm|shield|python|scale|traces|all]   (default all)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -269,6 +276,95 @@ if [[ "$what" == shield || "$what" == all ]]; then
     printf '%-6s %14s %14s %22s\n' uavs none ttc ttc/none-time-per-step
     printf '%-6s %14.0f %14.0f %22.3f\n' 40 "$(field "$json" none_decision_steps_per_s)" \
         "$(field "$json" ttc_decision_steps_per_s)" "$(field "$json" ttc_over_none_time_per_step)"
+fi
+
+if [[ "$what" == scale ]]; then
+    echo "== control loop at scale: 30 decisions x 10 SUMO steps per episode, end_on_collision never, traces written"
+    echo "   load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
+    work="$(mktemp -d)"
+    trap 'rm -rf "$work"' EXIT
+    # One straight 20 km edge with 5 lanes (the bundled corridor's lanes and speed, made
+    # long enough for 1000 UAVs and their 30 s of flight), built with the venv's netconvert.
+    cat > "$work/corridor.nod.xml" <<'XML'
+<nodes>
+    <node id="west" x="0.0" y="0.0" type="priority"/>
+    <node id="east" x="20000.0" y="0.0" type="priority"/>
+</nodes>
+XML
+    cat > "$work/corridor.edg.xml" <<'XML'
+<edges>
+    <edge id="corridor" from="west" to="east" numLanes="5" speed="20.0" width="8.0" priority="1"/>
+</edges>
+XML
+    "$root/.venv/bin/netconvert" --node-files "$work/corridor.nod.xml" \
+        --edge-files "$work/corridor.edg.xml" -o "$work/corridor.net.xml" --no-warnings > /dev/null
+    cat > "$work/corridor.sumocfg" <<'XML'
+<configuration>
+    <input><net-file value="corridor.net.xml"/></input>
+    <processing><time-to-teleport value="-1"/></processing>
+    <report><no-step-log value="true"/></report>
+</configuration>
+XML
+    rounds="${BENCH_ROUNDS:-1}"
+    for round in $(seq "$rounds"); do
+        for uavs in 200 500 1000; do
+            # About 3000 UAV-episodes per measurement.
+            episodes=$(( 3000 / uavs ))
+            for stations in 50 200; do
+                dir="$work/uavs$uavs-tbs$stations"
+                mkdir -p "$dir"
+                # The start zone grows with the count: 15 m of corridor per UAV, the
+                # bundled scenario's density at 40 UAVs (600 m), 75 m apart per lane.
+                cat > "$dir/scenario.toml" <<TOML
+[sumo]
+config = "../corridor.sumocfg"
+[episode]
+steps = 30
+end_on_collision = "never"
+[demand]
+uavs = $uavs
+start_zone_m = $(( 15 * uavs )).0
+min_gap_m = 10.0
+[motion]
+lane_altitudes_m = [50.0, 75.0, 100.0, 125.0, 150.0]
+[channel]
+n_tbs = $stations
+TOML
+                for policy in rule random; do
+                    "$target/release/examples/bench_scale" "$dir" "$policy" "$episodes" >> "$work/scale.jsonl"
+                done
+            done
+            # SUMO alone on the same episodes (the stations do not matter to it): the floor.
+            "$target/release/examples/bench_scale" "$work/uavs$uavs-tbs50" bare "$episodes" >> "$work/bare.jsonl"
+        done
+    done
+    "$py" - "$work/scale.jsonl" "$work/bare.jsonl" <<'PY'
+import json, statistics, sys
+runs, bare = {}, {}
+for line in open(sys.argv[1]):
+    j = json.loads(line)
+    runs.setdefault((j["uavs"], j["stations"], j["policy"]), []).append(j)
+for line in open(sys.argv[2]):
+    j = json.loads(line)
+    bare.setdefault(j["uavs"], []).append(j["bare_decision_steps_per_s"])
+parts = ["total", "sumo_step", "bridge_read", "bridge_command", "radio", "policy", "traces", "other", "reset"]
+names = ["total", "sumo", "read", "command", "radio", "policy", "traces", "other", "reset"]
+print(f"{'':<63} ms per decision step")
+print(f"{'uavs':>5} {'tbs':>4} {'policy':<7} {'steps/s':>8} {'on-cpu':>7} {'bare':>7} {'loop/bare':>9} {'rss-MiB':>8} "
+      + " ".join(f"{n:>7}" for n in names))
+for key, js in runs.items():
+    j = sorted(js, key=lambda j: j["decision_steps_per_s"])[len(js) // 2]
+    rss = max(j["peak_rss_mib"] for j in js)
+    floor = statistics.median(bare[key[0]])
+    print(f"{key[0]:>5} {key[1]:>4} {key[2]:<7} {j['decision_steps_per_s']:>8.1f} {j['on_cpu_decision_steps_per_s']:>7.1f} "
+          f"{floor:>7.1f} {floor / j['decision_steps_per_s']:>9.2f} {rss:>8.0f} "
+          + " ".join(f"{j['ms_per_step'][p]:>7.2f}" for p in parts))
+PY
+    echo "   load average after: $(cut -d' ' -f1-3 /proc/loadavg)"
+    echo "== libsumo state reads at 1000 UAVs: batched (one Python call) vs per-getter (six calls per UAV), alternated on one state"
+    json="$("$target/release/examples/bench_scale" "$work/uavs1000-tbs200" reads 200)"
+    printf 'vehicles %s: batched %.3f ms, per-getter %.3f ms, per-getter/batched %.2f\n' "$(field "$json" vehicles)" \
+        "$(field "$json" batched_ms)" "$(field "$json" getters_ms)" "$(field "$json" getters_over_batched)"
 fi
 
 # traces: the CSV and Parquet trace formats at BENCH_TRACES_UAVS (default 40) UAVs x
