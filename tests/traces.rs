@@ -69,14 +69,22 @@ fn csv_and_parquet_traces_of_one_run_hold_the_same_rows_and_values() {
     assert!(!parquet_out.join("steps.csv").exists());
     let report = check(&[Path::new("same"), &csv_out, &parquet_out]);
     for name in ["steps", "haps", "episodes", "decisions"] {
-        assert!(
-            report.contains(&format!("{name}: ")) && report.contains("equal"),
-            "{report}"
-        );
+        let rows = equal_rows(&report, name);
+        assert!(rows > 0, "{name}: no rows compared equal in\n{report}");
     }
     assert!(report.contains("episodes: 2 rows"), "{report}");
     assert!(report.contains("read_trace: the same rows"), "{report}");
     println!("{report}");
+}
+
+/// The row count of check.py's `NAME: N rows x M columns equal` line, 0 without one.
+fn equal_rows(report: &str, name: &str) -> usize {
+    report
+        .lines()
+        .filter_map(|line| line.strip_prefix(&format!("{name}: ")))
+        .filter(|rest| rest.contains(" columns equal"))
+        .find_map(|rest| rest.split(' ').next()?.parse().ok())
+        .unwrap_or(0)
 }
 
 #[test]
