@@ -334,15 +334,6 @@ fn step_bench(args: &[String]) -> Result<(), Box<dyn std::error::Error>> {
         "server {}  model {}  max_in_flight {}  max_tokens {}",
         base.base_url, base.model, base.max_in_flight, base.max_tokens
     );
-    // Warm every slot's prefix cache once per style, as any running simulation would have;
-    // the naive loop asks the server not to use it.
-    for (_, b) in &clients {
-        let warm =
-            rt.block_on(concurrent.decide_uavs(step_prompts(b, &mem, base.max_in_flight, 1), &[]));
-        for d in warm.iter().filter_map(|d| d.outcome.as_ref().err()) {
-            println!("warm-up fell back: {d}");
-        }
-    }
     let pp_rate = calibrate(&rt, base, step_prompts(&free, &mem, 1, 2).remove(0))?;
     println!("server prompt processing, one cold prompt: {pp_rate:.0} tokens/s");
     print_header();
@@ -352,7 +343,17 @@ fn step_bench(args: &[String]) -> Result<(), Box<dyn std::error::Error>> {
         for round in 0..setup.rounds {
             let seed = SEED + n as u64 + 1000 * round as u64;
             let mut rates = Vec::new();
-            for (style, b) in &clients {
+            for (i, (style, b)) in clients.iter().enumerate() {
+                // Each slot holds one cached prefix, so the other style's round evicted
+                // this one's: warm every slot again, as a simulation running one style
+                // would have it (the naive loop asks the server not to use the cache).
+                // Fresh observations, so the client's reply cache cannot answer them.
+                let warm_seed = seed + 1_000_000 * (i as u64 + 1);
+                warm_slots(
+                    &rt,
+                    &concurrent,
+                    step_prompts(b, &mem, base.max_in_flight, warm_seed),
+                );
                 let t0 = Instant::now();
                 let res = rt.block_on(concurrent.decide_uavs(step_prompts(b, &mem, n, seed), &[]));
                 let label = format!("client {style:?}").to_lowercase();
@@ -369,6 +370,14 @@ fn step_bench(args: &[String]) -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     Ok(())
+}
+
+/// Sends one untimed request per slot so that every slot caches the style's constant part.
+fn warm_slots(rt: &tokio::runtime::Runtime, client: &LlmClient, prompts: Vec<Prompt>) {
+    let warm = rt.block_on(client.decide_uavs(prompts, &[]));
+    for d in warm.iter().filter_map(|d| d.outcome.as_ref().err()) {
+        println!("warm-up fell back: {d}");
+    }
 }
 
 fn print_header() {
