@@ -278,8 +278,8 @@ fn the_compact_prompt_carries_every_recalled_experience_in_one_canonical_order()
     assert_eq!(lines[3], "obs 0 3 0|2 0 3 0", "{}", prompt.user);
     let recalled = mem.recall(&state);
     for (line, list, reward) in [
-        (lines[1], &recalled.good, ".5"),
-        (lines[2], &recalled.bad, "-.5"),
+        (lines[1], &recalled.good, " 5"),
+        (lines[2], &recalled.bad, " -5"),
     ] {
         let codes: Vec<String> = list
             .iter()
