@@ -27,6 +27,7 @@ import time
 from pathlib import Path
 
 from ..checkout import ROOT
+from ..traces import read_trace
 
 # Each arm: its name, the UAV prompts' style and the UAV reply format. The third arm
 # separates the reply format's effect from the prompt style's.
@@ -84,12 +85,6 @@ def run(args, arm: str, style: str, reply: str) -> tuple[Path, float]:
     return out, wall
 
 
-def read_csv(path: Path) -> list[dict]:
-    """A CSV file as dicts."""
-    with open(path, newline="") as file:
-        return list(csv.DictReader(file))
-
-
 def shares(counter: collections.Counter, names: tuple[str, ...]) -> dict:
     """Each name's share of the counted decisions."""
     total = sum(counter.values()) or 1
@@ -109,9 +104,9 @@ def mean_of(rows: list[dict], column: str) -> float:
 
 
 def arm_summary(out: Path, wall: float) -> dict:
-    """One style's figures from its decisions.csv and episodes.csv."""
-    decisions = [r for r in read_csv(out / "decisions.csv") if r["level"] == "uav"]
-    episodes = read_csv(out / "episodes.csv")
+    """One arm's figures from its decisions and episodes traces."""
+    decisions = [r for r in read_trace(out, "decisions") if r["level"] == "uav"]
+    episodes = read_trace(out, "episodes")
     parsed = [r for r in decisions if r["fell_back"] == "false"]
     transport = collections.Counter(r["action"].split(" ")[0] for r in parsed)
     telecom = collections.Counter(r["action"].split(" ")[-1] for r in parsed)
