@@ -5,7 +5,8 @@
 #   loop-vs REV: this tree's control loop vs the one of git revision REV (e.g. HEAD~1),
 #            both built here and run in alternating rounds on the same episodes
 #            (BENCH_ROUNDS, default 3; BENCH_LOOP_EPISODES="N5 N40", default "60 20").
-#   llm:     LLM decisions per second, concurrent client vs the naive sequential loop.
+#   llm:     LLM decisions per second, concurrent client vs the naive sequential loop
+#            (BENCH_ROUNDS rounds per UAV count, default 1).
 #   train:   `skylane train --policy ddqn` at 5 UAVs (episodes/s, decision steps/s) vs
 #            `skylane run --policy rule` on the same seeds: the cost of learning per step.
 #   eval:    grid throughput with --jobs 1 vs 2 (separate processes).
@@ -162,7 +163,8 @@ if [[ "$what" == llm || "$what" == all ]]; then
     cargo build --release --quiet -p agents --example llm_bench
     port="${SKYLANE_LLM_PORT:-8091}"
     SKYLANE_LLM_PORT="$port" scripts/llm-server.sh with \
-        "$target/release/examples/llm_bench" step --url "http://127.0.0.1:$port/v1" --uavs 5,40
+        "$target/release/examples/llm_bench" step --url "http://127.0.0.1:$port/v1" --uavs 5,40 \
+        --rounds "${BENCH_ROUNDS:-1}"
     echo "== experience memory: nearest good/bad recall at 100k stored experiences"
     "$target/release/examples/llm_bench" memory --n 100000 --queries 2000
 fi
