@@ -7,7 +7,7 @@ use std::path::Path;
 
 use anyhow::Context;
 
-use super::{DecisionAt, LlmLog, open_for_rows};
+use super::{DecisionAt, open_for_rows};
 use crate::sim::TraceSink;
 use crate::sim::rows::{EpisodeRow, HapsRow, StepRow};
 
@@ -17,7 +17,6 @@ pub struct CsvTraces {
     haps: csv::Writer<WholeRows>,
     episodes: csv::Writer<WholeRows>,
     decisions: csv::Writer<WholeRows>,
-    llm_log: Option<LlmLog>,
 }
 
 impl CsvTraces {
@@ -34,14 +33,7 @@ impl CsvTraces {
             haps: open(dir, "haps.csv", append)?,
             episodes: open(dir, "episodes.csv", append)?,
             decisions: open(dir, "decisions.csv", append)?,
-            llm_log: None,
         })
-    }
-
-    /// Also writes every raw LLM request and reply to `llm.jsonl` in `dir`.
-    pub fn with_llm_log(mut self, dir: &Path, append: bool) -> anyhow::Result<CsvTraces> {
-        self.llm_log = Some(LlmLog::open(dir, append)?);
-        Ok(self)
     }
 }
 
@@ -62,11 +54,7 @@ impl TraceSink for CsvTraces {
     ) -> anyhow::Result<()> {
         self.decisions
             .serialize((DecisionAt { episode, step }, record))
-            .context("cannot write decisions.csv")?;
-        match self.llm_log.as_mut() {
-            Some(log) => log.decision(episode, step, record),
-            None => Ok(()),
-        }
+            .context("cannot write decisions.csv")
     }
 
     fn episode(&mut self, row: &EpisodeRow) -> anyhow::Result<()> {
@@ -79,13 +67,7 @@ impl TraceSink for CsvTraces {
     fn end_step(&mut self) -> anyhow::Result<()> {
         self.steps.flush().context("cannot write steps.csv")?;
         self.haps.flush().context("cannot write haps.csv")?;
-        self.decisions
-            .flush()
-            .context("cannot write decisions.csv")?;
-        match self.llm_log.as_mut() {
-            Some(log) => log.flush(),
-            None => Ok(()),
-        }
+        self.decisions.flush().context("cannot write decisions.csv")
     }
 }
 

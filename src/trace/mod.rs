@@ -18,7 +18,7 @@ use serde::Serialize;
 
 pub use self::csv::CsvTraces;
 pub use self::parquet::{ParquetTraces, ROW_GROUP_ROWS};
-pub use llm_log::LlmLog;
+pub use llm_log::{LlmLog, WithLlmLog};
 pub use table::{Table, read_table, trace_file};
 
 use crate::scenario::TraceFormat;
@@ -62,15 +62,13 @@ pub fn open_traces(
             parquet::remove_trace(&stale)?;
         }
     }
-    Ok(match (format, llm_log) {
-        (TraceFormat::Csv, false) => Box::new(CsvTraces::open(dir, append)?),
-        (TraceFormat::Csv, true) => {
-            Box::new(CsvTraces::open(dir, append)?.with_llm_log(dir, append)?)
-        }
-        (TraceFormat::Parquet, false) => Box::new(ParquetTraces::open(dir, append)?),
-        (TraceFormat::Parquet, true) => {
-            Box::new(ParquetTraces::open(dir, append)?.with_llm_log(dir, append)?)
-        }
+    let rows: Box<dyn TraceSink> = match format {
+        TraceFormat::Csv => Box::new(CsvTraces::open(dir, append)?),
+        TraceFormat::Parquet => Box::new(ParquetTraces::open(dir, append)?),
+    };
+    Ok(match llm_log {
+        true => Box::new(WithLlmLog::new(rows, LlmLog::open(dir, append)?)),
+        false => rows,
     })
 }
 

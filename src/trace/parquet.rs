@@ -18,8 +18,8 @@ use parquet::basic::Compression;
 use parquet::file::properties::WriterProperties;
 use serde::Serialize;
 
+use super::DecisionAt;
 use super::columns::Columns;
-use super::{DecisionAt, LlmLog};
 use crate::sim::TraceSink;
 use crate::sim::rows::{EpisodeRow, HapsRow, StepRow};
 
@@ -36,7 +36,6 @@ pub struct ParquetTraces {
     haps: Dataset,
     episodes: Dataset,
     decisions: Dataset,
-    llm_log: Option<LlmLog>,
 }
 
 impl ParquetTraces {
@@ -48,14 +47,7 @@ impl ParquetTraces {
             haps: Dataset::open(dir, "haps", append)?,
             episodes: Dataset::open(dir, "episodes", append)?,
             decisions: Dataset::open(dir, "decisions", append)?,
-            llm_log: None,
         })
-    }
-
-    /// Also writes every raw LLM request and reply to `llm.jsonl` in `dir`.
-    pub fn with_llm_log(mut self, dir: &Path, append: bool) -> anyhow::Result<ParquetTraces> {
-        self.llm_log = Some(LlmLog::open(dir, append)?);
-        Ok(self)
     }
 }
 
@@ -74,12 +66,7 @@ impl TraceSink for ParquetTraces {
         step: u32,
         record: &agents::DecisionRecord,
     ) -> anyhow::Result<()> {
-        self.decisions
-            .push(&(DecisionAt { episode, step }, record))?;
-        match self.llm_log.as_mut() {
-            Some(log) => log.decision(episode, step, record),
-            None => Ok(()),
-        }
+        self.decisions.push(&(DecisionAt { episode, step }, record))
     }
 
     /// Closes the episode's parts: the episode becomes visible whole, in every trace.
@@ -96,12 +83,9 @@ impl TraceSink for ParquetTraces {
         Ok(())
     }
 
-    /// Rows stay in the episode's hidden part until it ends; only the LLM log is flushed.
+    /// Rows stay in the episode's hidden part until it ends.
     fn end_step(&mut self) -> anyhow::Result<()> {
-        match self.llm_log.as_mut() {
-            Some(log) => log.flush(),
-            None => Ok(()),
-        }
+        Ok(())
     }
 }
 
