@@ -89,7 +89,6 @@ fi
 
 "$server" --version > /dev/null 2>&1 || { echo "setup-llm: $server does not run" >&2; exit 1; }
 
-log "llama-server: $server"
-log "model:        $model"
-echo "SKYLANE_LLAMA_SERVER=$server"
-echo "SKYLANE_LLM_MODEL_PATH=$model"
+# scripts/llm-server.sh finds both at these paths; SKYLANE_LLAMA_SERVER and
+# SKYLANE_LLM_MODEL_PATH point it elsewhere.
+log "llama-server at $server, model at $model"

@@ -35,21 +35,8 @@ fi
 # The local LLM server and model for the llm policies (built once into the cache).
 "$root/scripts/setup-llm.sh"
 
-# Cargo's artifact hashes do not depend on the checkout's path, so a target directory last
-# used by another checkout (a CI clone, a worktree) would hand this one that checkout's
-# builds, agents' baked-in prompts path included. Rebuild the workspace's own crates
-# (dependencies stay cached) whenever the checkout using the directory changes.
-claim_target() {
-    local target="$1" stamp="$1/.skylane-checkout"
-    if [[ -d "$target" && "$(cat "$stamp" 2>/dev/null)" != "$root" ]]; then
-        echo "setup: $target was last built from another checkout; rebuilding the workspace crates"
-        (cd "$root" && CARGO_TARGET_DIR="$target" cargo clean --quiet \
-            -p skylane -p agents -p channel -p bridge -p skylane-python)
-    fi
-    mkdir -p "$target"
-    echo "$root" > "$stamp"
-}
-claim_target "${CARGO_TARGET_DIR:-$root/target}"
+# The cargo target directory, rebuilt for this checkout if another one used it last.
+"$root/scripts/claim-target.sh"
 
 # The research code (research/: the paper-reproduction driver, the SB3 cross-checks, the
 # benchmark helpers and dev tools) as the skylane_research package of .venv. It finds the
