@@ -4,13 +4,21 @@
 //! it measures, in this process and on the same episodes:
 //! - `bare`: SUMO stepping the same episodes with no controller (the floor);
 //! - `loop`: the full skylane loop with the `rule` policy (reads, decisions, commands,
-//!   radio engine, rewards and CSV traces).
+//!   radio engine, rewards and CSV traces), with the time SUMO's own stepping takes in it;
+//! - `replay`: SUMO making the loop's own state-changing calls again (its starts, steps,
+//!   speeds, modes, lane changes and removals) and reading nothing. The rule policy's
+//!   commands change the traffic, and SUMO's stepping costs differ with it, so `bare` is
+//!   not the same work as the loop's SUMO part; `replay` is, and `loop / replay` is what
+//!   the controller itself adds.
 //!
 //! Prints one JSON line. Usage: bench_loop <uavs> <episodes>
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
-use bridge::{LibsumoSim, StepEvents, TrafficSim};
+use bridge::{
+    Backend, LaneChangeMode, LibsumoSim, SimError, SpeedMode, StepEvents, TrafficSim, TypeLimits,
+    VehicleState,
+};
 use skylane::scenario::EndOnCollision;
 use skylane::session::{LlmOverrides, Resolved, ScenarioOverrides};
 use skylane::sim::EpisodeRunner;
@@ -61,13 +69,19 @@ fn main() -> anyhow::Result<()> {
     let out = tempfile::tempdir()?;
     let mut traces = CsvTraces::create(out.path())?;
     let mut policy = agents::RulePolicy::new(scenario.agents.rule.clone());
+    let mut recording = Recording {
+        inner: &mut sim,
+        calls: Vec::new(),
+        stepping: Duration::ZERO,
+        collisions: 0,
+    };
     let loop_started = Instant::now();
     let mut steps_run = 0u64;
     for episode in 0..episodes {
         let row = EpisodeRunner::new(
             scenario,
             &resolved.traffic,
-            &mut sim,
+            &mut recording,
             &mut radio,
             &mut traces,
         )
@@ -75,7 +89,15 @@ fn main() -> anyhow::Result<()> {
         steps_run += u64::from(row.steps);
     }
     let loop_s = loop_started.elapsed().as_secs_f64();
+    let stepping_s = recording.stepping.as_secs_f64();
+    let (calls, loop_collisions) = (recording.calls, recording.collisions);
+    let (replay_s, replay_collisions) = replay(&mut sim, &calls)?;
+    anyhow::ensure!(
+        replay_collisions == loop_collisions,
+        "the replay is not the loop's traffic: {replay_collisions} collisions against {loop_collisions}"
+    );
     let bare_steps = episodes * decisions;
+    let per_step = |seconds: f64, steps: u64| seconds / steps as f64;
     println!(
         "{}",
         serde_json::json!({
@@ -83,9 +105,141 @@ fn main() -> anyhow::Result<()> {
             "episodes": episodes,
             "bare_decision_steps_per_s": bare_steps as f64 / bare_s,
             "loop_decision_steps_per_s": steps_run as f64 / loop_s,
-            "loop_over_bare_cost": (loop_s / steps_run as f64) / (bare_s / bare_steps as f64),
+            "replay_decision_steps_per_s": steps_run as f64 / replay_s,
+            "loop_over_bare_cost": per_step(loop_s, steps_run) / per_step(bare_s, bare_steps),
+            "loop_over_replay_cost": loop_s / replay_s,
+            "loop_sumo_stepping_share": stepping_s / loop_s,
+            "collisions": loop_collisions,
             "reset_ms": 1e3 * reset_s / episodes as f64,
         })
     );
     Ok(())
+}
+
+/// A call of the loop that changes SUMO's state: the replay floor makes exactly these.
+enum Call {
+    Start(Vec<String>),
+    Step,
+    SetSpeed(String, f64),
+    SetMaxSpeed(String, f64),
+    SpeedMode(String, SpeedMode),
+    LaneChangeMode(String, LaneChangeMode),
+    ChangeLane(String, i32, f64),
+    Remove(String),
+}
+
+/// Passes every call to SUMO through and records those that change its state, and the
+/// time spent in SUMO's own stepping (`step`), for the replay floor and the split.
+struct Recording<'s> {
+    inner: &'s mut LibsumoSim,
+    calls: Vec<Call>,
+    stepping: Duration,
+    /// SUMO's collision reports, which the replay must repeat to be the same traffic.
+    collisions: usize,
+}
+
+impl TrafficSim for Recording<'_> {
+    fn backend(&self) -> Backend {
+        self.inner.backend()
+    }
+    fn start(&mut self, args: &[String]) -> Result<(), SimError> {
+        self.calls.push(Call::Start(args.to_vec()));
+        self.inner.start(args)
+    }
+    fn step(&mut self, events: &mut StepEvents) -> Result<(), SimError> {
+        self.calls.push(Call::Step);
+        let (before, started) = (events.collisions.len(), Instant::now());
+        let stepped = self.inner.step(events);
+        self.stepping += started.elapsed();
+        self.collisions += events.collisions.len() - before;
+        stepped
+    }
+    fn refresh_vehicles(&mut self, events: &mut StepEvents) -> Result<(), SimError> {
+        self.inner.refresh_vehicles(events)
+    }
+    fn time(&self) -> Result<f64, SimError> {
+        self.inner.time()
+    }
+    fn track(&mut self, id: &str, lookahead: f64) -> Result<(), SimError> {
+        self.inner.track(id, lookahead)
+    }
+    fn read_states(
+        &mut self,
+        ids: &[String],
+        lookahead: f64,
+        out: &mut Vec<VehicleState>,
+    ) -> Result<(), SimError> {
+        self.inner.read_states(ids, lookahead, out)
+    }
+    fn vehicle_type(&self, id: &str) -> Result<String, SimError> {
+        self.inner.vehicle_type(id)
+    }
+    fn type_limits(&mut self, type_id: &str) -> Result<TypeLimits, SimError> {
+        self.inner.type_limits(type_id)
+    }
+    fn speed(&self, id: &str) -> Result<f64, SimError> {
+        self.inner.speed(id)
+    }
+    fn lane_count(&mut self, lane_id: &str) -> Result<i32, SimError> {
+        self.inner.lane_count(lane_id)
+    }
+    fn set_speed(&mut self, id: &str, speed: f64) -> Result<(), SimError> {
+        self.calls.push(Call::SetSpeed(id.into(), speed));
+        self.inner.set_speed(id, speed)
+    }
+    fn set_max_speed(&mut self, id: &str, speed: f64) -> Result<(), SimError> {
+        self.calls.push(Call::SetMaxSpeed(id.into(), speed));
+        self.inner.set_max_speed(id, speed)
+    }
+    fn set_speed_mode(&mut self, id: &str, mode: SpeedMode) -> Result<(), SimError> {
+        self.calls.push(Call::SpeedMode(id.into(), mode));
+        self.inner.set_speed_mode(id, mode)
+    }
+    fn set_lane_change_mode(&mut self, id: &str, mode: LaneChangeMode) -> Result<(), SimError> {
+        self.calls.push(Call::LaneChangeMode(id.into(), mode));
+        self.inner.set_lane_change_mode(id, mode)
+    }
+    fn change_lane(&mut self, id: &str, lane: i32, duration_s: f64) -> Result<(), SimError> {
+        self.calls
+            .push(Call::ChangeLane(id.into(), lane, duration_s));
+        self.inner.change_lane(id, lane, duration_s)
+    }
+    fn remove(&mut self, id: &str) -> Result<(), SimError> {
+        self.calls.push(Call::Remove(id.into()));
+        self.inner.remove(id)
+    }
+    fn version(&self) -> Result<String, SimError> {
+        self.inner.version()
+    }
+    fn net_boundary(&self) -> Result<[f64; 4], SimError> {
+        self.inner.net_boundary()
+    }
+    fn close(&mut self) {
+        self.inner.close();
+    }
+}
+
+/// Makes the recorded calls again, reading nothing: SUMO stepping the loop's own traffic
+/// under the loop's own commands. Returns the seconds it took and SUMO's collision
+/// reports.
+fn replay(sim: &mut LibsumoSim, calls: &[Call]) -> anyhow::Result<(f64, usize)> {
+    let (mut events, mut collisions) = (StepEvents::default(), 0);
+    let started = Instant::now();
+    for call in calls {
+        match call {
+            Call::Start(args) => sim.start(args)?,
+            Call::Step => {
+                events.clear();
+                sim.step(&mut events)?;
+                collisions += events.collisions.len();
+            }
+            Call::SetSpeed(id, speed) => sim.set_speed(id, *speed)?,
+            Call::SetMaxSpeed(id, speed) => sim.set_max_speed(id, *speed)?,
+            Call::SpeedMode(id, mode) => sim.set_speed_mode(id, *mode)?,
+            Call::LaneChangeMode(id, mode) => sim.set_lane_change_mode(id, *mode)?,
+            Call::ChangeLane(id, lane, duration_s) => sim.change_lane(id, *lane, *duration_s)?,
+            Call::Remove(id) => sim.remove(id)?,
+        }
+    }
+    Ok((started.elapsed().as_secs_f64(), collisions))
 }
