@@ -6,6 +6,15 @@
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
+# tests/slurm.rs and tests/bad_input.rs put Slurm grids under the target directory, which
+# the Slurm executor refuses when it is node-local; say so now, not after the build.
+target="$(realpath -m "${CARGO_TARGET_DIR:-$root/target}")"
+for local in /tmp /var/tmp /dev/shm; do
+    if [[ "$target" == "$local" || "$target" == "$local"/* ]]; then
+        echo "test: CARGO_TARGET_DIR ($target) is under $local, where the Slurm executor refuses to write; the Slurm tests need it elsewhere (the default is ~/.cache/skylane/target)" >&2
+        exit 1
+    fi
+done
 scripts/setup.sh
 scripts/setup-python.sh
 # Xvfb and ImageMagick for tests/gui.rs, which runs sumo-gui on a private X server and
