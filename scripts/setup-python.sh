@@ -22,7 +22,11 @@ want="$(cd "$root" && find Cargo.toml Cargo.lock build.rs src agents channel bri
     sumo-scenarios/aerial-highway -type f \
     \( -name '*.rs' -o -name '*.toml' -o -name '*.py' -o -name '*.lock' -o -name '*.txt' -o -name '*.xml' -o -name '*.sumocfg' \) \
     -not -path 'python/tests/*' -print0 | sort -z | xargs -0 sha256sum | sha256sum | cut -d' ' -f1)"
-if [[ -f "$stamp" && "$(cat "$stamp")" == "$want" ]] && ls "$wheels"/skylane-*.whl > /dev/null 2>&1 \
+# The stamp holds the sources' hash and the hash of the wheel built from them: the wheel
+# directory is shared by every checkout using this cache, and another checkout's build
+# there must not pass for this one's (python/tests/test_wheel.py installs that wheel).
+wheel_hash() { sha256sum "$wheels"/skylane-*.whl 2> /dev/null | cut -d' ' -f1; }
+if [[ -f "$stamp" && "$(cat "$stamp")" == "$want $(wheel_hash)" ]] \
     && "$venv/bin/python" -c 'import skylane' 2> /dev/null; then
     echo "setup-python: the skylane Python package is up to date"
     exit 0
@@ -42,5 +46,5 @@ if ! CARGO_TARGET_DIR="$target" "$venv/bin/maturin" build --release --quiet \
 fi
 "$venv/bin/pip" install --quiet --disable-pip-version-check --no-deps --force-reinstall \
     "$wheels"/skylane-*.whl
-echo "$want" > "$stamp"
+echo "$want $(wheel_hash)" > "$stamp"
 echo "setup-python: built and installed $(basename "$wheels"/skylane-*.whl) in $((SECONDS - start)) s"
