@@ -28,6 +28,39 @@ fn main() -> anyhow::Result<()> {
     let mut args = std::env::args().skip(1);
     let uavs: usize = args.next().unwrap_or_else(|| "5".into()).parse()?;
     let episodes: u64 = args.next().unwrap_or_else(|| "20".into()).parse()?;
+    let resolved = parade_scenario(uavs)?;
+    let mut sim = LibsumoSim::new()?;
+    let bare = bare_run(&resolved, &mut sim, episodes)?;
+    let looped = loop_run(&resolved, &mut sim, episodes)?;
+    let (replay_s, replay_collisions) = replay(&mut sim, &looped.calls)?;
+    anyhow::ensure!(
+        replay_collisions == looped.collisions,
+        "the replay is not the loop's traffic: {replay_collisions} collisions against {}",
+        looped.collisions
+    );
+    let bare_steps = episodes * u64::from(resolved.scenario.episode.steps);
+    let per_step = |seconds: f64, steps: u64| seconds / steps as f64;
+    println!(
+        "{}",
+        serde_json::json!({
+            "uavs": uavs,
+            "episodes": episodes,
+            "bare_decision_steps_per_s": bare_steps as f64 / bare.seconds,
+            "loop_decision_steps_per_s": looped.steps as f64 / looped.seconds,
+            "replay_decision_steps_per_s": looped.steps as f64 / replay_s,
+            "loop_over_bare_cost": per_step(looped.seconds, looped.steps) / per_step(bare.seconds, bare_steps),
+            "loop_over_replay_cost": looped.seconds / replay_s,
+            "loop_sumo_stepping_share": looped.stepping_s / looped.seconds,
+            "collisions": looped.collisions,
+            "reset_ms": 1e3 * bare.reset_s / episodes as f64,
+        })
+    );
+    Ok(())
+}
+
+/// The bundled scenario flying the fixed-departure demand of `uavs` UAVs, every episode
+/// its full length.
+fn parade_scenario(uavs: usize) -> anyhow::Result<Resolved> {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     // The fixed-departure demand files: every side, and every revision compared, flies
     // the same traffic.
@@ -43,13 +76,21 @@ fn main() -> anyhow::Result<()> {
     )?;
     // Every episode runs its full length, so both sides step the same simulated time.
     resolved.scenario.episode.end_on_collision = EndOnCollision::Never;
-    let scenario = &resolved.scenario;
-    let substeps = u64::from(scenario.substeps());
-    let decisions = u64::from(scenario.episode.steps);
+    Ok(resolved)
+}
 
-    let mut sim = LibsumoSim::new()?;
+/// The bare side's wall time and the part of it spent starting SUMO.
+struct Bare {
+    seconds: f64,
+    reset_s: f64,
+}
+
+/// SUMO stepping the episodes with no controller.
+fn bare_run(resolved: &Resolved, sim: &mut LibsumoSim, episodes: u64) -> anyhow::Result<Bare> {
+    let scenario = &resolved.scenario;
+    let sumo_steps = 1 + u64::from(scenario.episode.steps) * u64::from(scenario.substeps());
     let mut events = StepEvents::default();
-    let bare_started = Instant::now();
+    let started = Instant::now();
     let mut reset_s = 0.0;
     for episode in 0..episodes {
         let reset = Instant::now();
@@ -58,25 +99,41 @@ fn main() -> anyhow::Result<()> {
             .episode_args(scenario, scenario.episode.seed + episode)?;
         sim.start(&args)?;
         reset_s += reset.elapsed().as_secs_f64();
-        for _ in 0..1 + decisions * substeps {
+        for _ in 0..sumo_steps {
             events.clear();
             sim.step(&mut events)?;
         }
     }
-    let bare_s = bare_started.elapsed().as_secs_f64();
+    Ok(Bare {
+        seconds: started.elapsed().as_secs_f64(),
+        reset_s,
+    })
+}
 
+/// What the loop side measured and recorded.
+struct Looped {
+    seconds: f64,
+    steps: u64,
+    stepping_s: f64,
+    calls: Vec<Call>,
+    collisions: usize,
+}
+
+/// The whole skylane loop with the rule policy over the episodes, recorded.
+fn loop_run(resolved: &Resolved, sim: &mut LibsumoSim, episodes: u64) -> anyhow::Result<Looped> {
+    let scenario = &resolved.scenario;
     let mut radio = resolved.radio_engine(1)?;
     let out = tempfile::tempdir()?;
     let mut traces = CsvTraces::create(out.path())?;
     let mut policy = agents::RulePolicy::new(scenario.agents.rule.clone());
     let mut recording = Recording {
-        inner: &mut sim,
+        inner: sim,
         calls: Vec::new(),
         stepping: Duration::ZERO,
         collisions: 0,
     };
-    let loop_started = Instant::now();
-    let mut steps_run = 0u64;
+    let started = Instant::now();
+    let mut steps = 0u64;
     for episode in 0..episodes {
         let row = EpisodeRunner::new(
             scenario,
@@ -86,34 +143,15 @@ fn main() -> anyhow::Result<()> {
             &mut traces,
         )
         .run(&mut policy, episode, scenario.episode.seed + episode)?;
-        steps_run += u64::from(row.steps);
+        steps += u64::from(row.steps);
     }
-    let loop_s = loop_started.elapsed().as_secs_f64();
-    let stepping_s = recording.stepping.as_secs_f64();
-    let (calls, loop_collisions) = (recording.calls, recording.collisions);
-    let (replay_s, replay_collisions) = replay(&mut sim, &calls)?;
-    anyhow::ensure!(
-        replay_collisions == loop_collisions,
-        "the replay is not the loop's traffic: {replay_collisions} collisions against {loop_collisions}"
-    );
-    let bare_steps = episodes * decisions;
-    let per_step = |seconds: f64, steps: u64| seconds / steps as f64;
-    println!(
-        "{}",
-        serde_json::json!({
-            "uavs": uavs,
-            "episodes": episodes,
-            "bare_decision_steps_per_s": bare_steps as f64 / bare_s,
-            "loop_decision_steps_per_s": steps_run as f64 / loop_s,
-            "replay_decision_steps_per_s": steps_run as f64 / replay_s,
-            "loop_over_bare_cost": per_step(loop_s, steps_run) / per_step(bare_s, bare_steps),
-            "loop_over_replay_cost": loop_s / replay_s,
-            "loop_sumo_stepping_share": stepping_s / loop_s,
-            "collisions": loop_collisions,
-            "reset_ms": 1e3 * reset_s / episodes as f64,
-        })
-    );
-    Ok(())
+    Ok(Looped {
+        seconds: started.elapsed().as_secs_f64(),
+        steps,
+        stepping_s: recording.stepping.as_secs_f64(),
+        calls: recording.calls,
+        collisions: recording.collisions,
+    })
 }
 
 /// A call of the loop that changes SUMO's state: the replay floor makes exactly these.
