@@ -7,7 +7,8 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 # tests/slurm.rs and tests/bad_input.rs put Slurm grids under the target directory, which
-# the Slurm executor refuses when it is node-local; say so now, not after the build.
+# the Slurm executor refuses when it is node-local (the directories of check_shared in
+# src/eval/slurm.rs); say so now, not after the build.
 target="$(realpath -m "${CARGO_TARGET_DIR:-$root/target}")"
 for local in /tmp /var/tmp /dev/shm; do
     if [[ "$target" == "$local" || "$target" == "$local"/* ]]; then
