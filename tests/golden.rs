@@ -201,15 +201,16 @@ fn rule_meta_traces_match_golden() {
     run_case("rule-meta", &[]);
 }
 
-/// A short DDQN training run (its learning curve is golden too), then the trained policy.
-#[test]
-fn trained_ddqn_traces_match_golden() {
+/// A short training run of `policy` (its learning curve is golden too), then the trained
+/// policy, against the golden cases `name`-train and `name`-u<N>; `scenario` holds extra
+/// arguments of both commands.
+fn trained_traces_match(policy: &str, name: &str, scenario: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
     let train = dir.path().join("train");
-    ok(&skylane(&[
+    let mut args = vec![
         "train",
         "--policy",
-        "ddqn",
+        policy,
         "--episodes",
         "20",
         "--seed",
@@ -218,14 +219,47 @@ fn trained_ddqn_traces_match_golden() {
         "10",
         "--out",
         train.to_str().unwrap(),
-    ]));
+    ];
+    args.extend_from_slice(scenario);
+    ok(&skylane(&args));
     check_against_golden(
-        "ddqn-train",
+        &format!("{name}-train"),
         &train,
         &["train.csv", "steps.csv", "episodes.csv", "haps.csv"],
     );
     let checkpoint = train.join("checkpoint");
-    run_case("ddqn", &["--checkpoint", checkpoint.to_str().unwrap()]);
+    let mut extra = vec!["--checkpoint", checkpoint.to_str().unwrap()];
+    extra.extend_from_slice(scenario);
+    run_case_named(name, policy, &SIZES, &extra);
+}
+
+/// The bundled scenario with both RL baselines on the `rl-rows` encoder, in `dir`.
+fn rows_scenario(dir: &Path) -> PathBuf {
+    scenario_copy(
+        dir,
+        &[(
+            "[agents.rule]",
+            "[agents.ddqn]\nencoder = \"rl-rows\"\n\n[agents.envelope]\nencoder = \"rl-rows\"\n\n[agents.rule]",
+        )],
+    )
+}
+
+#[test]
+fn trained_ddqn_traces_match_golden() {
+    trained_traces_match("ddqn", "ddqn", &[]);
+}
+
+/// The `rl-rows` encoder is the state layout 2 vector: its traces are the ones recorded
+/// under layout 2, before the room features (the `ddqn-rows-*` files are those files).
+#[test]
+fn trained_ddqn_on_the_paper_rows_matches_layout_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = rows_scenario(dir.path());
+    trained_traces_match(
+        "ddqn",
+        "ddqn-rows",
+        &["--scenario", scenario.to_str().unwrap()],
+    );
 }
 
 #[test]
@@ -242,32 +276,21 @@ fn shielded_traces_match_golden() {
     run_case_named("shield-rule", "rule", &dense, &["--shield", "ttc"]);
 }
 
-/// A short Envelope training run (its learning curve is golden too), then the trained
-/// policy.
 #[test]
 fn trained_envelope_traces_match_golden() {
+    trained_traces_match("envelope", "envelope", &[]);
+}
+
+/// As [`trained_ddqn_on_the_paper_rows_matches_layout_2`], for Envelope.
+#[test]
+fn trained_envelope_on_the_paper_rows_matches_layout_2() {
     let dir = tempfile::tempdir().unwrap();
-    let train = dir.path().join("train");
-    ok(&skylane(&[
-        "train",
-        "--policy",
+    let scenario = rows_scenario(dir.path());
+    trained_traces_match(
         "envelope",
-        "--episodes",
-        "20",
-        "--seed",
-        "1",
-        "--checkpoint-every",
-        "10",
-        "--out",
-        train.to_str().unwrap(),
-    ]));
-    check_against_golden(
-        "envelope-train",
-        &train,
-        &["train.csv", "steps.csv", "episodes.csv", "haps.csv"],
+        "envelope-rows",
+        &["--scenario", scenario.to_str().unwrap()],
     );
-    let checkpoint = train.join("checkpoint");
-    run_case("envelope", &["--checkpoint", checkpoint.to_str().unwrap()]);
 }
 
 /// The example Python policy, run by the CLI in the embedded interpreter.

@@ -5,7 +5,8 @@
 //! and gets it from [`build_encoder`]. Adding a state encoder is one `impl StateEncoder` and
 //! one line in this module's `ENCODERS` table; nothing else needs to know about it.
 //!
-//! * `rl` ([`RlEncoder`]): the normalised rows of [`crate::features`], for the RL networks.
+//! * `rl` ([`RlEncoder`]): the normalised rows of [`crate::features`] and the room to
+//!   manoeuvre, for the RL networks; `rl-rows` the same without the room features.
 //! * `llm-grid` ([`GridEncoder`]): the paper's discretised (x, y, vx, vy) matrix plus
 //!   gbs_cnt and haps_cnt, for the LLM UAV memory; the UAV prompt shows the same matrix.
 //! * `haps-summary` ([`HapsSummaryEncoder`]): a fixed-length HAPS load summary, for the
@@ -71,6 +72,7 @@ type Build = fn(&EncoderParams) -> Box<dyn StateEncoder>;
 /// Every known encoder, by name.
 const ENCODERS: &[(&str, Build)] = &[
     (RlEncoder::NAME, RlEncoder::build),
+    (RlEncoder::ROWS_NAME, RlEncoder::build_rows),
     (GridEncoder::NAME, GridEncoder::build),
     (HapsSummaryEncoder::NAME, HapsSummaryEncoder::build),
 ];
@@ -94,38 +96,53 @@ pub fn build_encoder(
         })
 }
 
-/// `rl`: [`features::state_vector`] with `params.neighbours` neighbours.
+/// `rl` and `rl-rows`: [`features::state_vector`] with `params.neighbours` neighbours,
+/// with the room features or without them.
 #[derive(Clone, Debug)]
 pub struct RlEncoder {
     neighbours: usize,
+    room: features::Room,
 }
 
 impl RlEncoder {
-    /// Name in scenario configs.
+    /// Name in scenario configs: the paper's rows and the room features.
     pub const NAME: &'static str = "rl";
+    /// Name in scenario configs: the paper's rows alone (the layout-2 vector).
+    pub const ROWS_NAME: &'static str = "rl-rows";
 
     fn build(params: &EncoderParams) -> Box<dyn StateEncoder> {
         Box::new(RlEncoder {
             neighbours: params.neighbours,
+            room: features::Room::Included,
+        })
+    }
+
+    fn build_rows(params: &EncoderParams) -> Box<dyn StateEncoder> {
+        Box::new(RlEncoder {
+            neighbours: params.neighbours,
+            room: features::Room::Omitted,
         })
     }
 }
 
 impl StateEncoder for RlEncoder {
     fn name(&self) -> &'static str {
-        Self::NAME
+        match self.room {
+            features::Room::Included => Self::NAME,
+            features::Room::Omitted => Self::ROWS_NAME,
+        }
     }
 
     fn dim(&self) -> usize {
-        features::state_len(self.neighbours)
+        features::state_len(self.neighbours, self.room)
     }
 
     fn encode(&self, observation: &Observation, ego: usize) -> Vec<f32> {
-        features::state_vector(observation, ego, self.neighbours)
+        features::state_vector(observation, ego, self.neighbours, self.room)
     }
 
     fn bounds(&self) -> Vec<(f32, f32)> {
-        features::state_bounds(self.neighbours)
+        features::state_bounds(self.neighbours, self.room)
     }
 }
 
@@ -359,7 +376,7 @@ mod tests {
             .expect("unknown");
         let msg = err.to_string();
         assert!(msg.contains("'grid'"), "{msg}");
-        assert!(msg.contains("rl, llm-grid, haps-summary"), "{msg}");
+        assert!(msg.contains("rl, rl-rows, llm-grid, haps-summary"), "{msg}");
     }
 
     #[test]
@@ -374,6 +391,22 @@ mod tests {
             assert_eq!(e.name(), *name);
             assert_eq!(e.encode(&obs, 0).len(), e.dim(), "{name}");
         }
+    }
+
+    #[test]
+    fn rl_rows_is_rl_without_the_room_features() {
+        let obs = Observation {
+            speed_range: (5.0, 20.0),
+            uavs: vec![uav(0, 0.0, 50.0), uav(1, 30.0, 75.0), uav(2, 2.0, 100.0)],
+            ..Default::default()
+        };
+        let params = EncoderParams::default();
+        let rows = build_encoder(RlEncoder::ROWS_NAME, &params).unwrap();
+        let rl = build_encoder(RlEncoder::NAME, &params).unwrap();
+        let (short, long) = (rows.encode(&obs, 0), rl.encode(&obs, 0));
+        assert_eq!(long.len(), short.len() + features::ROOM_FEATURES);
+        assert_eq!(&long[..short.len()], short.as_slice());
+        assert_eq!(&long[short.len()..], &features::room_features(&obs, 0));
     }
 
     #[test]

@@ -297,7 +297,7 @@ fn checkpoints_of_another_shape_are_refused_clearly() {
     let before = other_obs.q_values(&probe()).unwrap();
     let err = other_obs.load_checkpoint(dir.path());
     let text = err.as_ref().unwrap_err().to_string();
-    assert!(text.contains("state_len is 39 there, 25 here"), "{text}");
+    assert!(text.contains("state_len is 46 there, 32 here"), "{text}");
     assert_eq!(mismatch_of(err), "state_len");
     assert_eq!(
         other_obs.q_values(&probe()).unwrap(),
