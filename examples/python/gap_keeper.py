@@ -12,7 +12,10 @@ transport * 3 + telecom).
 
 FASTER_T1 = 9
 SLOWER_T1 = 12
-# The rl encoder's last feature is the leader gap over 200 m (1.0 when none is in view).
+# The rl encoder's leader gap over 200 m (1.0 when none is in view) follows the ego row
+# and the 4 neighbour rows of 7 features each, then WR / C and the target speed
+# (agents/src/features.rs).
+LEADER_GAP_INDEX = (1 + 4) * 7 + 2
 LEADER_GAP_SCALE_M = 200.0
 
 
@@ -26,7 +29,7 @@ class GapKeeper:
         return {uav: self.choose(vector) for uav, vector in observation.items()}
 
     def choose(self, vector):
-        leader_gap_m = float(vector[-1]) * LEADER_GAP_SCALE_M
+        leader_gap_m = float(vector[LEADER_GAP_INDEX]) * LEADER_GAP_SCALE_M
         return SLOWER_T1 if leader_gap_m < self.min_gap_m else FASTER_T1
 
     def feedback(self, rewards, collided, done):
