@@ -585,6 +585,87 @@ fn greedy_evaluations_leave_the_training_unchanged_and_resume_with_it() {
     );
 }
 
+/// Mean greedy total reward per evaluation of a `greedy.csv`, by `after_episodes`.
+fn greedy_means(path: &std::path::Path) -> Vec<(u64, f64)> {
+    let (header, rows) = read_csv(path);
+    let (after, reward) = (
+        column(&header, "after_episodes"),
+        column(&header, "total_reward"),
+    );
+    let mut means: Vec<(u64, f64, u32)> = Vec::new();
+    for r in &rows {
+        let (a, x) = (r[after].parse().unwrap(), r[reward].parse::<f64>().unwrap());
+        match means.last_mut() {
+            Some(last) if last.0 == a => (last.1, last.2) = (last.1 + x, last.2 + 1),
+            _ => means.push((a, x, 1)),
+        }
+    }
+    means
+        .into_iter()
+        .map(|(a, x, n)| (a, x / f64::from(n)))
+        .collect()
+}
+
+#[test]
+fn keep_best_keeps_the_policy_of_the_best_greedy_evaluation() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("train");
+    let out_arg = out.to_str().unwrap();
+    let mut args = vec![
+        "train",
+        "--policy",
+        "ddqn",
+        "--episodes",
+        "16",
+        "--seed",
+        "1",
+    ];
+    args.extend_from_slice(&["--checkpoint-every", "4", "--out", out_arg, "--keep-best"]);
+    let refused = user_error(&skylane(&args));
+    assert!(refused.contains("--greedy-every"), "{refused}");
+    args.extend_from_slice(&["--greedy-every", "4", "--greedy-episodes", "2"]);
+    ok(&skylane(&args));
+    let means = greedy_means(&out.join("greedy.csv"));
+    let (best_after, best_reward) =
+        means.iter().fold(
+            (0, f64::NEG_INFINITY),
+            |b, &(a, x)| if x > b.1 { (a, x) } else { b },
+        );
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("best/best.json")).unwrap())
+            .unwrap();
+    assert_eq!(record["after_episodes"], best_after, "{means:?}");
+    assert!((record["mean_greedy_reward"].as_f64().unwrap() - best_reward).abs() < 1e-9);
+    // The kept policy is the learner of that evaluation: flown greedily on the
+    // evaluation's seeds over the training's stations (laid out by its base seed), it
+    // scores what the evaluation did.
+    let flown = dir.path().join("flown");
+    ok(&skylane(&[
+        "run",
+        "--policy",
+        "ddqn",
+        "--checkpoint",
+        out.join("best").to_str().unwrap(),
+        "--seed",
+        "1000001",
+        "--layout-seed",
+        "1",
+        "--episodes",
+        "2",
+        "--out",
+        flown.to_str().unwrap(),
+    ]));
+    let (header, rows) = read_csv(&flown.join("episodes.csv"));
+    let total: f64 = rows
+        .iter()
+        .map(|r| r[column(&header, "total_reward")].parse::<f64>().unwrap())
+        .sum();
+    assert!(
+        (total / 2.0 - best_reward).abs() < 1e-9,
+        "{total} against {best_reward}"
+    );
+}
+
 /// The PNG's width and height, from its IHDR chunk.
 fn png_size(path: &std::path::Path) -> (u32, u32) {
     let bytes = std::fs::read(path).unwrap();

@@ -54,6 +54,11 @@ pub struct TrainArgs {
     /// training seeds).
     #[arg(long)]
     pub greedy_seed: Option<u64>,
+    /// Keep the learner of the best greedy evaluation so far (highest mean total reward)
+    /// as a checkpoint in OUT/best, with OUT/best/best.json saying when; needs
+    /// --greedy-every. `run --checkpoint OUT/best` flies it.
+    #[arg(long)]
+    pub keep_best: bool,
     /// Output directory: train.csv plus the usual traces.
     #[arg(long, default_value = "runs/train")]
     pub out: PathBuf,
@@ -79,6 +84,7 @@ impl TrainArgs {
             checkpoint_every: self.checkpoint_every,
             out: self.out.clone(),
             llm_log: self.llm.llm_log,
+            keep_best: self.keep_best.then(|| self.out.join("best")),
         }
     }
 }
@@ -87,6 +93,9 @@ impl TrainArgs {
 pub fn train(args: TrainArgs) -> anyhow::Result<()> {
     if args.checkpoint_every == 0 {
         bail!("--checkpoint-every must be at least 1");
+    }
+    if args.keep_best && args.greedy_every == 0 {
+        bail!("--keep-best keeps the best greedy evaluation's policy; give --greedy-every N too");
     }
     let checkpoint = args.checkpoint_dir();
     if policies::lookup(&args.policy)?.learns_by_memory() && args.llm.memory.is_some() {

@@ -68,6 +68,8 @@ pub struct TrainPlan {
     pub greedy_episodes: u64,
     /// Seed of the first greedy episode.
     pub greedy_seed: u64,
+    /// Keep the policy of the best greedy evaluation so far here (`--keep-best`).
+    pub keep_best: Option<PathBuf>,
 }
 
 impl TrainPlan {
@@ -159,6 +161,10 @@ pub fn train_from(
     };
     let mut session = Session::open(resolved, policy.name(), options)?;
     let mut curves = Curves::open(plan, first)?;
+    let mut best = plan
+        .keep_best
+        .as_deref()
+        .map(|dir| BestPolicy::resume(dir, first));
     for episode in first..plan.episodes {
         let seed = plan.seed(resolved.scenario.episode.seed, episode);
         let row = session.runner(resolved).run(&mut *policy, episode, seed)?;
@@ -170,7 +176,10 @@ pub fn train_from(
         if let Some(greedy) = curves.greedy.as_mut()
             && done.is_multiple_of(plan.greedy_every)
         {
-            evaluate_greedily(plan, resolved, &mut session, policy, done, greedy)?;
+            let reward = evaluate_greedily(plan, resolved, &mut session, policy, done, greedy)?;
+            if let Some(best) = best.as_mut() {
+                best.offer(&*policy, done, reward)?;
+            }
         }
         if done.is_multiple_of(plan.checkpoint_every) || done == plan.episodes {
             policy.save_checkpoint(&plan.checkpoint).with_context(|| {
@@ -186,9 +195,68 @@ pub fn train_from(
     Ok(())
 }
 
+/// What `--keep-best` keeps: the learner as it was at the greedy evaluation with the
+/// highest mean total reward so far, saved as a checkpoint in `dir`, and in `dir`'s
+/// `best.json` when that was and what it scored. The last checkpoint of a run at 40 UAVs
+/// may sit in one of the greedy curve's dips (results/state-room), as SB3's
+/// `EvalCallback(best_model_save_path=...)` guards against.
+struct BestPolicy {
+    dir: PathBuf,
+    reward: f64,
+}
+
+/// `best.json`: which evaluation the kept policy won.
+#[derive(Serialize, serde::Deserialize)]
+struct BestRecord {
+    after_episodes: u64,
+    mean_greedy_reward: f64,
+}
+
+impl BestPolicy {
+    /// The best kept in `dir` by the run resumed after `first` episodes; one from past
+    /// `first` (an evaluation the resumed run plays again) is forgotten.
+    fn resume(dir: &Path, first: u64) -> BestPolicy {
+        let record = std::fs::read_to_string(dir.join("best.json"))
+            .ok()
+            .and_then(|text| serde_json::from_str::<BestRecord>(&text).ok())
+            .filter(|r| r.after_episodes <= first);
+        BestPolicy {
+            dir: dir.to_path_buf(),
+            reward: record.map_or(f64::NEG_INFINITY, |r| r.mean_greedy_reward),
+        }
+    }
+
+    /// Keeps `policy` if `reward`, its evaluation after `after_episodes`, beats the best.
+    fn offer(
+        &mut self,
+        policy: &dyn Trainable,
+        after_episodes: u64,
+        reward: f64,
+    ) -> anyhow::Result<()> {
+        if reward <= self.reward {
+            return Ok(());
+        }
+        policy
+            .save_checkpoint(&self.dir)
+            .with_context(|| format!("cannot keep the best policy in '{}'", self.dir.display()))?;
+        let record = BestRecord {
+            after_episodes,
+            mean_greedy_reward: reward,
+        };
+        std::fs::write(
+            self.dir.join("best.json"),
+            serde_json::to_string_pretty(&record)?,
+        )
+        .with_context(|| format!("cannot write '{}'", self.dir.join("best.json").display()))?;
+        self.reward = reward;
+        Ok(())
+    }
+}
+
 /// Plays the greedy policy on the plan's held-out seeds, writing nothing but its rows of
 /// `greedy.csv`: no traces, no transitions, no draws from the learner's RNG, so the
-/// training that goes on is the one that would have gone on without it.
+/// training that goes on is the one that would have gone on without it. Returns the
+/// evaluation's mean total reward.
 fn evaluate_greedily(
     plan: &TrainPlan,
     resolved: &Resolved,
@@ -196,8 +264,9 @@ fn evaluate_greedily(
     policy: &mut dyn Trainable,
     after_episodes: u64,
     out: &mut csv::Writer<std::fs::File>,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<f64> {
     policy.set_training(false);
+    let mut sum = 0.0;
     for k in 0..plan.greedy_episodes {
         let seed = plan.greedy_seed + k;
         let row = EpisodeRunner::new(
@@ -208,6 +277,7 @@ fn evaluate_greedily(
             &mut NullSink,
         )
         .run(&mut *policy, k, seed)?;
+        sum += row.total_reward;
         out.serialize(GreedyRow {
             policy: policy.name().to_string(),
             after_episodes,
@@ -222,7 +292,7 @@ fn evaluate_greedily(
     }
     out.flush()?;
     policy.set_training(true);
-    Ok(())
+    Ok(sum / plan.greedy_episodes.max(1) as f64)
 }
 
 /// The learning-curve row of one episode.

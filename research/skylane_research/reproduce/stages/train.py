@@ -83,6 +83,9 @@ def chunk_command(args, out: Path, done: int, uavs: int, seed_index: int, learne
            *demand_flags(args, uavs),
            "--stations", args.train_stations, "--checkpoint-every", args.check_every,
            "--greedy-every", greedy_every(args), "--greedy-episodes", args.greedy_episodes,
+           # OUT/best: the learner of the best greedy evaluation, for the eval stage to
+           # choose over the last checkpoint (a dip of the greedy curve at 40 UAVs).
+           "--keep-best",
            "--checkpoint", out / "checkpoint", "--out", out, *layout_flags(args)]
     if trained != "none":
         cmd += ["--shield", trained]
