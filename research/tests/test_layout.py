@@ -62,3 +62,14 @@ def test_the_llm_cells_cover_the_grid_on_a_server_and_one_cell_on_the_bundled_mo
     served = make_args(uavs=[5, 40], stations=[5, 10], llm_base_url="http://x", llm_episodes=3)
     assert layout.llm_plan(served) == ([5, 40], [5, 10], 3)
     assert layout.llm_plan(make_args(uavs=[5, 40])) == ([5], [10], 2)
+
+
+def test_a_run_is_evaluated_by_its_best_greedy_policy_when_it_kept_one(tmp_path):
+    run = tmp_path / "ddqn"
+    (run / "checkpoint").mkdir(parents=True)
+    (run / "checkpoint" / "rl-manifest.json").write_text("{}")
+    assert layout.evaluated_policy(run) == run / "checkpoint"
+    (run / "best").mkdir()
+    assert layout.evaluated_policy(run) == run / "checkpoint", "an empty best/ is not a policy"
+    (run / "best" / "rl-manifest.json").write_text("{}")
+    assert layout.evaluated_policy(run) == run / "best"

@@ -59,6 +59,15 @@ def train_dir(args, uavs: int, seed_index: int, learner: str, trained: str = "no
     return args.work / "train" / f"u{uavs}" / f"seed{seed_index}" / run_name(learner, trained)
 
 
+def evaluated_policy(run_dir: Path) -> Path:
+    """The checkpoint a training run is evaluated and published by: the learner of its
+    best greedy evaluation (`train --keep-best`, RUN/best) when it kept one, else its last
+    checkpoint (a run trained before --keep-best, or one restored from OUT, whose
+    checkpoint is the published policy)."""
+    best = run_dir / "best"
+    return best if (best / "rl-manifest.json").is_file() else run_dir / "checkpoint"
+
+
 def published_dir(args, uavs: int, seed_index: int, learner: str, trained: str) -> Path:
     """Where OUT keeps a finished run: OUT/curves/u<M>/<run>-seed<k>/."""
     return args.out / "curves" / f"u{uavs}" / f"{run_name(learner, trained)}-seed{seed_index}"

@@ -3,7 +3,7 @@
 import shutil
 
 from .csvfiles import TIMING_COLUMNS, read_csv, read_csv_header, write_csv
-from .layout import POLICY_DIR, published_dir, train_dir
+from .layout import POLICY_DIR, evaluated_policy, published_dir, train_dir
 from .process import run
 
 
@@ -11,8 +11,9 @@ def publish_run(args, uavs: int, seed_index: int, learner: str, trained: str) ->
     """Copies a finished run into OUT as soon as it finishes, so that a --work lost later
     loses none of it (--reuse-out): its curve without the wall times, its greedy curve, its
     status.json, and
-    its policy, the checkpoint without the replay buffer (`skylane export-policy`; about
-    125 KB where the full checkpoint takes 16 MB at 40 UAVs)."""
+    its policy, the checkpoint it is evaluated by (`layout.evaluated_policy`) without the
+    replay buffer (`skylane export-policy`; about 125 KB where the full checkpoint takes
+    16 MB at 40 UAVs)."""
     src = train_dir(args, uavs, seed_index, learner, trained)
     dst = published_dir(args, uavs, seed_index, learner, trained)
     dst.mkdir(parents=True, exist_ok=True)
@@ -25,6 +26,7 @@ def publish_run(args, uavs: int, seed_index: int, learner: str, trained: str) ->
     if (src / "greedy.csv").is_file():  # the convergence test's curve
         shutil.copy(src / "greedy.csv", dst / "greedy.csv")
     shutil.copy(src / "status.json", dst / "status.json")
-    if (src / "checkpoint" / "rl-manifest.json").is_file():
+    policy = evaluated_policy(src)
+    if (policy / "rl-manifest.json").is_file():
         shutil.rmtree(dst / POLICY_DIR, ignore_errors=True)  # its state file stays -000000
-        run([args.bin, "export-policy", src / "checkpoint", dst / POLICY_DIR])
+        run([args.bin, "export-policy", policy, dst / POLICY_DIR])

@@ -4,8 +4,8 @@ grid with `skylane eval` (its own cells resume) on each seed's checkpoints."""
 from pathlib import Path
 
 from ..console import Failure, log
-from ..layout import (RESTORED, episodes_per_seed, eval_cells, eval_dir, eval_seed, train_dir,
-                      training_runs)
+from ..layout import (RESTORED, episodes_per_seed, eval_cells, eval_dir, eval_seed,
+                      evaluated_policy, train_dir, training_runs)
 from ..options import executor_flags, layout_flags
 from ..process import run
 
@@ -18,7 +18,7 @@ def checkpoint_root(args, uavs: int, seed_index: int, trained: str = "none") -> 
     for learner, t in training_runs(args):
         link = root / learner
         if t == trained and not link.exists():
-            link.symlink_to(train_dir(args, uavs, seed_index, learner, t).resolve() / "checkpoint")
+            link.symlink_to(evaluated_policy(train_dir(args, uavs, seed_index, learner, t).resolve()))
     return root
 
 
@@ -26,7 +26,7 @@ def check_policies(args, trained: str, methods: list[str], uavs: int, seed_index
     """Refuses an eval cell whose learner has no checkpoint to load: not trained yet, or
     restored from OUT (--reuse-out) without its policy and without this cell's rows."""
     for learner, t in training_runs(args):
-        checkpoint = train_dir(args, uavs, seed_index, learner, t) / "checkpoint"
+        checkpoint = evaluated_policy(train_dir(args, uavs, seed_index, learner, t))
         if t == trained and learner in methods and not (checkpoint / "rl-manifest.json").is_file():
             raise Failure(f"no checkpoint at {checkpoint} to evaluate: the train stage writes "
                           "it, and a run that --reuse-out took from OUT without its policy can "
