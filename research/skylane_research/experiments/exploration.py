@@ -43,24 +43,32 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
-def scenario_for(args, scheme: str) -> Path:
-    """A copy of the bundled scenario whose DDQN explores by `scheme`."""
-    target = args.work / f"scenario-{scheme}"
+def scenario_copy(target: Path, edit) -> Path:
+    """A copy of the bundled scenario at `target` (made once), its scenario.toml text
+    passed through `edit`."""
     if not target.is_dir():
         shutil.copytree(ROOT / "sumo-scenarios/aerial-highway", target)
-        with open(target / "scenario.toml", "a") as file:
-            file.write(f'\n[agents.ddqn]\nexploration = "{scheme}"\n')
+        toml = target / "scenario.toml"
+        toml.write_text(edit(toml.read_text()))
     return target
 
 
-def train(args, scheme: str, seed: int) -> Path:
-    """One arm's run on one seed; skipped when its curve is complete."""
+def scenario_for(args, scheme: str) -> Path:
+    """A copy of the bundled scenario whose DDQN explores by `scheme`."""
+    return scenario_copy(args.work / f"scenario-{scheme}",
+                         lambda text: text + f'\n[agents.ddqn]\nexploration = "{scheme}"\n')
+
+
+def train(args, scheme: str, seed: int, scenario: Path | None = None) -> Path:
+    """One arm's run on one seed (on `scenario`, by default the scheme's); skipped when
+    its curve is complete."""
     out = args.work / f"{scheme}-seed{seed}"
     done = out / "train.csv"
     if done.is_file() and sum(1 for _ in open(done)) == args.episodes + 1:
         return out
     shutil.rmtree(out, ignore_errors=True)
-    command = [args.bin, "train", "--policy", "ddqn", "--scenario", scenario_for(args, scheme),
+    scenario = scenario or scenario_for(args, scheme)
+    command = [args.bin, "train", "--policy", "ddqn", "--scenario", scenario,
                "--uavs", args.uavs, "--episodes", args.episodes, "--seed", seed,
                "--stations", 10, "--layout-seed", 42, "--checkpoint-every", args.episodes,
                "--greedy-every", args.greedy_every, "--greedy-episodes", args.greedy_episodes,
