@@ -15,6 +15,19 @@ use crate::{Observation, UavObservation};
 pub const STATE_LAYOUT: u32 = 3;
 // Layout 2 also clamps every feature to [`state_bounds`].
 
+/// What layout `found` lacks of [`STATE_LAYOUT`], for the error refusing its checkpoints.
+pub fn what_changed_since(found: u32) -> &'static str {
+    match found {
+        0 | 1 => {
+            "before the ego's x entered the state, the lane separation was counted once and the room features followed the rows"
+        }
+        2 => {
+            "before the room features (side gaps, contest gaps, leader closing time) followed the rows"
+        }
+        _ => "a layout this build does not know",
+    }
+}
+
 /// Neighbours M1 in the state by default.
 pub const DEFAULT_NEIGHBOURS: usize = 4;
 /// Features per state row (x, y, z, v, ψ, n_R, n_H).

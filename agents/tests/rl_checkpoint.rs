@@ -506,4 +506,12 @@ fn a_checkpoint_of_the_old_state_layout_is_refused_with_the_reason() {
         text.contains("state layout 1") && text.contains("retrain"),
         "{text}"
     );
+    // A layout-2 checkpoint is refused for what layout 3 added.
+    manifest["state_layout"] = 2.into();
+    std::fs::write(&path, manifest.to_string()).unwrap();
+    let text = fresh.load_checkpoint(dir.path()).unwrap_err().to_string();
+    assert!(
+        text.contains("state layout 2, before the room features"),
+        "{text}"
+    );
 }

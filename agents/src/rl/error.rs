@@ -40,7 +40,8 @@ pub enum RlError {
     },
     /// The checkpoint's network was trained on state vectors that meant something else.
     #[error(
-        "checkpoint in {path} was trained on state layout {found}, before the ego's x entered the state and the lane separation was counted once; this skylane feeds layout {expected}: retrain the policy"
+        "checkpoint in {path} was trained on state layout {found}, {}; this skylane feeds layout {expected}: retrain the policy",
+        crate::features::what_changed_since(*found)
     )]
     OldStateLayout {
         /// The checkpoint directory.
