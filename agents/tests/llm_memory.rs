@@ -273,7 +273,7 @@ fn the_compact_prompt_carries_every_recalled_experience_in_one_canonical_order()
         .build_with_memory(&obs, &state, &mem, Some(Verdict::Bad))
         .unwrap();
     let lines: Vec<&str> = prompt.user.lines().collect();
-    assert_eq!(lines[0], "bs 2 haps 1 last bad", "{}", prompt.user);
+    assert_eq!(lines[0], "bs2 h1 last bad", "{}", prompt.user);
     // The ego without its x (always 0), the one neighbour, no padding rows.
     assert_eq!(lines[3], "obs 0 3 0|2 0 3 0", "{}", prompt.user);
     let recalled = mem.recall(&state);
