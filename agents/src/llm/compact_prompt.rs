@@ -37,7 +37,7 @@ pub fn observation(grid: &Grid) -> String {
 /// Recalled examples in one canonical order, whatever order recall found them in, so that
 /// equal recollections render to equal text (and so to equal cache keys): decisions in
 /// [`TransportAction::ALL`] then telecom order, each written once with its rewards from the
-/// highest down; `!` marks a reward that ended in a collision.
+/// highest down, decisions one after another; `!` marks a reward that ended in a collision.
 pub fn examples(list: &[Neighbour<'_, UavDecision>]) -> String {
     if list.is_empty() {
         return NONE.into();
@@ -53,7 +53,9 @@ pub fn examples(list: &[Neighbour<'_, UavDecision>]) -> String {
     for n in sorted {
         if previous != Some(n.action) {
             if previous.is_some() {
-                out.push(',');
+                // A space, not a comma: a code starts with a letter and a reward does
+                // not, and SmolLM2's tokenizer then merges it into the code (" F").
+                out.push(' ');
             }
             out.push_str(&n.action.code());
             previous = Some(n.action);
@@ -152,7 +154,7 @@ mod tests {
         let mut reversed = found;
         reversed.reverse();
         let text = examples(&found);
-        assert_eq!(text, "I2 -14!,R1 13 4,F1 9");
+        assert_eq!(text, "I2 -14! R1 13 4 F1 9");
         assert_eq!(examples(&reversed), text);
         assert_eq!(examples(&[]), "none");
     }
