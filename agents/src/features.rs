@@ -212,7 +212,7 @@ fn ego_extras(observation: &Observation, ego: usize) -> [f32; EGO_EXTRAS] {
 /// [`leader_closing_time`], OUR addition to the paper's state. The neighbour rows hold
 /// the same UAVs, but at their 100 m scale a fatal lane change (a 2 m UAV alongside) and a
 /// safe one (8 m away) differ by 0.06 in one input, and learners trained on them changed
-/// lanes into occupied slots (results/exploration/README.md, results/state-room/README.md).
+/// lanes into occupied slots (results/exploration/NOTES.md, results/state-room/README.md).
 pub fn room_features(observation: &Observation, ego: usize) -> [f32; ROOM_FEATURES] {
     let [la, lb, ra, rb] = side_gaps(observation, ego);
     let [up, down] = contest_gaps(observation, ego);

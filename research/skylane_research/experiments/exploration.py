@@ -142,6 +142,7 @@ def readme(args, table: dict) -> str:
         for seed, row in zip(SEEDS, table[scheme]):
             lines.append(f"| {scheme} | {seed} | " +
                          " | ".join(f"{row[key]:.3f}" for key, _ in MEASURES) + " |")
+    lines += ["", "Findings from further runs, written by hand: [NOTES.md](NOTES.md)."]
     return "\n".join(lines) + "\n"
 
 
