@@ -14,18 +14,16 @@ policy changes lanes into occupied slots.
 from __future__ import annotations
 
 import argparse
-import csv
 import statistics
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from ..checkout import ROOT
-from ..ci import mean_ci
 from ..tools.lane_change_room import room
 from ..traces import read_table
-from .exploration import SEEDS, run_summary, scenario_copy, train
+from .arms import (SEEDS, comparison_lines, parser, read_csv, run_summary, scenario_copy,
+                   train, write_summary)
 
 # (arm, encoder, the training episodes' end rule)
 ARMS = (("rows-any", "rl-rows", "any"), ("room-any", "rl", "any"), ("room-never", "rl", "never"))
@@ -39,21 +37,11 @@ END_RULES = ("any", "never")
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
     """The experiment's options."""
-    parser = argparse.ArgumentParser(prog="python -m skylane_research.experiments.state_room",
-                                     description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--bin", type=Path, required=True, help="the skylane binary")
-    parser.add_argument("--out", type=Path, default=ROOT / "results/state-room")
-    parser.add_argument("--work", type=Path, default=ROOT / "runs/state-room")
-    parser.add_argument("--uavs", type=int, default=40)
-    parser.add_argument("--episodes", type=int, default=1500, help="training budget per run")
-    parser.add_argument("--greedy-every", type=int, default=100)
-    parser.add_argument("--greedy-episodes", type=int, default=10)
-    parser.add_argument("--eval-episodes", type=int, default=20,
-                        help="greedy episodes per checkpoint to the first collision (half as "
-                             "many past collisions)")
-    parser.add_argument("--jobs", type=int, default=2)
-    return parser.parse_args(argv)
+    p = parser("python -m skylane_research.experiments.state_room", __doc__, "state-room")
+    p.add_argument("--eval-episodes", type=int, default=20,
+                   help="greedy episodes per checkpoint to the first collision (half as "
+                        "many past collisions)")
+    return p.parse_args(argv)
 
 
 def scenario(args, encoder: str, end: str) -> Path:
@@ -78,12 +66,6 @@ def evaluate(args, out: Path, encoder: str, end: str) -> Path:
     if done.returncode != 0:
         raise RuntimeError(f"evaluating {out}: {done.stderr.strip().splitlines()[-1:]}")
     return target
-
-
-def read_csv(path: Path) -> list[dict]:
-    """A CSV file as dicts."""
-    with open(path, newline="") as file:
-        return list(csv.DictReader(file))
 
 
 def last_greedy(out: Path, evaluations: int = 5) -> dict:
@@ -150,31 +132,10 @@ def readme(args, table: dict) -> str:
         "occupied and open lanes. Everything else is the same: budget, seeds, ε schedule, "
         "swarm exploration, network, traffic.",
         "",
-        "| measure | " + " | ".join(f"{ARM_LABELS[a]} (mean ± 95% CI)" for a, _, _ in ARMS) + " |",
-        "|---|" + "---|" * len(ARMS),
     ]
-    for key, label in MEASURES:
-        cells = [f"{m:.3f} ± {h:.3f}" for m, h in
-                 (mean_ci([row[key] for row in table[arm]]) for arm, _, _ in ARMS)]
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    lines += ["", "Per seed (`summary.csv`):", "", "| arm | seed | " +
-              " | ".join(label for _, label in MEASURES) + " |",
-              "|---|---|" + "---|" * len(MEASURES)]
-    for arm, _, _ in ARMS:
-        for seed, row in zip(SEEDS, table[arm]):
-            lines.append(f"| {arm} | {seed} | " +
-                         " | ".join(f"{row[key]:.3f}" for key, _ in MEASURES) + " |")
+    arms = [(a, f"{ARM_LABELS[a]} (mean ± 95% CI)") for a, _, _ in ARMS]
+    lines += comparison_lines(arms, "arm", table, MEASURES)
     return "\n".join(lines) + "\n"
-
-
-def write_summary(path: Path, table: dict) -> None:
-    """summary.csv: one row per arm and seed."""
-    with open(path, "w", newline="") as file:
-        writer = csv.writer(file, lineterminator="\n")
-        writer.writerow(["arm", "seed", *(key for key, _ in MEASURES)])
-        for arm, _, _ in ARMS:
-            for seed, row in zip(SEEDS, table[arm]):
-                writer.writerow([arm, seed, *(f"{row[key]:.6f}" for key, _ in MEASURES)])
 
 
 def run_unit(args, unit: tuple) -> dict:
@@ -200,7 +161,7 @@ def main(argv: list[str]) -> int:
     for ((arm, _, _), _), row in zip(units, rows):
         table[arm].append(row)
     args.out.mkdir(parents=True, exist_ok=True)
-    write_summary(args.out / "summary.csv", table)
+    write_summary(args.out / "summary.csv", "arm", [a for a, _, _ in ARMS], table, MEASURES)
     (args.out / "README.md").write_text(readme(args, table))
     print(f"wrote {args.out}/README.md and summary.csv")
     return 0
