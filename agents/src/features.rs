@@ -214,41 +214,81 @@ fn ego_extras(observation: &Observation, ego: usize) -> [f32; EGO_EXTRAS] {
 /// safe one (8 m away) differ by 0.06 in one input, and learners trained on them changed
 /// lanes into occupied slots (results/exploration/NOTES.md, results/state-room/README.md).
 pub fn room_features(observation: &Observation, ego: usize) -> [f32; ROOM_FEATURES] {
-    let [la, lb, ra, rb] = side_gaps(observation, ego);
-    let [up, down] = contest_gaps(observation, ego);
+    let nearby = NearbyLanes::around(observation, ego);
+    let [la, lb, ra, rb] = nearby.side_gaps();
+    let [up, down] = nearby.contest_gaps();
     let closing = leader_closing_time(&observation.uavs[ego]);
     [la, lb, ra, rb, up, down, closing]
+}
+
+/// The nearest UAV ahead and behind (m along the ego's heading, capped at
+/// [`SIDE_GAP_SCALE_M`]) in each lane up to two away from the ego's, found in one pass
+/// over the swarm; `None` for a lane beside it that the edge does not have (two away,
+/// whoever flies at that lane index counts, as a UAV that may move in).
+struct NearbyLanes {
+    /// Indexed by lane offset + 2, so [0] is two lanes down and [4] two lanes up.
+    gaps: [Option<[f64; 2]>; 5],
+}
+
+impl NearbyLanes {
+    fn around(observation: &Observation, ego: usize) -> NearbyLanes {
+        let me = &observation.uavs[ego];
+        let mut gaps = [None; 5];
+        for (slot, offset) in gaps.iter_mut().zip(-2..=2) {
+            let lane = me.lane_index + offset;
+            if offset.abs() == 2 || (offset != 0 && (0..me.lane_count).contains(&lane)) {
+                *slot = Some([SIDE_GAP_SCALE_M; 2]);
+            }
+        }
+        for (i, other) in observation.uavs.iter().enumerate() {
+            let offset = other.lane_index - me.lane_index;
+            let Some(Some([ahead, behind])) = usize::try_from(offset + 2)
+                .ok()
+                .and_then(|at| gaps.get_mut(at))
+            else {
+                continue;
+            };
+            if i == ego {
+                continue;
+            }
+            let dx = observation.ahead_m(me, other);
+            if dx >= 0.0 {
+                *ahead = ahead.min(dx);
+            } else {
+                *behind = behind.min(-dx);
+            }
+        }
+        NearbyLanes { gaps }
+    }
+
+    fn lane(&self, offset: i32) -> Option<[f64; 2]> {
+        self.gaps[(offset + 2) as usize]
+    }
+
+    fn side_gaps(&self) -> [f32; 4] {
+        let side = |offset| {
+            self.lane(offset)
+                .map_or([0.0; 2], |gaps| gaps.map(|g| (g / SIDE_GAP_SCALE_M) as f32))
+        };
+        let [left_ahead, left_behind] = side(1);
+        let [right_ahead, right_behind] = side(-1);
+        [left_ahead, left_behind, right_ahead, right_behind]
+    }
+
+    fn contest_gaps(&self) -> [f32; 2] {
+        let nearest = |offset| {
+            let [ahead, behind] = self.lane(offset).unwrap_or([SIDE_GAP_SCALE_M; 2]);
+            (ahead.min(behind) / SIDE_GAP_SCALE_M) as f32
+        };
+        [nearest(2), nearest(-2)]
+    }
 }
 
 /// The room beside UAV `ego`: the distance along its heading to the nearest UAV ahead and
 /// behind in the lane to its left (one up), then the same to its right, each over
 /// [`SIDE_GAP_SCALE_M`] and capped at 1 (open). A side without a lane reads 0 (no room).
 pub fn side_gaps(observation: &Observation, ego: usize) -> [f32; 4] {
-    let me = &observation.uavs[ego];
-    let side = |lane: i32| -> [f32; 2] {
-        if lane < 0 || lane >= me.lane_count {
-            return [0.0, 0.0];
-        }
-        let (mut ahead, mut behind) = (SIDE_GAP_SCALE_M, SIDE_GAP_SCALE_M);
-        for (i, other) in observation.uavs.iter().enumerate() {
-            if i == ego || other.lane_index != lane {
-                continue;
-            }
-            let dx = observation.ahead_m(me, other);
-            if dx >= 0.0 {
-                ahead = ahead.min(dx);
-            } else {
-                behind = behind.min(-dx);
-            }
-        }
-        [
-            (ahead / SIDE_GAP_SCALE_M) as f32,
-            (behind / SIDE_GAP_SCALE_M) as f32,
-        ]
-    };
-    let [left_ahead, left_behind] = side(me.lane_index + 1);
-    let [right_ahead, right_behind] = side(me.lane_index - 1);
-    [left_ahead, left_behind, right_ahead, right_behind]
+    NearbyLanes::around(observation, ego).side_gaps()
 }
 
 /// Who could move into the lanes beside UAV `ego` as it does: the distance along its
@@ -257,18 +297,7 @@ pub fn side_gaps(observation: &Observation, ego: usize) -> [f32; 4] {
 /// at once, so two UAVs two lanes apart changing into the lane between them collide
 /// although each saw that lane empty.
 pub fn contest_gaps(observation: &Observation, ego: usize) -> [f32; 2] {
-    let me = &observation.uavs[ego];
-    let nearest = |lane: i32| -> f32 {
-        let gap = observation
-            .uavs
-            .iter()
-            .enumerate()
-            .filter(|&(i, other)| i != ego && other.lane_index == lane)
-            .map(|(_, other)| observation.ahead_m(me, other).abs())
-            .fold(SIDE_GAP_SCALE_M, f64::min);
-        (gap / SIDE_GAP_SCALE_M) as f32
-    };
-    [nearest(me.lane_index + 2), nearest(me.lane_index - 2)]
+    NearbyLanes::around(observation, ego).contest_gaps()
 }
 
 /// The time until UAV `me` reaches its leader at today's speeds (gap over closing speed)
