@@ -4,14 +4,19 @@
 //! it measures, in this process and on the same episodes:
 //! - `bare`: SUMO stepping the same episodes with no controller (the floor);
 //! - `loop`: the full skylane loop with the `rule` policy (reads, decisions, commands,
-//!   radio engine, rewards and CSV traces), with the time SUMO's own stepping takes in it;
+//!   radio engine, rewards and CSV traces, written as a run writes them: on their own
+//!   thread), with the time SUMO's own stepping takes in it;
 //! - `replay`: SUMO making the loop's own state-changing calls again (its starts, steps,
 //!   speeds, modes, lane changes and removals) and reading nothing. The rule policy's
 //!   commands change the traffic, and SUMO's stepping costs differ with it, so `bare` is
 //!   not the same work as the loop's SUMO part; `replay` is, and `loop / replay` is what
 //!   the controller itself adds.
 //!
-//! Prints one JSON line. Usage: bench_loop <uavs> <episodes>
+//! - `inline`: the loop again, with its CSV traces formatted and written on the loop's own
+//!   thread (as before the writer thread), for what the writer thread saves.
+//!
+//! The sides take turns episode by episode. Prints one JSON line.
+//! Usage: bench_loop <uavs> <episodes>
 
 use std::time::{Duration, Instant};
 
@@ -20,9 +25,10 @@ use bridge::{
     VehicleState,
 };
 use skylane::scenario::EndOnCollision;
+use skylane::scenario::TraceFormat;
 use skylane::session::{LlmOverrides, Resolved, ScenarioOverrides};
 use skylane::sim::EpisodeRunner;
-use skylane::trace::CsvTraces;
+use skylane::trace::{CsvTraces, open_traces};
 
 fn main() -> anyhow::Result<()> {
     let mut args = std::env::args().skip(1);
@@ -30,32 +36,85 @@ fn main() -> anyhow::Result<()> {
     let episodes: u64 = args.next().unwrap_or_else(|| "20".into()).parse()?;
     let resolved = parade_scenario(uavs)?;
     let mut sim = LibsumoSim::new()?;
-    let bare = bare_run(&resolved, &mut sim, episodes)?;
-    let looped = loop_run(&resolved, &mut sim, episodes)?;
-    let (replay_s, replay_collisions) = replay(&mut sim, &looped.calls)?;
-    anyhow::ensure!(
-        replay_collisions == looped.collisions,
-        "the replay is not the loop's traffic: {replay_collisions} collisions against {}",
-        looped.collisions
-    );
+    let out = tempfile::tempdir()?;
+    // The traces a run opens (CSV, on their writer thread), and the same CSV written on
+    // the loop's own thread, as before the writer thread.
+    let threaded = prepared(out.path().join("threaded"))?;
+    let threaded = open_traces(&threaded, TraceFormat::Csv, false, false)?;
+    let mut looped = LoopSide::new(&resolved, threaded)?;
+    let inline = Box::new(CsvTraces::create(&prepared(out.path().join("inline"))?)?);
+    let mut inline = LoopSide::new(&resolved, inline)?;
+    let mut totals = Totals::default();
+    // The sides take turns episode by episode, so that a burst of load on this shared
+    // machine falls on all of them alike rather than on whichever side ran then.
+    for episode in 0..episodes {
+        let bare_first = episode % 2 == 0;
+        if bare_first {
+            totals.add_bare(bare_episode(&resolved, &mut sim, episode)?);
+        }
+        let played = looped.episode(&resolved, &mut sim, episode)?;
+        let (replay_s, replay_collisions) = replay(&mut sim, &played.calls)?;
+        anyhow::ensure!(
+            replay_collisions == played.collisions,
+            "the replay is not the loop's traffic: {replay_collisions} collisions against {}",
+            played.collisions
+        );
+        totals.add_loop(&played, replay_s);
+        if !bare_first {
+            totals.add_bare(bare_episode(&resolved, &mut sim, episode)?);
+        }
+        totals.inline_s += inline.episode(&resolved, &mut sim, episode)?.seconds;
+    }
     let bare_steps = episodes * u64::from(resolved.scenario.episode.steps);
-    let per_step = |seconds: f64, steps: u64| seconds / steps as f64;
-    println!(
-        "{}",
+    println!("{}", totals.json(uavs, episodes, bare_steps));
+    Ok(())
+}
+
+/// The three sides' sums over the episodes.
+#[derive(Default)]
+struct Totals {
+    bare_s: f64,
+    bare_reset_s: f64,
+    loop_s: f64,
+    loop_steps: u64,
+    stepping_s: f64,
+    replay_s: f64,
+    /// The loop with its traces written inline.
+    inline_s: f64,
+    collisions: usize,
+}
+
+impl Totals {
+    fn add_bare(&mut self, bare: Bare) {
+        self.bare_s += bare.seconds;
+        self.bare_reset_s += bare.reset_s;
+    }
+
+    fn add_loop(&mut self, played: &Looped, replay_s: f64) {
+        self.loop_s += played.seconds;
+        self.loop_steps += played.steps;
+        self.stepping_s += played.stepping_s;
+        self.collisions += played.collisions;
+        self.replay_s += replay_s;
+    }
+
+    /// The one JSON line scripts/bench.sh reads.
+    fn json(&self, uavs: usize, episodes: u64, bare_steps: u64) -> serde_json::Value {
+        let per_step = |seconds: f64, steps: u64| seconds / steps as f64;
         serde_json::json!({
             "uavs": uavs,
             "episodes": episodes,
-            "bare_decision_steps_per_s": bare_steps as f64 / bare.seconds,
-            "loop_decision_steps_per_s": looped.steps as f64 / looped.seconds,
-            "replay_decision_steps_per_s": looped.steps as f64 / replay_s,
-            "loop_over_bare_cost": per_step(looped.seconds, looped.steps) / per_step(bare.seconds, bare_steps),
-            "loop_over_replay_cost": looped.seconds / replay_s,
-            "loop_sumo_stepping_share": looped.stepping_s / looped.seconds,
-            "collisions": looped.collisions,
-            "reset_ms": 1e3 * bare.reset_s / episodes as f64,
+            "bare_decision_steps_per_s": bare_steps as f64 / self.bare_s,
+            "loop_decision_steps_per_s": self.loop_steps as f64 / self.loop_s,
+            "replay_decision_steps_per_s": self.loop_steps as f64 / self.replay_s,
+            "loop_over_bare_cost": per_step(self.loop_s, self.loop_steps) / per_step(self.bare_s, bare_steps),
+            "loop_over_replay_cost": self.loop_s / self.replay_s,
+            "inline_traces_over_bare_cost": per_step(self.inline_s, self.loop_steps) / per_step(self.bare_s, bare_steps),
+            "loop_sumo_stepping_share": self.stepping_s / self.loop_s,
+            "collisions": self.collisions,
+            "reset_ms": 1e3 * self.bare_reset_s / episodes as f64,
         })
-    );
-    Ok(())
+    }
 }
 
 /// The bundled scenario flying the fixed-departure demand of `uavs` UAVs, every episode
@@ -79,30 +138,26 @@ fn parade_scenario(uavs: usize) -> anyhow::Result<Resolved> {
     Ok(resolved)
 }
 
-/// The bare side's wall time and the part of it spent starting SUMO.
+/// One bare episode's wall time and the part of it spent starting SUMO.
 struct Bare {
     seconds: f64,
     reset_s: f64,
 }
 
-/// SUMO stepping the episodes with no controller.
-fn bare_run(resolved: &Resolved, sim: &mut LibsumoSim, episodes: u64) -> anyhow::Result<Bare> {
+/// SUMO stepping episode `episode` with no controller.
+fn bare_episode(resolved: &Resolved, sim: &mut LibsumoSim, episode: u64) -> anyhow::Result<Bare> {
     let scenario = &resolved.scenario;
     let sumo_steps = 1 + u64::from(scenario.episode.steps) * u64::from(scenario.substeps());
     let mut events = StepEvents::default();
     let started = Instant::now();
-    let mut reset_s = 0.0;
-    for episode in 0..episodes {
-        let reset = Instant::now();
-        let (args, _) = resolved
-            .traffic
-            .episode_args(scenario, scenario.episode.seed + episode)?;
-        sim.start(&args)?;
-        reset_s += reset.elapsed().as_secs_f64();
-        for _ in 0..sumo_steps {
-            events.clear();
-            sim.step(&mut events)?;
-        }
+    let (args, _) = resolved
+        .traffic
+        .episode_args(scenario, scenario.episode.seed + episode)?;
+    sim.start(&args)?;
+    let reset_s = started.elapsed().as_secs_f64();
+    for _ in 0..sumo_steps {
+        events.clear();
+        sim.step(&mut events)?;
     }
     Ok(Bare {
         seconds: started.elapsed().as_secs_f64(),
@@ -110,7 +165,7 @@ fn bare_run(resolved: &Resolved, sim: &mut LibsumoSim, episodes: u64) -> anyhow:
     })
 }
 
-/// What the loop side measured and recorded.
+/// What one episode of the loop measured and recorded.
 struct Looped {
     seconds: f64,
     steps: u64,
@@ -119,39 +174,62 @@ struct Looped {
     collisions: usize,
 }
 
-/// The whole skylane loop with the rule policy over the episodes, recorded.
-fn loop_run(resolved: &Resolved, sim: &mut LibsumoSim, episodes: u64) -> anyhow::Result<Looped> {
-    let scenario = &resolved.scenario;
-    let mut radio = resolved.radio_engine(1)?;
-    let out = tempfile::tempdir()?;
-    let mut traces = CsvTraces::create(out.path())?;
-    let mut policy = agents::RulePolicy::new(scenario.agents.rule.clone());
-    let mut recording = Recording {
-        inner: sim,
-        calls: Vec::new(),
-        stepping: Duration::ZERO,
-        collisions: 0,
-    };
-    let started = Instant::now();
-    let mut steps = 0u64;
-    for episode in 0..episodes {
+/// `dir`, created.
+fn prepared(dir: std::path::PathBuf) -> anyhow::Result<std::path::PathBuf> {
+    std::fs::create_dir_all(&dir)?;
+    Ok(dir)
+}
+
+/// What the loop keeps from one episode to the next: its radio, traces and policy.
+struct LoopSide {
+    radio: channel::RadioEngine,
+    traces: Box<dyn skylane::sim::TraceSink>,
+    policy: agents::RulePolicy,
+}
+
+impl LoopSide {
+    fn new(
+        resolved: &Resolved,
+        traces: Box<dyn skylane::sim::TraceSink>,
+    ) -> anyhow::Result<LoopSide> {
+        Ok(LoopSide {
+            radio: resolved.radio_engine(1)?,
+            traces,
+            policy: agents::RulePolicy::new(resolved.scenario.agents.rule.clone()),
+        })
+    }
+
+    /// The whole skylane loop with the rule policy over episode `episode`, recorded.
+    fn episode(
+        &mut self,
+        resolved: &Resolved,
+        sim: &mut LibsumoSim,
+        episode: u64,
+    ) -> anyhow::Result<Looped> {
+        let scenario = &resolved.scenario;
+        let mut recording = Recording {
+            inner: sim,
+            calls: Vec::new(),
+            stepping: Duration::ZERO,
+            collisions: 0,
+        };
+        let started = Instant::now();
         let row = EpisodeRunner::new(
             scenario,
             &resolved.traffic,
             &mut recording,
-            &mut radio,
-            &mut traces,
+            &mut self.radio,
+            &mut self.traces,
         )
-        .run(&mut policy, episode, scenario.episode.seed + episode)?;
-        steps += u64::from(row.steps);
+        .run(&mut self.policy, episode, scenario.episode.seed + episode)?;
+        Ok(Looped {
+            seconds: started.elapsed().as_secs_f64(),
+            steps: u64::from(row.steps),
+            stepping_s: recording.stepping.as_secs_f64(),
+            calls: recording.calls,
+            collisions: recording.collisions,
+        })
     }
-    Ok(Looped {
-        seconds: started.elapsed().as_secs_f64(),
-        steps,
-        stepping_s: recording.stepping.as_secs_f64(),
-        calls: recording.calls,
-        collisions: recording.collisions,
-    })
 }
 
 /// A call of the loop that changes SUMO's state: the replay floor makes exactly these.

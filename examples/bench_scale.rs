@@ -39,7 +39,7 @@ use bridge::{
 use skylane::policies::BuildContext;
 use skylane::session::{LlmOverrides, Resolved, ScenarioOverrides};
 use skylane::sim::{EpisodeRow, EpisodeRunner, HapsRow, StageTimes, StepRow, TraceSink};
-use skylane::trace::CsvTraces;
+use skylane::trace::{BackgroundWriter, CsvTraces};
 
 /// The wrappers' clocks: time spent in each kind of call, summed. Cells, so the
 /// `&self` calls of [`TrafficSim`] are timed too and the clocks can be read while the
@@ -267,7 +267,8 @@ fn play(
     let mut radio = resolved.radio_engine(1)?;
     let out = tempfile::tempdir()?;
     let mut traces = TimedSink {
-        inner: CsvTraces::create(out.path())?,
+        // As a run writes them, on their own thread: the clock sees what the loop waits.
+        inner: BackgroundWriter::spawn(CsvTraces::create(out.path())?)?,
         clocks,
     };
     let mut played = Played::default();

@@ -2,8 +2,9 @@
 # Benchmarks, each against its named comparison in the same run; prints ratios.
 #   loop:    skylane's control loop (rule policy) vs bare SUMO stepping (the floor), vs
 #            SUMO replaying the loop's own commands with no reads (the same traffic: the
-#            floor the controller stands on) and vs a plain Python libsumo loop doing the
-#            same reads and commands.
+#            floor the controller stands on), vs the loop writing its traces on its own
+#            thread (inline), all taking turns per episode in one process, and vs a plain
+#            Python libsumo loop doing the same reads and commands.
 #   loop-vs REV: this tree's control loop vs the one of git revision REV (e.g. HEAD~1),
 #            both built here and run in alternating rounds on the same episodes
 #            (BENCH_ROUNDS, default 3; BENCH_LOOP_EPISODES="N5 N40", default "60 20").
@@ -47,18 +48,19 @@ field() { "$py" -c "import json, sys; print(json.loads(sys.argv[1])[sys.argv[2]]
 
 if [[ "$what" == loop || "$what" == all ]]; then
     echo "== control loop: decision steps/s (30 decisions x 10 SUMO steps per episode, rule policy)"
-    printf '%-6s %9s %9s %10s %11s %10s %12s %11s %10s %9s\n' uavs bare replay rust-loop python-loop \
-        loop/bare loop/replay sumo-share rust/python reset-ms
+    printf '%-6s %9s %9s %10s %11s %10s %12s %12s %11s %10s %9s\n' uavs bare replay rust-loop \
+        python-loop loop/bare loop/replay inline/bare sumo-share rust/python reset-ms
     for uavs in 5 40; do
-        episodes=$(( uavs == 5 ? 60 : 20 ))
+        episodes=$(( uavs == 5 ? 60 : 30 ))
         rust="$("$target/release/examples/bench_loop" "$uavs" "$episodes")"
         python="$("$py" -m "$bench.bench_loop_python" "$uavs" "$episodes")"
         bare=$(field "$rust" bare_decision_steps_per_s)
         rloop=$(field "$rust" loop_decision_steps_per_s)
         ploop=$(field "$python" python_decision_steps_per_s)
-        printf '%-6s %9.0f %9.0f %10.0f %11.0f %10.2f %12.2f %11.2f %10s %9.2f\n' "$uavs" "$bare" \
-            "$(field "$rust" replay_decision_steps_per_s)" "$rloop" "$ploop" \
+        printf '%-6s %9.0f %9.0f %10.0f %11.0f %10.2f %12.2f %12.2f %11.2f %10s %9.2f\n' "$uavs" \
+            "$bare" "$(field "$rust" replay_decision_steps_per_s)" "$rloop" "$ploop" \
             "$(field "$rust" loop_over_bare_cost)" "$(field "$rust" loop_over_replay_cost)" \
+            "$(field "$rust" inline_traces_over_bare_cost)" \
             "$(field "$rust" loop_sumo_stepping_share)" "$(ratio "$rloop" "$ploop")" "$(field "$rust" reset_ms)"
     done
 fi

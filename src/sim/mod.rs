@@ -18,6 +18,7 @@ pub mod swarm;
 #[cfg(test)]
 mod tests;
 
+use std::borrow::Cow;
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
@@ -758,7 +759,7 @@ impl<'a> EpisodeRunner<'a> {
             capacity_mbps: haps.capacity_mbps,
             saturated: haps.saturated,
             attached: haps.attached.len(),
-            meta_action: &haps.command,
+            meta_action: Cow::Borrowed(&haps.command),
             enforced_handovers: haps.enforced_handovers,
             r_meta: outcome.r_meta,
         })?;
@@ -781,7 +782,7 @@ impl<'a> EpisodeRunner<'a> {
             episode: ep.index,
             step,
             sim_time: ep.sim_time,
-            uav: &ep.swarm.get(uav.key).id,
+            uav: Cow::Borrowed(&ep.swarm.get(uav.key).id),
             x: state.x,
             y: state.y,
             z: self.scenario.altitude(state.lane_index),

@@ -2,6 +2,8 @@
 //! (`steps`), the HAPS's step (`haps`) and an episode (`episodes`). A [`super::TraceSink`]
 //! writes them; enums serialise as their `Display` text.
 
+use std::borrow::Cow;
+
 use agents::{ActionMask, HapsCommand, TelecomAction, TransportAction};
 use channel::{HandoverKind, StationKind};
 use serde::{Serialize, Serializer};
@@ -36,8 +38,8 @@ pub struct StepRow<'a> {
     pub step: u32,
     /// SUMO time at the end of the step (s).
     pub sim_time: f64,
-    /// SUMO vehicle id.
-    pub uav: &'a str,
+    /// SUMO vehicle id (borrowed from the swarm, owned once handed to a writer thread).
+    pub uav: Cow<'a, str>,
     /// Position x (m).
     pub x: f64,
     /// Position y (m).
@@ -92,6 +94,40 @@ pub struct StepRow<'a> {
     pub shield_unavoidable: bool,
 }
 
+impl StepRow<'_> {
+    /// The same row owning its id, for a writer on another thread.
+    pub fn to_owned_row(&self) -> StepRow<'static> {
+        StepRow {
+            episode: self.episode,
+            step: self.step,
+            sim_time: self.sim_time,
+            uav: Cow::Owned(self.uav.clone().into_owned()),
+            x: self.x,
+            y: self.y,
+            z: self.z,
+            lane: self.lane,
+            speed: self.speed,
+            target_speed: self.target_speed,
+            action: self.action,
+            telecom: self.telecom,
+            invalid: self.invalid,
+            collided: self.collided,
+            serving: self.serving,
+            serving_kind: self.serving_kind,
+            sinr_db: self.sinr_db,
+            rate_mbps: self.rate_mbps,
+            wr_mbps: self.wr_mbps,
+            handover: self.handover,
+            r_tran: self.r_tran,
+            r_tele: self.r_tele,
+            shield_mask: self.shield_mask,
+            shield_chosen: self.shield_chosen,
+            shield_override: self.shield_override,
+            shield_unavoidable: self.shield_unavoidable,
+        }
+    }
+}
+
 /// The HAPS over one decision step (`haps.csv`).
 #[derive(Debug, Serialize)]
 pub struct HapsRow<'a> {
@@ -111,11 +147,29 @@ pub struct HapsRow<'a> {
     pub attached: usize,
     /// Meta action applied this step.
     #[serde(serialize_with = "display")]
-    pub meta_action: &'a HapsCommand,
+    pub meta_action: Cow<'a, HapsCommand>,
     /// Handovers the meta action enforced.
     pub enforced_handovers: u32,
     /// HAPS reward, eq. 13.
     pub r_meta: f64,
+}
+
+impl HapsRow<'_> {
+    /// The same row owning its meta action, for a writer on another thread.
+    pub fn to_owned_row(&self) -> HapsRow<'static> {
+        HapsRow {
+            episode: self.episode,
+            step: self.step,
+            sim_time: self.sim_time,
+            load_mbps: self.load_mbps,
+            capacity_mbps: self.capacity_mbps,
+            saturated: self.saturated,
+            attached: self.attached,
+            meta_action: Cow::Owned(self.meta_action.clone().into_owned()),
+            enforced_handovers: self.enforced_handovers,
+            r_meta: self.r_meta,
+        }
+    }
 }
 
 /// One episode (`episodes.csv`).

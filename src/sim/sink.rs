@@ -19,9 +19,9 @@ pub trait TraceSink {
     ) -> anyhow::Result<()>;
     /// Writes an episode's row and makes it durable.
     fn episode(&mut self, row: &EpisodeRow) -> anyhow::Result<()>;
-    /// Ends the step: its queued rows become durable, so a killed run leaves only whole
-    /// steps, or, in a format that can keep only whole episodes (Parquet), they wait for
-    /// the episode's end.
+    /// Ends the step: its queued rows become durable (behind `trace::BackgroundWriter`, once
+    /// its thread reaches them), so a killed run leaves only whole steps, or, in a format
+    /// that can keep only whole episodes (Parquet), they wait for the episode's end.
     fn end_step(&mut self) -> anyhow::Result<()>;
 }
 

@@ -9,6 +9,7 @@ mod csv;
 mod llm_log;
 mod parquet;
 mod table;
+mod writer;
 
 use std::fs::File;
 use std::path::Path;
@@ -20,6 +21,7 @@ pub use self::csv::CsvTraces;
 pub use self::parquet::{ParquetTraces, ROW_GROUP_ROWS};
 pub use llm_log::{LlmLog, WithLlmLog};
 pub use table::{Table, read_table, trace_file};
+pub use writer::{BackgroundWriter, QUEUED_STEPS};
 
 use crate::scenario::TraceFormat;
 use crate::sim::TraceSink;
@@ -37,9 +39,10 @@ struct DecisionAt {
     step: u32,
 }
 
-/// Opens the traces of `dir` in `format` (with `llm.jsonl` when `llm_log`). A fresh run
-/// removes the other format's traces, so a directory never holds two runs' rows; a
-/// resumed one (`append`) must continue in the format it began in.
+/// Opens the traces of `dir` in `format` (with `llm.jsonl` when `llm_log`), written on a
+/// thread of their own ([`BackgroundWriter`]). A fresh run removes the other format's
+/// traces, so a directory never holds two runs' rows; a resumed one (`append`) must
+/// continue in the format it began in.
 pub fn open_traces(
     dir: &Path,
     format: TraceFormat,
@@ -62,14 +65,15 @@ pub fn open_traces(
             parquet::remove_trace(&stale)?;
         }
     }
-    let rows: Box<dyn TraceSink> = match format {
+    let rows: Box<dyn TraceSink + Send> = match format {
         TraceFormat::Csv => Box::new(CsvTraces::open(dir, append)?),
         TraceFormat::Parquet => Box::new(ParquetTraces::open(dir, append)?),
     };
-    Ok(match llm_log {
+    let rows = match llm_log {
         true => Box::new(WithLlmLog::new(rows, LlmLog::open(dir, append)?)),
         false => rows,
-    })
+    };
+    Ok(Box::new(BackgroundWriter::spawn(rows)?))
 }
 
 /// Whether a trace file or part directory holds anything.
