@@ -1,4 +1,5 @@
-"""What the 40-UAV DDQN experiments share (`exploration`, `state_room`): their options,
+"""What the 40-UAV learner experiments share (`exploration`, `state_room`,
+`envelope_lambda`): their options,
 scenario copies, one training run per arm and seed, its summary, and the tables of their
 README.md and summary.csv."""
 
@@ -43,14 +44,15 @@ def scenario_copy(target: Path, edit) -> Path:
     return target
 
 
-def train(args, arm: str, seed: int, scenario: Path) -> Path:
-    """One arm's run on one seed on `scenario`; skipped when its curve is complete."""
+def train(args, arm: str, seed: int, scenario: Path, policy: str = "ddqn") -> Path:
+    """One arm's run of `policy` on one seed on `scenario`; skipped when its curve is
+    complete."""
     out = args.work / f"{arm}-seed{seed}"
     done = out / "train.csv"
     if done.is_file() and sum(1 for _ in open(done)) == args.episodes + 1:
         return out
     shutil.rmtree(out, ignore_errors=True)
-    command = [args.bin, "train", "--policy", "ddqn", "--scenario", scenario,
+    command = [args.bin, "train", "--policy", policy, "--scenario", scenario,
                "--uavs", args.uavs, "--episodes", args.episodes, "--seed", seed,
                "--stations", 10, "--layout-seed", 42, "--checkpoint-every", args.episodes,
                "--greedy-every", args.greedy_every, "--greedy-episodes", args.greedy_episodes,
