@@ -233,13 +233,15 @@ fn trained_traces_match(policy: &str, name: &str, scenario: &[&str]) {
     run_case_named(name, policy, &SIZES, &extra);
 }
 
-/// The bundled scenario with both RL baselines on the `rl-rows` encoder, in `dir`.
+/// The bundled scenario with both RL baselines on the `rl-rows` encoder, in `dir`, and
+/// Envelope on the λ schedule of layout 2's time (`lambda_end = 1`, the default until
+/// results/envelope-lambda), so that its traces are still the ones recorded then.
 fn rows_scenario(dir: &Path) -> PathBuf {
     scenario_copy(
         dir,
         &[(
             "[agents.rule]",
-            "[agents.ddqn]\nencoder = \"rl-rows\"\n\n[agents.envelope]\nencoder = \"rl-rows\"\n\n[agents.rule]",
+            "[agents.ddqn]\nencoder = \"rl-rows\"\n\n[agents.envelope]\nencoder = \"rl-rows\"\nlambda_end = 1.0\n\n[agents.rule]",
         )],
     )
 }

@@ -221,7 +221,10 @@ pub struct EnvelopeConfig {
     pub preferences_per_update: usize,
     /// Homotopy weight λ of the scalarised loss at the first update.
     pub lambda_start: f64,
-    /// λ after annealing; the loss moves from the vector loss to the scalarised one.
+    /// λ after annealing, towards the scalarised loss. 0.5 is ours: Yang et al. (2019)
+    /// anneal to 1, and at 40 UAVs λ = 1 unlearned every seed's policy once it was reached
+    /// (results/envelope-lambda: last greedy evaluations 0.21 of the best on the way,
+    /// against 0.5's and 0's 0.83 and more).
     pub lambda_end: f64,
     /// Updates over which λ anneals linearly (matches the ε decay at 20 UAVs).
     pub lambda_anneal_updates: u64,
@@ -257,7 +260,7 @@ impl Default for EnvelopeConfig {
             truncation: base.truncation,
             preferences_per_update: 8,
             lambda_start: 0.0,
-            lambda_end: 1.0,
+            lambda_end: 0.5,
             lambda_anneal_updates: 30_000,
             eval_preference: [0.5, 0.5],
             seed: base.seed,
