@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Makes what the main job (scripts/run.sh) needs: the project's Python environment (.venv)
 # with SUMO and libsumo from the package index, pinned in scripts/requirements.txt, the
-# local LLM server and model (scripts/setup-llm.sh), and the cargo target directory's
-# claim. skylane's own Python package (the wheel) is scripts/setup-python.sh, and the GUI
-# test's Xvfb and ImageMagick are scripts/test.sh's: the main job uses neither. Idempotent:
-# a second run only checks stamps. One line per stage; tools' output goes to logs.
+# C interface to libsumo's C++ library (scripts/setup-sumo-cpp.sh), the local LLM server
+# and model (scripts/setup-llm.sh), and the cargo target directory's claim. skylane's own
+# Python package (the wheel) is scripts/setup-python.sh, and the GUI test's Xvfb and
+# ImageMagick are scripts/test.sh's: the main job uses neither. Idempotent: a second run
+# only checks stamps. One line per stage; tools' output goes to logs.
 #
 # Caches live outside the clone, under SKYLANE_CACHE (default ~/.cache/skylane), so a fresh
 # clone or a CI run reuses downloaded wheels and the cargo target directory.
@@ -31,6 +32,9 @@ else
     "$venv/bin/pip" install --quiet --disable-pip-version-check --cache-dir "$cache/pip" -r "$requirements"
     echo "$want" > "$stamp"
 fi
+
+# The C interface to libsumo's C++ library, for the libsumo-cpp backend (seconds to build).
+"$root/scripts/setup-sumo-cpp.sh"
 
 # The local LLM server and model for the llm policies (built once into the cache).
 "$root/scripts/setup-llm.sh"

@@ -1,17 +1,22 @@
 //! The only crate that talks to SUMO.
 //!
-//! Two backends sit behind [`TrafficSim`]: [`LibsumoSim`] drives the `libsumo` Python
-//! module in-process through embedded CPython (fast, headless), and [`TraciSim`] drives a
-//! `sumo` or `sumo-gui` process over TCP with the `traci` package (so a run can be
-//! watched). The rest of skylane never knows which one runs.
+//! Three backends sit behind [`TrafficSim`]: [`LibsumoSim`] drives the `libsumo` Python
+//! module in-process through embedded CPython (fast, headless, the default);
+//! [`LibsumoCppSim`] drives the same SUMO build's C++ library in-process without Python
+//! in the loop (faster per step; its C interface is built into the venv by setup); and
+//! [`TraciSim`] drives a `sumo` or `sumo-gui` process over TCP with the `traci` package
+//! (so a run can be watched). The rest of skylane never knows which one runs.
 //!
 //! Per-step reads all go through [`TrafficSim::read_states`], which uses the fastest way
 //! measured for each backend: direct getters under libsumo, subscriptions over TCP.
 
+mod cpp;
 mod modes;
 mod pysumo;
 mod python;
+mod roster;
 
+pub use cpp::LibsumoCppSim;
 pub use modes::{LaneChangeMode, LaneChangeUse, SpeedMode, TraciLaneChangeSafety};
 pub use pysumo::{DEFAULT_TRACI_TIMEOUT, LibsumoSim, TraciSim};
 pub use python::{VENV_ENV, ensure_interpreter};
@@ -51,8 +56,10 @@ pub enum SimError {
 /// Which backend a [`TrafficSim`] is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Backend {
-    /// In-process libsumo.
+    /// In-process libsumo, through its Python module.
     Libsumo,
+    /// In-process libsumo, through its C++ library.
+    LibsumoCpp,
     /// TraCI over TCP; `gui` when the process is `sumo-gui`.
     Traci {
         /// Whether the SUMO process is `sumo-gui`.

@@ -2,7 +2,7 @@
 //! `simulation.step`, ...) so one [`PyApi`] of cached bound methods serves both; what
 //! differs is how SUMO is started and how per-step state is read.
 
-use std::collections::{HashMap, HashSet};
+use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
@@ -10,6 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 
 use crate::python::ensure_interpreter;
+use crate::roster::Roster;
 use crate::{
     Backend, Collision, LaneChangeMode, Leader, SimError, SpeedMode, StepEvents, TrafficSim,
     TypeLimits, VehicleState,
@@ -230,9 +231,7 @@ struct Session {
     /// Set once a call timed out: the peer is presumed hung and is killed on close.
     timed_out: AtomicBool,
     lane_counts: HashMap<String, i32>,
-    /// Vehicles in the network at the last refresh.
-    known: HashSet<String>,
-    current: Vec<String>,
+    roster: Roster,
 }
 
 impl Session {
@@ -244,34 +243,20 @@ impl Session {
             answer_limit,
             timed_out: AtomicBool::new(false),
             lane_counts: HashMap::new(),
-            known: HashSet::new(),
-            current: Vec::new(),
+            roster: Roster::default(),
         }
     }
 
     /// Forgets per-run caches; called whenever SUMO (re)starts.
     fn restarted(&mut self) {
         self.lane_counts.clear();
-        self.known.clear();
+        self.roster.clear();
     }
 
     fn refresh_vehicles(&mut self, events: &mut StepEvents) -> Result<(), SimError> {
-        let mut current = std::mem::take(&mut self.current);
-        current.clear();
-        self.call(|py, api| extend_strings(api.vehicle_ids.call0(py)?.bind(py), &mut current))?;
-        let now: HashSet<&String> = current.iter().collect();
-        events
-            .arrived
-            .extend(self.known.iter().filter(|id| !now.contains(id)).cloned());
-        events.departed.extend(
-            current
-                .iter()
-                .filter(|id| !self.known.contains(*id))
-                .cloned(),
-        );
-        self.known.clear();
-        self.known.extend(current.iter().cloned());
-        self.current = current;
+        let mut ids = Vec::new();
+        self.call(|py, api| extend_strings(api.vehicle_ids.call0(py)?.bind(py), &mut ids))?;
+        self.roster.refresh(ids, events);
         Ok(())
     }
 
