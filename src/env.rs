@@ -15,7 +15,9 @@ use std::str::FromStr;
 
 use agents::{HapsCommand, JointAction, Observation, Policy, StateEncoder, StepFeedback, UavKey};
 use anyhow::{Context, bail};
-use bridge::{LibsumoSim, VehicleState};
+use bridge::{SimError, TrafficSim, VehicleState};
+
+use crate::scenario::SumoBackend;
 use channel::{RadioEngine, UavRadio};
 
 use crate::policies::{self, BuildContext};
@@ -261,7 +263,7 @@ impl Env {
         let index = self.next_index;
         self.next_index += 1;
         let seed = seed.unwrap_or(self.resolved.scenario.episode.seed + index);
-        let sim = self.sim.open()?;
+        let sim = self.sim.open(self.resolved.scenario.sumo.backend)?;
         let mut stepper = runner(&self.resolved, sim, &mut self.radio, &mut *self.traces);
         let mut episode = stepper.begin(&mut self.driver, index, seed)?;
         let observation = stepper.next_observation(&mut episode)?;
@@ -461,24 +463,24 @@ enum SimSlot {
     /// Not claimed yet.
     Unopened,
     /// Claimed and started.
-    Open(Box<LibsumoSim>),
+    Open(Box<dyn TrafficSim>),
     /// Closed for good.
     Closed,
 }
 
 impl SimSlot {
-    /// The simulation, claiming this process's libsumo the first time.
-    fn open(&mut self) -> anyhow::Result<&mut LibsumoSim> {
+    /// The simulation, claiming this process's libsumo through `backend` the first time.
+    fn open(&mut self, backend: SumoBackend) -> anyhow::Result<&mut dyn TrafficSim> {
         if matches!(self, SimSlot::Unopened) {
-            *self = SimSlot::Open(Box::new(LibsumoSim::new().map_err(one_env_per_process)?));
+            *self = SimSlot::Open(backend.open().map_err(one_env_per_process)?);
         }
         self.get()
     }
 
     /// The simulation once claimed.
-    fn get(&mut self) -> anyhow::Result<&mut LibsumoSim> {
+    fn get(&mut self) -> anyhow::Result<&mut dyn TrafficSim> {
         match self {
-            SimSlot::Open(sim) => Ok(sim),
+            SimSlot::Open(sim) => Ok(&mut **sim),
             SimSlot::Unopened => bail!("the env has not been reset yet; call reset() first"),
             SimSlot::Closed => bail!("the env is closed"),
         }
@@ -487,7 +489,7 @@ impl SimSlot {
 
 fn runner<'a>(
     resolved: &'a Resolved,
-    sim: &'a mut LibsumoSim,
+    sim: &'a mut dyn TrafficSim,
     radio: &'a mut RadioEngine,
     traces: &'a mut dyn TraceSink,
 ) -> EpisodeRunner<'a> {
@@ -544,9 +546,9 @@ fn name_the_argument(err: anyhow::Error) -> anyhow::Error {
 }
 
 /// The one-simulation-per-process rule, with the fix a Python user needs.
-fn one_env_per_process(err: bridge::SimError) -> anyhow::Error {
+fn one_env_per_process(err: SimError) -> anyhow::Error {
     match err {
-        bridge::SimError::AlreadyOpen => anyhow::anyhow!(
+        SimError::AlreadyOpen => anyhow::anyhow!(
             "a skylane env is already open in this process, and libsumo holds one simulation per process; close() it, or run one env per process (gymnasium.vector.AsyncVectorEnv, or a subprocess per env)"
         ),
         other => other.into(),

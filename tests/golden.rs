@@ -356,3 +356,37 @@ fn llm_llm_traces_against_a_deterministic_peer_match_golden() {
     let traces = ["steps.csv", "episodes.csv", "haps.csv", "decisions.csv"];
     check_against_golden_without("llm-llm-u5", &out, &traces, &LLM_TIME_COLUMNS);
 }
+
+/// A copy of the bundled scenario in `dir` run through libsumo's C++ library
+/// (`[sumo] backend = "libsumo-cpp"`) instead of its Python module.
+fn cpp_scenario(dir: &Path) -> PathBuf {
+    scenario_copy(
+        dir,
+        &[("[episode]", "backend = \"libsumo-cpp\"\n\n[episode]")],
+    )
+}
+
+/// The libsumo-cpp backend flies the golden traces recorded through the Python module:
+/// SUMO's own models, the rule and random policies, and the shield (which reads speeds
+/// and vType limits beside the per-step state).
+#[test]
+fn traces_through_libsumo_cpp_match_golden() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = cpp_scenario(dir.path());
+    let scenario = ["--scenario", scenario.to_str().unwrap()];
+    let out = dir.path().join("which-backend");
+    let out_arg = out.to_str().unwrap();
+    ok(&skylane(
+        &[&["run", "--episodes", "1", "--out", out_arg], &scenario[..]].concat(),
+    ));
+    let run_json = std::fs::read_to_string(out.join("run.json")).unwrap();
+    assert!(
+        run_json.contains("\"backend\": \"LibsumoCpp\""),
+        "{run_json}"
+    );
+    for policy in ["sumo", "rule", "random"] {
+        run_case(policy, &scenario);
+    }
+    let shielded = [&scenario[..], &["--shield", "ttc"]].concat();
+    run_case_named("shield-random", "random", &[SIZES[1]], &shielded);
+}

@@ -45,6 +45,29 @@ impl CollisionAction {
     }
 }
 
+/// Which in-process door to libsumo a headless run uses (`--gui` always uses TraCI). Both
+/// run the same SUMO build and fly bit-identical traffic; they differ in cost per step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SumoBackend {
+    /// libsumo's Python module through embedded CPython.
+    #[default]
+    Libsumo,
+    /// libsumo's C++ library through the C interface that scripts/setup-sumo-cpp.sh builds
+    /// into the venv: no Python call per getter (docs/performance.md).
+    LibsumoCpp,
+}
+
+impl SumoBackend {
+    /// This process's libsumo through this door.
+    pub fn open(self) -> Result<Box<dyn bridge::TrafficSim>, bridge::SimError> {
+        Ok(match self {
+            SumoBackend::Libsumo => Box::new(bridge::LibsumoSim::new()?),
+            SumoBackend::LibsumoCpp => Box::new(bridge::LibsumoCppSim::new()?),
+        })
+    }
+}
+
 /// When a collision ends the episode.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -86,6 +109,8 @@ pub struct SumoSection {
     /// With `--gui` (TraCI): how long sumo-gui may take to answer one command (s) before
     /// skylane gives up on it as hung instead of waiting forever.
     pub traci_timeout_s: f64,
+    /// Without `--gui`: libsumo through its Python module or its C++ library.
+    pub backend: SumoBackend,
 }
 
 impl Default for SumoSection {
@@ -102,6 +127,7 @@ impl Default for SumoSection {
             show_warnings: false,
             extra_args: Vec::new(),
             traci_timeout_s: bridge::DEFAULT_TRACI_TIMEOUT.as_secs_f64(),
+            backend: SumoBackend::default(),
         }
     }
 }

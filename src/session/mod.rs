@@ -8,7 +8,7 @@ use std::path::Path;
 use std::time::Duration;
 
 use anyhow::Context;
-use bridge::{LibsumoSim, TraciSim, TrafficSim};
+use bridge::{TraciSim, TrafficSim};
 
 use crate::scenario::Scenario;
 use crate::sim::{EpisodeRunner, TraceSink};
@@ -63,7 +63,7 @@ impl Session {
                     .with_timeout(Duration::from_secs_f64(scenario.sumo.traci_timeout_s)),
             )
         } else {
-            Box::new(LibsumoSim::new()?)
+            scenario.sumo.backend.open()?
         };
         let radio = resolved.radio_engine(scenario.episode.seed)?;
         sim.start(&scenario.sumo_args(scenario.episode.seed))
