@@ -357,22 +357,18 @@ fn llm_llm_traces_against_a_deterministic_peer_match_golden() {
     check_against_golden_without("llm-llm-u5", &out, &traces, &LLM_TIME_COLUMNS);
 }
 
-/// A copy of the bundled scenario in `dir` run through libsumo's C++ library
-/// (`[sumo] backend = "libsumo-cpp"`) instead of its Python module.
-fn cpp_scenario(dir: &Path) -> PathBuf {
-    scenario_copy(
-        dir,
-        &[("[episode]", "backend = \"libsumo-cpp\"\n\n[episode]")],
-    )
+/// A copy of the bundled scenario in `dir` with `[sumo] backend = backend`.
+fn backend_scenario(dir: &Path, backend: &str) -> PathBuf {
+    let key = format!("backend = \"{backend}\"\n\n[episode]");
+    scenario_copy(dir, &[("[episode]", key.as_str())])
 }
 
-/// The libsumo-cpp backend flies the golden traces recorded through the Python module:
-/// SUMO's own models, the rule and random policies, and the shield (which reads speeds
-/// and vType limits beside the per-step state).
-#[test]
-fn traces_through_libsumo_cpp_match_golden() {
+/// Under `[sumo] backend = backend` (its run.json names `recorded`), SUMO's own models,
+/// the rule and random policies, and the shield (which reads speeds and vType limits
+/// beside the per-step state) fly the golden traces.
+fn golden_through(backend: &str, recorded: &str) {
     let dir = tempfile::tempdir().unwrap();
-    let scenario = cpp_scenario(dir.path());
+    let scenario = backend_scenario(dir.path(), backend);
     let scenario = ["--scenario", scenario.to_str().unwrap()];
     let out = dir.path().join("which-backend");
     let out_arg = out.to_str().unwrap();
@@ -381,7 +377,7 @@ fn traces_through_libsumo_cpp_match_golden() {
     ));
     let run_json = std::fs::read_to_string(out.join("run.json")).unwrap();
     assert!(
-        run_json.contains("\"backend\": \"LibsumoCpp\""),
+        run_json.contains(&format!("\"backend\": \"{recorded}\"")),
         "{run_json}"
     );
     for policy in ["sumo", "rule", "random"] {
@@ -389,4 +385,18 @@ fn traces_through_libsumo_cpp_match_golden() {
     }
     let shielded = [&scenario[..], &["--shield", "ttc"]].concat();
     run_case_named("shield-random", "random", &[SIZES[1]], &shielded);
+}
+
+/// libsumo's C++ library, which the default (`auto`) picks where setup built its C
+/// interface, flies the golden traces recorded through the Python module.
+#[test]
+fn traces_through_libsumo_cpp_match_golden() {
+    golden_through("libsumo-cpp", "LibsumoCpp");
+}
+
+/// The Python module, which `auto` falls back to without the C interface, still flies
+/// them too.
+#[test]
+fn traces_through_the_libsumo_python_module_match_golden() {
+    golden_through("libsumo", "Libsumo");
 }

@@ -1,9 +1,9 @@
 //! The only crate that talks to SUMO.
 //!
-//! Three backends sit behind [`TrafficSim`]: [`LibsumoSim`] drives the `libsumo` Python
-//! module in-process through embedded CPython (fast, headless, the default);
-//! [`LibsumoCppSim`] drives the same SUMO build's C++ library in-process without Python
-//! in the loop (faster per step; its C interface is built into the venv by setup); and
+//! Three backends sit behind [`TrafficSim`]: [`LibsumoCppSim`] drives libsumo's C++
+//! library in-process without Python in the loop (the fastest; its C interface is built
+//! into the venv by setup); [`LibsumoSim`] drives the same SUMO build's `libsumo` Python
+//! module in-process through embedded CPython (where that interface is missing); and
 //! [`TraciSim`] drives a `sumo` or `sumo-gui` process over TCP with the `traci` package
 //! (so a run can be watched). The rest of skylane never knows which one runs.
 //!

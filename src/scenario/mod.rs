@@ -50,8 +50,11 @@ impl CollisionAction {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SumoBackend {
-    /// libsumo's Python module through embedded CPython.
+    /// libsumo-cpp where its C interface is in the venv (scripts/setup.sh builds it), else
+    /// libsumo: a venv without it (a wheel installed elsewhere) still runs.
     #[default]
+    Auto,
+    /// libsumo's Python module through embedded CPython.
     Libsumo,
     /// libsumo's C++ library through the C interface that scripts/setup-sumo-cpp.sh builds
     /// into the venv: no Python call per getter (docs/performance.md).
@@ -64,6 +67,14 @@ impl SumoBackend {
         Ok(match self {
             SumoBackend::Libsumo => Box::new(bridge::LibsumoSim::new()?),
             SumoBackend::LibsumoCpp => Box::new(bridge::LibsumoCppSim::new()?),
+            SumoBackend::Auto => match bridge::LibsumoCppSim::new() {
+                Ok(sim) => Box::new(sim),
+                Err(bridge::SimError::Environment(why)) => {
+                    tracing::debug!("libsumo through its Python module: {why}");
+                    Box::new(bridge::LibsumoSim::new()?)
+                }
+                Err(other) => return Err(other),
+            },
         })
     }
 }
@@ -109,7 +120,8 @@ pub struct SumoSection {
     /// With `--gui` (TraCI): how long sumo-gui may take to answer one command (s) before
     /// skylane gives up on it as hung instead of waiting forever.
     pub traci_timeout_s: f64,
-    /// Without `--gui`: libsumo through its Python module or its C++ library.
+    /// Without `--gui`: libsumo through its C++ library where setup built its C interface
+    /// (`auto`, the default), or always through its Python module or its C++ library.
     pub backend: SumoBackend,
 }
 
