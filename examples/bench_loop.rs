@@ -16,16 +16,15 @@
 //!   thread (as before the writer thread), for what the writer thread saves.
 //!
 //! The sides take turns episode by episode. Prints one JSON line.
-//! Usage: bench_loop <uavs> <episodes>
+//! Usage: bench_loop <uavs> <episodes> [libsumo|libsumo-cpp] (every side on that backend)
 
 use std::time::{Duration, Instant};
 
 use bridge::{
-    Backend, LaneChangeMode, LibsumoSim, SimError, SpeedMode, StepEvents, TrafficSim, TypeLimits,
-    VehicleState,
+    Backend, LaneChangeMode, SimError, SpeedMode, StepEvents, TrafficSim, TypeLimits, VehicleState,
 };
-use skylane::scenario::EndOnCollision;
 use skylane::scenario::TraceFormat;
+use skylane::scenario::{EndOnCollision, SumoBackend};
 use skylane::session::{LlmOverrides, Resolved, ScenarioOverrides};
 use skylane::sim::EpisodeRunner;
 use skylane::trace::{CsvTraces, open_traces};
@@ -34,8 +33,14 @@ fn main() -> anyhow::Result<()> {
     let mut args = std::env::args().skip(1);
     let uavs: usize = args.next().unwrap_or_else(|| "5".into()).parse()?;
     let episodes: u64 = args.next().unwrap_or_else(|| "20".into()).parse()?;
+    let backend = match args.next().as_deref() {
+        None | Some("libsumo") => SumoBackend::Libsumo,
+        Some("libsumo-cpp") => SumoBackend::LibsumoCpp,
+        Some(other) => anyhow::bail!("unknown backend '{other}' (libsumo or libsumo-cpp)"),
+    };
     let resolved = parade_scenario(uavs)?;
-    let mut sim = LibsumoSim::new()?;
+    let mut sim = backend.open()?;
+    let sim = &mut *sim;
     let out = tempfile::tempdir()?;
     // The traces a run opens (CSV, on their writer thread), and the same CSV written on
     // the loop's own thread, as before the writer thread.
@@ -50,10 +55,10 @@ fn main() -> anyhow::Result<()> {
     for episode in 0..episodes {
         let bare_first = episode % 2 == 0;
         if bare_first {
-            totals.add_bare(bare_episode(&resolved, &mut sim, episode)?);
+            totals.add_bare(bare_episode(&resolved, sim, episode)?);
         }
-        let played = looped.episode(&resolved, &mut sim, episode)?;
-        let (replay_s, replay_collisions) = replay(&mut sim, &played.calls)?;
+        let played = looped.episode(&resolved, sim, episode)?;
+        let (replay_s, replay_collisions) = replay(sim, &played.calls)?;
         anyhow::ensure!(
             replay_collisions == played.collisions,
             "the replay is not the loop's traffic: {replay_collisions} collisions against {}",
@@ -61,9 +66,9 @@ fn main() -> anyhow::Result<()> {
         );
         totals.add_loop(&played, replay_s);
         if !bare_first {
-            totals.add_bare(bare_episode(&resolved, &mut sim, episode)?);
+            totals.add_bare(bare_episode(&resolved, sim, episode)?);
         }
-        totals.inline_s += inline.episode(&resolved, &mut sim, episode)?.seconds;
+        totals.inline_s += inline.episode(&resolved, sim, episode)?.seconds;
     }
     let bare_steps = episodes * u64::from(resolved.scenario.episode.steps);
     println!("{}", totals.json(uavs, episodes, bare_steps));
@@ -145,7 +150,11 @@ struct Bare {
 }
 
 /// SUMO stepping episode `episode` with no controller.
-fn bare_episode(resolved: &Resolved, sim: &mut LibsumoSim, episode: u64) -> anyhow::Result<Bare> {
+fn bare_episode(
+    resolved: &Resolved,
+    sim: &mut dyn TrafficSim,
+    episode: u64,
+) -> anyhow::Result<Bare> {
     let scenario = &resolved.scenario;
     let sumo_steps = 1 + u64::from(scenario.episode.steps) * u64::from(scenario.substeps());
     let mut events = StepEvents::default();
@@ -203,7 +212,7 @@ impl LoopSide {
     fn episode(
         &mut self,
         resolved: &Resolved,
-        sim: &mut LibsumoSim,
+        sim: &mut dyn TrafficSim,
         episode: u64,
     ) -> anyhow::Result<Looped> {
         let scenario = &resolved.scenario;
@@ -247,7 +256,7 @@ enum Call {
 /// Passes every call to SUMO through and records those that change its state, and the
 /// time spent in SUMO's own stepping (`step`), for the replay floor and the split.
 struct Recording<'s> {
-    inner: &'s mut LibsumoSim,
+    inner: &'s mut dyn TrafficSim,
     calls: Vec<Call>,
     stepping: Duration,
     /// SUMO's collision reports, which the replay must repeat to be the same traffic.
@@ -338,7 +347,7 @@ impl TrafficSim for Recording<'_> {
 /// Makes the recorded calls again, reading nothing: SUMO stepping the loop's own traffic
 /// under the loop's own commands. Returns the seconds it took and SUMO's collision
 /// reports.
-fn replay(sim: &mut LibsumoSim, calls: &[Call]) -> anyhow::Result<(f64, usize)> {
+fn replay(sim: &mut dyn TrafficSim, calls: &[Call]) -> anyhow::Result<(f64, usize)> {
     let (mut events, mut collisions) = (StepEvents::default(), 0);
     let started = Instant::now();
     for call in calls {

@@ -17,14 +17,15 @@
 //!
 //! The SUMO calls are timed by a `TrafficSim` wrapper, the policy and the sink by
 //! wrappers of theirs, the radio by the pipeline's stage clock (`StageTimes`).
-//! `reads` picks libsumo's state read: `batched` (the default: one Python call per step)
-//! or `getters` (one call from Rust per vehicle and variable, the read before it).
+//! `reads` picks libsumo's state read: `batched` (the default: one Python call per step),
+//! `getters` (one call from Rust per vehicle and variable, the read before it), or `cpp`
+//! (libsumo's C++ library, the `libsumo-cpp` backend: no Python at all).
 //! `bench_scale <scenario-dir> reads <repeats>` instead times the two reads alone, in
 //! alternation on one SUMO state (episode 0 after one decision interval, every vehicle
 //! read), checks that they agree, and prints their medians.
 //! `bench_scale <scenario-dir> bare <episodes>` instead steps SUMO alone through the same
 //! episodes (the same demand, no controller, no reads): the floor the loop stands on.
-//! Usage: bench_scale <scenario-dir> <policy> <episodes> [batched|getters]
+//! Usage: bench_scale <scenario-dir> <policy> <episodes> [batched|getters|cpp]
 //!        bench_scale <scenario-dir> reads <repeats>
 //!        bench_scale <scenario-dir> bare <episodes>
 
@@ -33,8 +34,8 @@ use std::time::{Duration, Instant};
 
 use agents::{HapsCommand, JointAction, Observation, Policy, StepFeedback};
 use bridge::{
-    Backend, LaneChangeMode, LibsumoSim, SimError, SpeedMode, StepEvents, TrafficSim, TypeLimits,
-    VehicleState,
+    Backend, LaneChangeMode, LibsumoCppSim, LibsumoSim, SimError, SpeedMode, StepEvents,
+    TrafficSim, TypeLimits, VehicleState,
 };
 use skylane::policies::BuildContext;
 use skylane::session::{LlmOverrides, Resolved, ScenarioOverrides};
@@ -76,12 +77,12 @@ impl Clocks {
 }
 
 /// A [`TrafficSim`] that times every call of the one it wraps, by kind.
-struct TimedSim<'c, S> {
-    inner: S,
+struct TimedSim<'c> {
+    inner: Box<dyn TrafficSim>,
     clocks: &'c Clocks,
 }
 
-impl<S: TrafficSim> TrafficSim for TimedSim<'_, S> {
+impl TrafficSim for TimedSim<'_> {
     fn backend(&self) -> Backend {
         self.inner.backend()
     }
@@ -387,6 +388,21 @@ fn bare(resolved: &Resolved, episodes: u64) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// libsumo read the way `reads` names: `batched` or `getters` through the Python module,
+/// `cpp` through the C++ library (the `libsumo-cpp` backend).
+fn reading_sim(reads: &str) -> anyhow::Result<Box<dyn TrafficSim>> {
+    Ok(match reads {
+        "batched" => Box::new(LibsumoSim::new()?),
+        "getters" => {
+            let mut sim = LibsumoSim::new()?;
+            sim.set_per_getter_reads(true);
+            Box::new(sim)
+        }
+        "cpp" => Box::new(LibsumoCppSim::new()?),
+        other => anyhow::bail!("reads must be batched, getters or cpp, not '{other}'"),
+    })
+}
+
 fn main() -> anyhow::Result<()> {
     let mut args = std::env::args().skip(1);
     let dir = std::path::PathBuf::from(args.next().unwrap_or_else(|| ".".into()));
@@ -414,14 +430,8 @@ fn main() -> anyhow::Result<()> {
         inner: skylane::policies::for_run(&policy_name, &ctx, None)?,
         clocks: &clocks,
     };
-    let mut libsumo = LibsumoSim::new()?;
-    match reads.as_str() {
-        "batched" => {}
-        "getters" => libsumo.set_per_getter_reads(true),
-        other => anyhow::bail!("reads must be batched or getters, not '{other}'"),
-    }
     let mut sim = TimedSim {
-        inner: libsumo,
+        inner: reading_sim(&reads)?,
         clocks: &clocks,
     };
     let sched_before = sched_s();

@@ -3,8 +3,9 @@
 #   loop:    skylane's control loop (rule policy) vs bare SUMO stepping (the floor), vs
 #            SUMO replaying the loop's own commands with no reads (the same traffic: the
 #            floor the controller stands on), vs the loop writing its traces on its own
-#            thread (inline), all taking turns per episode in one process, and vs a plain
-#            Python libsumo loop doing the same reads and commands.
+#            thread (inline), all taking turns per episode in one process, once per
+#            backend (libsumo, libsumo-cpp), and vs a plain Python libsumo loop doing the
+#            same reads and commands.
 #   loop-vs REV: this tree's control loop vs the one of git revision REV (e.g. HEAD~1),
 #            both built here and run in alternating rounds on the same episodes
 #            (BENCH_ROUNDS, default 3; BENCH_LOOP_EPISODES="N5 N40", default "60 20").
@@ -24,7 +25,8 @@
 #            alternating rounds in one process (BENCH_ROUNDS, default 5, of
 #            BENCH_SHIELD_EPISODES, default 5, episodes each): the shield's cost per step.
 #   scale:   the control loop at 200, 500 and 1000 UAVs x 50 and 200 stations on a 20 km
-#            5-lane corridor, rule and random policies: decision steps/s, peak RSS and
+#            5-lane corridor, rule and random policies, libsumo through its Python module
+#            and through its C++ library: decision steps/s, peak RSS and
 #            ms per decision step by part (SUMO's stepping, the bridge's reads and
 #            commands, radio, policy, traces, the rest, resets); BENCH_ROUNDS rounds
 #            (default 1), the median round's row, beside bare SUMO stepping the same
@@ -48,20 +50,23 @@ field() { "$py" -c "import json, sys; print(json.loads(sys.argv[1])[sys.argv[2]]
 
 if [[ "$what" == loop || "$what" == all ]]; then
     echo "== control loop: decision steps/s (30 decisions x 10 SUMO steps per episode, rule policy)"
-    printf '%-6s %9s %9s %10s %11s %10s %12s %12s %11s %10s %9s\n' uavs bare replay rust-loop \
-        python-loop loop/bare loop/replay inline/bare sumo-share rust/python reset-ms
+    echo "   every side on one backend: libsumo's Python module (libsumo) or its C++ library (libsumo-cpp, which the default auto picks where setup built it)"
+    printf '%-6s %-12s %9s %9s %10s %11s %10s %12s %12s %11s %10s %9s\n' uavs backend bare replay \
+        rust-loop python-loop loop/bare loop/replay inline/bare sumo-share rust/python reset-ms
     for uavs in 5 40; do
         episodes=$(( uavs == 5 ? 60 : 30 ))
-        rust="$("$target/release/examples/bench_loop" "$uavs" "$episodes")"
         python="$("$py" -m "$bench.bench_loop_python" "$uavs" "$episodes")"
-        bare=$(field "$rust" bare_decision_steps_per_s)
-        rloop=$(field "$rust" loop_decision_steps_per_s)
         ploop=$(field "$python" python_decision_steps_per_s)
-        printf '%-6s %9.0f %9.0f %10.0f %11.0f %10.2f %12.2f %12.2f %11.2f %10s %9.2f\n' "$uavs" \
-            "$bare" "$(field "$rust" replay_decision_steps_per_s)" "$rloop" "$ploop" \
-            "$(field "$rust" loop_over_bare_cost)" "$(field "$rust" loop_over_replay_cost)" \
-            "$(field "$rust" inline_traces_over_bare_cost)" \
-            "$(field "$rust" loop_sumo_stepping_share)" "$(ratio "$rloop" "$ploop")" "$(field "$rust" reset_ms)"
+        for backend in libsumo libsumo-cpp; do
+            rust="$("$target/release/examples/bench_loop" "$uavs" "$episodes" "$backend")"
+            rloop=$(field "$rust" loop_decision_steps_per_s)
+            printf '%-6s %-12s %9.0f %9.0f %10.0f %11.0f %10.2f %12.2f %12.2f %11.2f %10s %9.2f\n' \
+                "$uavs" "$backend" "$(field "$rust" bare_decision_steps_per_s)" \
+                "$(field "$rust" replay_decision_steps_per_s)" "$rloop" "$ploop" \
+                "$(field "$rust" loop_over_bare_cost)" "$(field "$rust" loop_over_replay_cost)" \
+                "$(field "$rust" inline_traces_over_bare_cost)" \
+                "$(field "$rust" loop_sumo_stepping_share)" "$(ratio "$rloop" "$ploop")" "$(field "$rust" reset_ms)"
+        done
     done
 fi
 
@@ -339,8 +344,11 @@ lane_altitudes_m = [50.0, 75.0, 100.0, 125.0, 150.0]
 [channel]
 n_tbs = $stations
 TOML
-                for policy in rule random; do
-                    "$target/release/examples/bench_scale" "$dir" "$policy" "$episodes" >> "$work/scale.jsonl"
+                # libsumo through its Python module (batched read) and its C++ library.
+                for reads in batched cpp; do
+                    for policy in rule random; do
+                        "$target/release/examples/bench_scale" "$dir" "$policy" "$episodes" "$reads" >> "$work/scale.jsonl"
+                    done
                 done
             done
             # SUMO alone on the same episodes (the stations do not matter to it): the floor.
@@ -352,20 +360,21 @@ import json, statistics, sys
 runs, bare = {}, {}
 for line in open(sys.argv[1]):
     j = json.loads(line)
-    runs.setdefault((j["uavs"], j["stations"], j["policy"]), []).append(j)
+    backend = "libsumo-cpp" if j["reads"] == "cpp" else "libsumo"
+    runs.setdefault((j["uavs"], j["stations"], j["policy"], backend), []).append(j)
 for line in open(sys.argv[2]):
     j = json.loads(line)
     bare.setdefault(j["uavs"], []).append(j["bare_decision_steps_per_s"])
 parts = ["total", "sumo_step", "bridge_read", "bridge_command", "radio", "policy", "traces", "other", "reset"]
 names = ["total", "sumo", "read", "command", "radio", "policy", "traces", "other", "reset"]
-print(f"{'':<63} ms per decision step")
-print(f"{'uavs':>5} {'tbs':>4} {'policy':<7} {'steps/s':>8} {'on-cpu':>7} {'bare':>7} {'loop/bare':>9} {'rss-MiB':>8} "
+print(f"{'':<76} ms per decision step")
+print(f"{'uavs':>5} {'tbs':>4} {'policy':<7} {'backend':<12} {'steps/s':>8} {'on-cpu':>7} {'bare':>7} {'loop/bare':>9} {'rss-MiB':>8} "
       + " ".join(f"{n:>7}" for n in names))
 for key, js in runs.items():
     j = sorted(js, key=lambda j: j["decision_steps_per_s"])[len(js) // 2]
     rss = max(j["peak_rss_mib"] for j in js)
     floor = statistics.median(bare[key[0]])
-    print(f"{key[0]:>5} {key[1]:>4} {key[2]:<7} {j['decision_steps_per_s']:>8.1f} {j['on_cpu_decision_steps_per_s']:>7.1f} "
+    print(f"{key[0]:>5} {key[1]:>4} {key[2]:<7} {key[3]:<12} {j['decision_steps_per_s']:>8.1f} {j['on_cpu_decision_steps_per_s']:>7.1f} "
           f"{floor:>7.1f} {floor / j['decision_steps_per_s']:>9.2f} {rss:>8.0f} "
           + " ".join(f"{j['ms_per_step'][p]:>7.2f}" for p in parts))
 PY
