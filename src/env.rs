@@ -16,12 +16,10 @@ use std::str::FromStr;
 use agents::{HapsCommand, JointAction, Observation, Policy, StateEncoder, StepFeedback, UavKey};
 use anyhow::{Context, bail};
 use bridge::{SimError, TrafficSim, VehicleState};
-
-use crate::scenario::SumoBackend;
 use channel::{RadioEngine, UavRadio};
 
 use crate::policies::{self, BuildContext};
-use crate::scenario::Fallbacks;
+use crate::scenario::{Fallbacks, SumoBackend};
 use crate::session::{LlmOverrides, OverrideError, Resolved, ScenarioOverrides, write_run_json};
 use crate::sim::{Episode, EpisodeRow, EpisodeRunner, NullSink, ScoredUav, StepReport, TraceSink};
 use crate::trace::{open_traces, prepare_out_dir};
