@@ -8,6 +8,7 @@
 
 use std::collections::HashMap;
 use std::ffi::{CStr, CString, c_char, c_int};
+use std::mem::ManuallyDrop;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -60,8 +61,10 @@ struct Api {
     remove: unsafe extern "C" fn(Text) -> Status,
     version: unsafe extern "C" fn(*mut Text) -> Status,
     net_boundary: unsafe extern "C" fn(*mut f64) -> Status,
-    /// Keeps the functions above loaded.
-    _library: Library,
+    /// Keeps the functions above loaded, for the rest of the process: SUMO's C++ library
+    /// holds process-wide state (options, the network, xerces) that it was not written to
+    /// rebuild after an unload, so a closed simulation leaves it loaded for the next one.
+    _library: ManuallyDrop<Library>,
 }
 
 impl Api {
@@ -98,7 +101,7 @@ impl Api {
             remove: function!("sk_remove"),
             version: function!("sk_version"),
             net_boundary: function!("sk_net_boundary"),
-            _library: library,
+            _library: ManuallyDrop::new(library),
         })
     }
 
