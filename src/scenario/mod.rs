@@ -122,6 +122,9 @@ pub struct SumoSection {
     pub traci_timeout_s: f64,
     /// Without `--gui`: libsumo through its C++ library where setup built its C interface
     /// (`auto`, the default), or always through its Python module or its C++ library.
+    /// Read, never written: both fly the same traffic, so it is no part of a run's
+    /// settings (an eval's cells, a resumed run), and run.json says which one ran.
+    #[serde(skip_serializing)]
     pub backend: SumoBackend,
 }
 
