@@ -109,7 +109,8 @@ def test_the_u_shape_is_ambiguous_as_the_figure_says_cost(make_args):
     assert row[2] == "5: 10.00 ± 1.00, 20: 5.00 ± 1.00, 40: 9.00 ± 1.00"
     assert row[3] == ("ambiguous: Fig. 3a is captioned 'Transportation Cost' while the text "
                       "says the reward falls and rises again; our total reward is U-shaped at "
-                      "10 stations (lowest at an inner density, both ends above it, CIs apart)")
+                      "10 stations (U-shaped meaning lowest at an inner density, with both ends "
+                      "above it, CIs apart)")
     [small] = claims.u_shape_rows(args, rule_total(9)[:1], [5])
     assert small[3] == ("not testable as stated: needs 3 densities or more, one above 20, "
                         "in --uavs")

@@ -177,8 +177,8 @@ def u_shape_rows(args, summary: list[dict], grid: list[int]) -> list[tuple]:
             kind, reason = "ambiguous", (
                 "Fig. 3a is captioned 'Transportation Cost' while the text says the reward "
                 f"falls and rises again; our total reward {shaped} U-shaped at "
-                f"{args.train_stations} stations (lowest at an inner density, both ends "
-                "above it, CIs apart)")
+                f"{args.train_stations} stations (U-shaped meaning lowest at an inner "
+                "density, with both ends above it, CIs apart)")
         rows.append((f"U-shape of total reward against density ({policy})",
                      "falls from 5 to 20 UAVs, rises after (Fig. 3a)",
                      series(summary, policy, "total_reward", grid), verdict(kind, reason)))
