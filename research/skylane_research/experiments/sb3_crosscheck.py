@@ -213,10 +213,16 @@ def layout_flags(args) -> list[str]:
 
 
 def layout_seed_of(train_dir: Path) -> int | None:
-    """The station-layout seed our run trained with (its run.json), or None when its
-    --seed laid the stations out."""
-    run = json.loads((train_dir / "run.json").read_text())
-    return run["scenario"]["channel"].get("tbs_layout_seed")
+    """The station-layout seed our run trained with, or None when its --seed laid the
+    stations out: from its run.json, else from the settings.json the reproduction driver
+    records (a run that `--reuse-out` restored from OUT has no run.json)."""
+    run_json, settings = train_dir / "run.json", train_dir / "settings.json"
+    if run_json.is_file():
+        return json.loads(run_json.read_text())["scenario"]["channel"].get("tbs_layout_seed")
+    if settings.is_file():
+        return json.loads(settings.read_text())["layout_seed"]
+    raise SystemExit(f"sb3_crosscheck: {train_dir} has neither run.json nor settings.json, "
+                     "so the stations it trained on are unknown")
 
 
 def heldout_ours(args) -> list[dict]:
