@@ -241,6 +241,14 @@ def heldout_ours(args) -> list[dict]:
     return totals
 
 
+def ours_wall_s(ours: list[dict]) -> float | None:
+    """Our run's training wall time from its train.csv, or None for a run that
+    `--reuse-out` restored from OUT, whose curves keep no wall time."""
+    if not ours or "wall_s" not in ours[0]:
+        return None
+    return round(sum(float(r["wall_s"]) for r in ours), 1)
+
+
 def main(argv) -> int:
     """Trains SB3 on our run's budget, evaluates both, and writes OUT."""
     args = parse_args(argv)
@@ -267,7 +275,7 @@ def main(argv) -> int:
     summary = {
         "transitions": transitions, "episodes_ours": len(ours), "layout_seed": args.layout_seed,
         "sb3_train_wall_s": round(sb3_wall, 1),
-        "ours_train_wall_s": round(sum(float(r["wall_s"]) for r in ours), 1),
+        "ours_train_wall_s": ours_wall_s(ours),
         "heldout_episodes": args.heldout_episodes,
         "heldout_mean_sb3": statistics.fmean(sb3), "heldout_mean_ours": statistics.fmean(mine),
         "heldout_sd_sb3": statistics.stdev(sb3), "heldout_sd_ours": statistics.stdev(mine),
