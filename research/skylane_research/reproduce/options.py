@@ -22,7 +22,7 @@ Stages, each resumable (a rerun skips what is done and ends with the same files)
   llm        the LLM methods: on --llm-base-url over the grid, or, without one, two
              episodes per method on the bundled CPU model (not the paper's setting);
   sb3        Stable-Baselines3's DQN on each seed's DDQN budget at the lowest density
-             (installs PyTorch and SB3 into .venv; scripts/sb3_crosscheck.py);
+             (installs PyTorch and SB3 into .venv; experiments.sb3_crosscheck);
   report     merges the grids, summarises them with `skylane summary`, draws Figs. 2-3
              (95% CIs; Fig. 3 at --train-stations) with `skylane plot`, and writes
              results/paper/README.md with one row and a verdict per claim of the paper.

@@ -211,7 +211,8 @@ def sb3_lines(args) -> list[str]:
         f"Stable-Baselines3's DQN trained through `skylane.parallel_env` (the UAVs share one "
         f"network, as ours do) at {sorted(args.uavs)[0]} UAVs on each training seed's budget "
         "(the transitions our DDQN used), with DdqnConfig's hyper-parameters "
-        "(`scripts/sb3_crosscheck.py` maps each one; SB3's DQN is not double). Figure: "
+        "(`skylane_research.experiments.sb3_crosscheck` maps each one; SB3's DQN is not "
+        "double). Figure: "
         "`sb3/curves/learning_total.png` (mean of the seeds, 95% CI over seeds).",
         "",
         f"| seed | transitions | ours, last {w} training episodes | SB3, last {w} training episodes "
