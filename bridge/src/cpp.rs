@@ -294,13 +294,12 @@ impl TrafficSim for LibsumoCppSim {
         let reload = c_int::from(self.running);
         // SAFETY: `options` holds `args.len()` NUL-ended strings, as sk_start takes them.
         let status = unsafe { (self.api.start)(options.as_ptr().cast(), args.len(), reload) };
+        // As with the Python module, a failed start or load leaves libsumo closed.
+        self.running = true;
         if let Err(err) = self.api.check(status) {
-            // As with the Python module, a failed load leaves libsumo closed.
-            self.running = true;
             self.close();
             return Err(err);
         }
-        self.running = true;
         self.lane_counts.clear();
         self.roster.clear();
         Ok(())

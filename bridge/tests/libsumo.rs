@@ -3,25 +3,10 @@
 
 use bridge::{LaneChangeMode, LibsumoSim, SimError, SpeedMode, StepEvents, TrafficSim};
 
+mod common;
+
 fn scenario_args(extra: &[&str]) -> Vec<String> {
-    let dir = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../sumo-scenarios/aerial-highway"
-    );
-    let mut args: Vec<String> = vec![
-        "-c".into(),
-        format!("{dir}/aerial-highway.sumocfg"),
-        "--route-files".into(),
-        format!("{dir}/../../tests/fixtures/parade/uavs-10.rou.xml"),
-        "--collision.action".into(),
-        "remove".into(),
-        "--no-step-log".into(),
-        "true".into(),
-        "--step-length".into(),
-        "0.1".into(),
-    ];
-    args.extend(extra.iter().map(|s| s.to_string()));
-    args
+    common::parade_args(10, &[&["--collision.action", "remove"], extra].concat())
 }
 
 #[test]

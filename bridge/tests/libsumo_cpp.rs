@@ -10,30 +10,18 @@ use bridge::{
     VehicleState,
 };
 
+mod common;
+
 fn args(uavs: usize) -> Vec<String> {
-    let dir = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../sumo-scenarios/aerial-highway"
-    );
-    [
-        "-c",
-        &format!("{dir}/aerial-highway.sumocfg"),
-        "--route-files",
-        &format!("{dir}/../../tests/fixtures/parade/uavs-{uavs}.rou.xml"),
-        "--step-length",
-        "0.1",
+    let extra = [
         "--collision.action",
         "remove",
-        "--no-step-log",
-        "true",
         "--no-warnings",
         "true",
         "--seed",
         "5",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect()
+    ];
+    common::parade_args(uavs, &extra)
 }
 
 /// Everything a backend reported while flying 40 UAVs for 60 decisions of 10 steps, the

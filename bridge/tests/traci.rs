@@ -5,26 +5,10 @@ use std::time::{Duration, Instant};
 
 use bridge::{LibsumoSim, SimError, SpeedMode, StepEvents, TraciSim, TrafficSim, VehicleState};
 
+mod common;
+
 fn args() -> Vec<String> {
-    let dir = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../sumo-scenarios/aerial-highway"
-    );
-    [
-        "-c",
-        &format!("{dir}/aerial-highway.sumocfg"),
-        "--route-files",
-        &format!("{dir}/../../tests/fixtures/parade/uavs-10.rou.xml"),
-        "--step-length",
-        "0.1",
-        "--no-step-log",
-        "true",
-        "--seed",
-        "5",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect()
+    common::parade_args(10, &["--seed", "5"])
 }
 
 fn drive(sim: &mut dyn TrafficSim) -> Vec<VehicleState> {
